@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from cvtsim.cvt import OVERDRIVE, PHASES
+from cvtsim.cvt import GOVERNED, OVERDRIVE, PHASES
 from cvtsim.model import Model
 from cvtsim.results import CANNOT_START, COMPLETED, SERIES_COLUMNS
 from cvtsim.solvers.common import slip_onset, top_speed
@@ -335,19 +335,54 @@ def test_series(reference):
                                                          abs=1e-9)
 
 
-def test_blocks_and_threads_change_nothing(reference):
-    """More ratios than one block, on one thread and on two: the same
-    arithmetic per ratio, so the same figures to the last bit."""
+def test_blocks_and_processes_change_nothing(reference):
+    """More ratios than one block and than a batch one process takes, in one
+    process and shared out to two: each ratio's arithmetic is the same, so
+    the same figures but for rounding (Newton's iterations for s(v) = distance
+    stop when the whole batch has converged, so a ratio may get one more)."""
     from cvtsim.solvers import exact
 
-    grid = np.linspace(3.0, 16.0, exact.BLOCK + 37)
+    grid = np.linspace(3.0, 16.0, max(exact.BLOCK, exact.PROCESS_MIN) + 37)
     one = summarize_exact(reference, grid, workers=1)
     two = summarize_exact(reference, grid, workers=2)
     small = summarize_exact(reference, grid[:: 97])
+    assert one.wheel_slip.any() and not one.wheel_slip.all()
+    np.testing.assert_array_equal(one.status, two.status)
     for name in ("traversal_time", "time_to_top_speed", "slip_time", "top_speed"):
-        np.testing.assert_array_equal(getattr(one, name), getattr(two, name))
+        np.testing.assert_allclose(getattr(one, name), getattr(two, name),
+                                   rtol=0.0, atol=1e-12, equal_nan=True)
         np.testing.assert_allclose(getattr(one, name)[:: 97], getattr(small, name),
                                    rtol=0.0, atol=1e-12, equal_nan=True)
+
+
+def test_sliding_kernel_is_the_model(reference):
+    """Model.sliding_kernel (the exact solver's sliding rates) gives the same
+    floats, to the last bit, as Model.sliding_rates with the phase held, in
+    every phase, over arrays of ratios and states, for the reference car and
+    one with a final drive, a grade and a hitch."""
+    from cvtsim.dynamics import wheel_angular_acceleration
+
+    rng = np.random.default_rng(7)
+    other = reference.replace(final_drive_ratio=1.3, driveshaft_inertia=0.01, grade=0.05,
+                              hitch_force_longitudinal=30.0, hitch_height=0.3)
+    for vehicle in (reference, other):
+        ratios = rng.uniform(3.0, 14.0, 300)
+        model = Model.of(vehicle, ratios)
+        vmax = model.boundaries[3]
+        u = rng.uniform(0.0, 1.1, 300) * vmax
+        uw = u * rng.uniform(0.5, 2.0, 300)
+        rd = model.road(u)
+        for phase in range(GOVERNED + 1):
+            out = np.empty((3, 300))
+            raw = model.sliding_kernel(phase)(u, uw, out)
+            d = model.drive(uw, slipping=True, phase=phase)
+            want = wheel_angular_acceleration(d.torque, d.overall_ratio, d.efficiency,
+                                              rd.sliding_friction_force, vehicle.tyre_radius,
+                                              d.inertia) * vehicle.tyre_radius
+            np.testing.assert_array_equal(raw, want)
+            np.testing.assert_array_equal(out[0], rd.sliding_acceleration)
+            np.testing.assert_array_equal(out[1], 0.0 * want if phase == GOVERNED else want)
+            np.testing.assert_array_equal(out[2], u)
 
 
 def test_scalar_kernel_is_the_model(reference):

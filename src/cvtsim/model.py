@@ -262,6 +262,80 @@ class Model:
         surface = _where((d.phase == GOVERNED) & (surface > 0), 0.0 * surface, surface)
         return rd.sliding_acceleration, surface, d, rd
 
+    # -- a lean array form of the sliding rates, for the exact solver ---------------
+    def sliding_kernel(self, phase: int):
+        """:meth:`sliding_rates` with the tyre surface speed held in ``phase``
+        (an int), as a function ``rates(speed, road_speed, out) -> raw`` over
+        the model's constants: it writes eq 28 with mu_k into ``out[0]``, r
+        times eq 29 into ``out[1]`` (zero in the governed phase, where the
+        governor holds the wheels) and the speed into ``out[2]``, and returns
+        r times eq 29 itself (whose sign ends the governor's hold).
+
+        The same floating-point operations in the same order as
+        :meth:`road`, :meth:`drive` and eq 29 (so the same floats; the tests
+        check this), without what sliding does not use (eq 28 with mu, the
+        tractive force, eq 15's mass). Performance only.
+        """
+        cache = self.__dict__.setdefault("_sliding_kernels", {})
+        if phase in cache:
+            return cache[phase]
+        v = self.vehicle
+        ve, vs1, vs2, _ = self.boundaries
+        r = v.tyre_radius
+        g_ratio, nf = self.gearbox_ratio, v.final_drive_ratio
+        low, high = self.low_ratio, self.high_ratio
+        (_, j_low, _), (_, j_high, _) = self._fixed_ratio_terms
+        drag_factor, moment0, h_a = self.drag_factor, self.moment_at_rest, v.aero_center_height
+        mu_k, base, mass = v.kinetic_friction, v.wheelbase - v.kinetic_friction * v.cg_height, v.mass
+        poly = v.torque_polynomial
+        idle, span = v.idle_speed, v.engagement_speed - v.idle_speed
+        eta_f, eta_s = self.efficiency_fixed, self.efficiency_shifting
+        shift = v.shift_speed
+        shift_num = shift * r
+        shift_den = cvt.RPM_PER_RAD_S * g_ratio * nf
+        rot = v.primary_inertia + v.transmission_inertia
+        shaft_term = v.driveshaft_inertia * nf * nf
+        wheel = v.wheel_inertia
+        k_low, k_high = cvt.RPM_PER_RAD_S * low, cvt.RPM_PER_RAD_S * high
+        torque_shift = engine_torque(shift, poly)
+        torque_governed = engine_torque(v.governed_speed, poly)
+
+        def friction_of(u):
+            drag = drag_factor * u * u
+            return mu_k * ((moment0 + drag * h_a) / base)
+
+        if phase == SHIFTING:
+            def surface(uw, friction):
+                ratio = shift_num / (shift_den * np.minimum(np.maximum(uw, vs1), vs2)) \
+                    * g_ratio * nf
+                j = rot * ratio * ratio + shaft_term + wheel
+                return (torque_shift * ratio * eta_s - friction * r) / j
+        elif phase == GOVERNED:
+            def surface(uw, friction):
+                return (torque_governed * high * eta_f - friction * r) / j_high
+        else:
+            ratio, j, k = (low, j_low, k_low) if phase < SHIFTING else (high, j_high, k_high)
+
+            def surface(uw, friction):
+                if phase == CLUTCHING:
+                    n = idle + span * (uw / ve) ** 2
+                else:
+                    n = k * uw / r
+                return (engine_torque(n, poly) * ratio * eta_f - friction * r) / j
+
+        governed = phase == GOVERNED
+
+        def rates(u, uw, out):
+            friction = friction_of(u)
+            raw = surface(uw, friction) * r
+            out[0] = friction / mass
+            out[1] = 0.0 * raw if governed else raw
+            out[2] = u
+            return raw
+
+        cache[phase] = rates
+        return rates
+
     # -- a fast scalar form, for the time-stepping loop ---------------------------
     def scalar_kernel(self):
         """The per-step quantities of :meth:`drive`, :meth:`road`,

@@ -61,8 +61,10 @@ The reading of the model (the phase and slip rules) is the one in
 from __future__ import annotations
 
 import math
+import multiprocessing as mp
 import os
-from concurrent.futures import ThreadPoolExecutor
+import sys
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from dataclasses import dataclass, fields
 from functools import lru_cache, partial
 
@@ -664,17 +666,9 @@ def _slide(model, z, q):
 
 
 def _slide_phase(model, z, phase, out):
-    v, vw = z[0], z[1]
-    rd = model.road(v)
-    d = model.drive(vw, slipping=True, phase=phase)
-    r = model.vehicle.tyre_radius
-    raw = wheel_angular_acceleration(d.torque, d.overall_ratio, d.efficiency,
-                                     rd.sliding_friction_force, r, d.inertia) * r
-    # The governor holds the wheels at the governed speed.
-    out[0] = rd.sliding_acceleration
-    out[1] = 0.0 * raw if phase == GOVERNED else raw
-    out[2] = v
-    return raw
+    """The sliding rates of rows with the surface speed in ``phase`` into
+    ``out``; returns r times eq 29 (:meth:`Model.sliding_kernel`)."""
+    return model.sliding_kernel(phase)(z[0], z[1], out)
 
 
 def _spin(vehicle, ratios, y, phase):
@@ -1108,7 +1102,12 @@ BLOCK = 2048
 
 
 def _workers():
-    return max(1, min(4, os.cpu_count() or 1))
+    """The CPUs this process may use, at most 4."""
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on every platform
+        cpus = os.cpu_count() or 1
+    return max(1, min(4, cpus))
 
 
 def _grip_blocks(vehicle, ratios, v0, t0, s0, distance, acc, workers):
@@ -1232,30 +1231,79 @@ class _SlipRecord:
 
 # -- public API ---------------------------------------------------------------------
 
+#: From this many ratios on, :func:`summarize_exact` shares a batch out to
+#: worker processes, one per CPU. Threads do not pay here: the arrays of the
+#: sliding integration are too short for numpy's released GIL to make up
+#: for the handovers. Below it, one process does the batch.
+PROCESS_MIN = 2048
+
+
+def _can_fork():
+    """Whether worker processes can be forked (Linux): they then start in
+    milliseconds with the model already imported."""
+    return sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
+
+
+_SUMMARY = ("traversal", "speed_at_distance", "top_speed", "time_to_top",
+            "distance_to_top", "slip_time", "status")
+
+
+def _solve_share(vehicle, ratios, settings, acc):
+    """One worker's share of a batch: the summary arrays of :func:`_solve`."""
+    out = _solve(vehicle, ratios, settings, acc, workers=1)
+    return tuple(getattr(out, name) for name in _SUMMARY)
+
+
+def _solve_summary(vehicle, ratios, settings, acc, workers):
+    """The summary arrays of :func:`_solve` for every ratio, shared out to
+    ``workers`` processes for a large batch. Each takes every
+    ``workers``-th ratio, so that the ratios that slip (which cost the most)
+    are shared evenly; every ratio's arithmetic is the same as in one
+    process."""
+    ratios = np.atleast_1d(np.asarray(ratios, dtype=float)).ravel()
+    if workers <= 1 or len(ratios) < PROCESS_MIN or not _can_fork():
+        return _solve_share(vehicle, ratios, settings, acc)
+    shares = [ratios[k::workers] for k in range(workers)]
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
+        parts = list(pool.map(_solve_share, [vehicle] * workers, shares,
+                              [settings] * workers, [acc] * workers))
+    merged = []
+    for j in range(len(_SUMMARY)):
+        whole = np.empty(len(ratios), dtype=parts[0][j].dtype)
+        for k, part in enumerate(parts):
+            whole[k::workers] = part[j]
+        merged.append(whole)
+    return tuple(merged)
+
+
 def summarize_exact(vehicle: Vehicle, ratios, settings: RunSettings | None = None,
                     accuracy: Accuracy = DEFAULT_ACCURACY, workers: int | None = None):
     """Summary figures of the runs at many gearbox ratios at once (a
     :class:`cvtsim.simulate.BatchSummary`), vectorised over the ratios.
 
-    The first gripping stretch runs in blocks of :data:`BLOCK` ratios on
-    ``workers`` threads (default: the CPUs, at most 4); the ratios that slip
-    are then integrated together through the sliding (:func:`_slip_batch`)
-    and vectorised again once they grip.
+    A batch of :data:`PROCESS_MIN` ratios or more is shared out to
+    ``workers`` processes (default: the CPUs, at most 4; forked, on Linux);
+    in each, the first gripping stretch runs in blocks of :data:`BLOCK`
+    ratios, the ratios that slip are then integrated together through the
+    sliding (:func:`_slip_batch`) and vectorised again once they grip.
     """
     from ..simulate import BatchSummary  # noqa: PLC0415
 
     settings = settings or RunSettings()
-    out = _solve(vehicle, ratios, settings, accuracy, workers=workers)
+    ratios = np.atleast_1d(np.asarray(ratios, dtype=float)).ravel()
+    workers = _workers() if workers is None else workers
+    (traversal, v_dist, top, t_top, s_top, slip_time,
+     status) = _solve_summary(vehicle, ratios, settings, accuracy, workers)
     return BatchSummary(
-        gearbox_ratio=out.ratios,
-        traversal_time=out.traversal,
-        speed_at_distance=out.speed_at_distance,
-        top_speed=out.top_speed,
-        time_to_top_speed=out.time_to_top,
-        distance_to_top_speed=out.distance_to_top,
-        wheel_slip=out.slip_time > 0.0,
-        slip_time=out.slip_time,
-        status=out.status,
+        gearbox_ratio=ratios,
+        traversal_time=traversal,
+        speed_at_distance=v_dist,
+        top_speed=top,
+        time_to_top_speed=t_top,
+        distance_to_top_speed=s_top,
+        wheel_slip=slip_time > 0.0,
+        slip_time=slip_time,
+        status=status,
     )
 
 
