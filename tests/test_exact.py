@@ -355,6 +355,30 @@ def test_blocks_and_processes_change_nothing(reference):
                                    rtol=0.0, atol=1e-12, equal_nan=True)
 
 
+def test_grip_kernel_is_the_model(reference):
+    """Model.grip_kernel (the exact solver's eq 15 and slip margin) gives the
+    same floats, to the last bit, as drive/road/power_limited_acceleration
+    with the phase held, in every phase, over arrays of ratios and speeds
+    (beyond each phase's own speeds too), for the reference car and one with
+    a final drive, a grade and a hitch."""
+    rng = np.random.default_rng(8)
+    other = reference.replace(final_drive_ratio=1.3, driveshaft_inertia=0.01, grade=0.05,
+                              hitch_force_longitudinal=30.0, hitch_height=0.3)
+    for vehicle in (reference, other):
+        ratios = rng.uniform(3.0, 14.0, 300)
+        model = Model.of(vehicle, ratios)
+        u = rng.uniform(0.0, 1.1, 300) * model.boundaries[3]
+        rd = model.road(u)
+        for phase in range(GOVERNED + 1):
+            accel, accel_margin = model.grip_kernel(phase)
+            want = model.power_limited_acceleration(
+                u, drive=model.drive(u, phase=phase), road=rd)
+            a, margin = accel_margin(u)
+            np.testing.assert_array_equal(accel(u), want)
+            np.testing.assert_array_equal(a, want)
+            np.testing.assert_array_equal(margin, want - rd.traction_limit)
+
+
 def test_sliding_kernel_is_the_model(reference):
     """Model.sliding_kernel (the exact solver's sliding rates) gives the same
     floats, to the last bit, as Model.sliding_rates with the phase held, in

@@ -40,7 +40,7 @@ from .dynamics import (acceleration, effective_mass, equivalent_inertia,
 from .engine import engine_torque
 from .resistance import aerodynamic_drag, grade_resistance, rolling_resistance
 from .traction import available_tractive_force, static_moment, traction_limit
-from .vehicle import Vehicle
+from .vehicle import GRAVITY, Vehicle
 
 
 def _select(index, choices):
@@ -262,7 +262,85 @@ class Model:
         surface = _where((d.phase == GOVERNED) & (surface > 0), 0.0 * surface, surface)
         return rd.sliding_acceleration, surface, d, rd
 
-    # -- a lean array form of the sliding rates, for the exact solver ---------------
+    # -- lean array forms of eq 15 and the sliding rates, for the exact solver -------
+    def grip_kernel(self, phase: int):
+        """:meth:`power_limited_acceleration` and :meth:`slip_margin` with the
+        phase held at ``phase`` (an int), as two functions over the model's
+        constants: ``accel(u)`` (eq 15) and ``accel_margin(u) -> (eq 15,
+        eq 15 - eq 28)``.
+
+        The same floating-point operations in the same order as :meth:`drive`,
+        :meth:`road` and eq 15 (so the same floats; the tests check this),
+        without what eq 15 does not use. Performance only.
+        """
+        cache = self.__dict__.setdefault("_grip_kernels", {})
+        if phase in cache:
+            return cache[phase]
+        v = self.vehicle
+        ve, vs1, vs2, _ = self.boundaries
+        r = v.tyre_radius
+        rr = r * r
+        g_ratio, nf = self.gearbox_ratio, v.final_drive_ratio
+        (low, _, m_low), (high, _, m_high) = self._fixed_ratio_terms
+        drag_factor, moment0, h_a = self.drag_factor, self.moment_at_rest, v.aero_center_height
+        mu, mass = v.static_friction, v.mass
+        grip_base = v.wheelbase - mu * v.cg_height
+        weight = self.weight
+        resist = self.rolling_force
+        other = self.other_force
+        poly = v.torque_polynomial
+        idle, span = v.idle_speed, v.engagement_speed - v.idle_speed
+        clutch = self.clutch_coefficients
+        eta_c, eta_f, eta_s = (self.efficiency_clutching, self.efficiency_fixed,
+                               self.efficiency_shifting)
+        shift = v.shift_speed
+        shift_num = shift * r
+        shift_den = cvt.RPM_PER_RAD_S * g_ratio * nf
+        rot = v.primary_inertia + v.transmission_inertia
+        shaft_term = v.driveshaft_inertia * nf * nf
+        wheel = v.wheel_inertia
+        k_low, k_high = cvt.RPM_PER_RAD_S * low, cvt.RPM_PER_RAD_S * high
+        torque_shift = engine_torque(shift, poly)
+        torque_governed = engine_torque(v.governed_speed, poly)
+
+        if phase == CLUTCHING:
+            def force_mass(u):
+                n = idle + span * (u / ve) ** 2
+                return cvt.clutch_torque(n, clutch) * low * eta_c / r, m_low
+        elif phase == SHIFTING:
+            def force_mass(u):
+                ratio = shift_num / (shift_den * np.minimum(np.maximum(u, vs1), vs2)) \
+                    * g_ratio * nf
+                em = mass + (rot * ratio * ratio + shaft_term + wheel) / rr
+                return torque_shift * ratio * eta_s / r, em
+        elif phase == GOVERNED:
+            def force_mass(u):
+                return torque_governed * high * eta_f / r, m_high
+        else:
+            ratio, em, k = (low, m_low, k_low) if phase < SHIFTING else (high, m_high, k_high)
+
+            def force_mass(u):
+                return engine_torque(k * u / r, poly) * ratio * eta_f / r, em
+
+        governed = phase == GOVERNED
+
+        def accel_drag(u):
+            drag = drag_factor * u * u
+            force, em = force_mass(u)
+            a = (force - drag - resist - other) / em
+            return (0.0 * a if governed else a), drag
+
+        def accel(u):
+            return accel_drag(u)[0]
+
+        def accel_margin(u):
+            a, drag = accel_drag(u)
+            limit = mu * ((moment0 + drag * h_a) / grip_base) * GRAVITY / weight
+            return a, a - limit
+
+        cache[phase] = accel, accel_margin
+        return accel, accel_margin
+
     def sliding_kernel(self, phase: int):
         """:meth:`sliding_rates` with the tyre surface speed held in ``phase``
         (an int), as a function ``rates(speed, road_speed, out) -> raw`` over
@@ -404,7 +482,6 @@ class Model:
         grip_base = v.wheelbase - mu * v.cg_height
         slide_base = v.wheelbase - mu_k * v.cg_height
         weight = self.weight
-        from .vehicle import GRAVITY  # noqa: PLC0415
 
         def grip(u):
             drag = drag_factor * u * u

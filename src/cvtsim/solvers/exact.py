@@ -165,6 +165,8 @@ def _model(vehicle, ratios):
 
 def _accel(model, speed, phase):
     """Eq 15 with the phase fixed (its formula then holds at the phase's ends)."""
+    if isinstance(phase, (int, np.integer)):
+        return model.grip_kernel(int(phase))[0](speed)
     return model.power_limited_acceleration(speed, drive=model.drive(speed, phase=phase))
 
 
@@ -174,6 +176,9 @@ def _accel_only(model, speed, phase):
 
 
 def _accel_margin(model, speed, phase):
+    """Eq 15 and eq 15 - eq 28 with the phase fixed."""
+    if isinstance(phase, (int, np.integer)):
+        return model.grip_kernel(int(phase))[1](speed)
     drive = model.drive(speed, phase=phase)
     road = model.road(speed)
     a = model.power_limited_acceleration(speed, drive=drive, road=road)
@@ -702,6 +707,12 @@ def _dense(y_old, F, x):
     return y + y_old
 
 
+def _on_dense(gfun, y_old, F, rows):
+    """``x -> gfun(z(x), rows)`` with ``z`` the continuous extension of the
+    steps of ``rows`` (their states and coefficients taken once)."""
+    return lambda x: gfun(_dense(y_old, F, x), rows)
+
+
 def _illinois(g, ga, gb, iterations=48):
     """Root in x of g on [0, 1] (vectorised) from g(0) = ga, g(1) = gb of
     opposite signs: the Illinois variant of regula falsi."""
@@ -902,14 +913,13 @@ def _slip_batch(vehicle, ratios, t0, s0, v0, distance, max_time, acc, record=Fal
                 r = np.nonzero(cross[:, col])[0]
                 if r.size == 0:
                     continue
-                x = _illinois(lambda x, r=r, gfun=gfun: gfun(_dense(ya[r], F[:, r], x), r),
-                              g0[r], g1[r])
+                x = _illinois(_on_dense(gfun, ya[r], F[:, r], r), g0[r], g1[r])
                 first = x < x_end[r]
                 x_end[r[first]] = x[first]
                 which[r[first]] = col
             r = np.nonzero(hit)[0]
             if r.size:
-                x = _illinois(lambda x, r=r: _dense(ya[r], F[:, r], x)[:, 2] - distance,
+                x = _illinois(_on_dense(lambda z, _: z[:, 2] - distance, ya[r], F[:, r], r),
                               ya[r, 2] - distance, y1a[r, 2] - distance)
                 now = x <= x_end[r]
                 rr = r[now]
@@ -1264,9 +1274,12 @@ def _solve_summary(vehicle, ratios, settings, acc, workers):
     if workers <= 1 or len(ratios) < PROCESS_MIN or not _can_fork():
         return _solve_share(vehicle, ratios, settings, acc)
     shares = [ratios[k::workers] for k in range(workers)]
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
-        parts = list(pool.map(_solve_share, [vehicle] * workers, shares,
-                              [settings] * workers, [acc] * workers))
+    # This process takes the first share while the workers take the others.
+    with ProcessPoolExecutor(workers - 1, mp_context=mp.get_context("fork")) as pool:
+        others = [pool.submit(_solve_share, vehicle, share, settings, acc)
+                  for share in shares[1:]]
+        parts = [_solve_share(vehicle, shares[0], settings, acc)]
+        parts += [job.result() for job in others]
     merged = []
     for j in range(len(_SUMMARY)):
         whole = np.empty(len(ratios), dtype=parts[0][j].dtype)
