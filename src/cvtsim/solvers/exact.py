@@ -72,7 +72,6 @@ import numpy as np
 from numpy.polynomial.legendre import leggauss
 from scipy.integrate import solve_ivp
 from scipy.integrate._ivp import dop853_coefficients as _dop
-from scipy.optimize.elementwise import find_root
 
 from ..cvt import GOVERNED, PHASES
 from ..dynamics import wheel_angular_acceleration
@@ -120,6 +119,10 @@ class Accuracy:
     #: function while shifting), so a sign change can only hide between
     #: samples as a near-double root closer than 1/samples of the phase.
     samples: int = 48
+    #: Samples per phase of a first, coarse look; only the ratios where these
+    #: cannot rule out a sign change between them (by the second differences:
+    #: see _may_hide_a_root) are sampled again at ``samples``.
+    coarse_samples: int = 12
     #: Newton iterations for s(v) = distance (quadratic convergence from a
     #: linear first guess inside one panel; a fixed count keeps batch and
     #: single runs bit-identical).
@@ -133,8 +136,6 @@ class Accuracy:
 
 DEFAULT_ACCURACY = Accuracy()
 
-#: Root tolerances, as common.top_speed / slip_onset use for brentq [m/s].
-_ROOT_TOL = dict(xatol=1e-13, xrtol=4e-16, fatol=0.0, frtol=0.0)
 
 
 @lru_cache(maxsize=16)
@@ -193,15 +194,18 @@ def _bounds(model):
 
 def _polish(vehicle, phase, which, ratios, xl, xr, shift=0.0):
     """Root of eq 15 (``which`` = 0) or of the slip margin (1) minus
-    ``shift`` in [xl, xr]."""
+    ``shift`` in [xl, xr], where it changes sign: :func:`_illinois` on one
+    model of all the ratios (scipy's elementwise find_root drops converged
+    entries as it goes, so it would rebuild the model at every iteration;
+    this costs a tenth of it)."""
+    fn = _model(vehicle, ratios).grip_kernel(phase)[1]
+    width = xr - xl
 
-    def f(x, g, c):
-        m = _model(vehicle, g)
-        return _accel_margin(m, x, phase)[which] - c
+    def g(x):
+        return fn(xl + x * width)[which] - shift
 
-    shift = np.broadcast_to(np.asarray(shift, dtype=float), np.shape(ratios))
-    res = find_root(f, (xl, xr), args=(ratios, shift), tolerances=_ROOT_TOL)
-    return np.asarray(res.x, dtype=float)
+    x = _illinois(g, g(np.zeros_like(xl)), g(np.ones_like(xl)))
+    return xl + x * width
 
 
 #: Up to this many points, the model is evaluated for rows in different
@@ -261,7 +265,41 @@ def _first_per_row(row, mask):
 REGRIP_MARGIN = 1e-8
 
 
+#: The fewest ratios for which :func:`_scan` takes a coarse look first.
+COARSE_MIN = 64
+
+
 def _scan(vehicle, ratios, bounds, v_from, acc):
+    """Where a gripping run from ``v_from`` (per ratio) stops accelerating and
+    where it first slips: :func:`_scan_at` with ``acc.coarse_samples`` per
+    phase, and again with ``acc.samples`` for the ratios where the coarse
+    samples cannot rule out a sign change between them. Batches of fewer than
+    :data:`COARSE_MIN` ratios, where a second pass costs more than it saves,
+    are sampled at ``acc.samples`` at once."""
+    if acc.coarse_samples >= acc.samples or len(ratios) < COARSE_MIN:
+        return _scan_at(vehicle, ratios, bounds, v_from, acc, acc.samples)[:3]
+    top, kind, onset, unsure = _scan_at(vehicle, ratios, bounds, v_from, acc,
+                                        acc.coarse_samples, check=True)
+    if unsure.any():
+        k = np.nonzero(unsure)[0]
+        top[k], kind[k], onset[k] = _scan_at(vehicle, ratios[k], bounds[k], v_from[k], acc,
+                                             acc.samples)[:3]
+    return top, kind, onset
+
+
+def _may_hide_a_root(f):
+    """For samples ``f`` (shape (pairs, m)) of a smooth function at evenly
+    spaced points, whether it may cross zero between two samples of the same
+    sign: between them it strays from the straight line through them by at
+    most h^2 max|f''| / 8, and h^2 f'' is estimated by the largest second
+    difference, taken four times over."""
+    d2 = np.abs(f[:, :-2] - 2.0 * f[:, 1:-1] + f[:, 2:]).max(axis=1)
+    near = np.minimum(np.abs(f[:, :-1]), np.abs(f[:, 1:])) <= 0.5 * d2[:, None]
+    same = (f[:, :-1] > 0.0) == (f[:, 1:] > 0.0)
+    return (near & same).any(axis=1)
+
+
+def _scan_at(vehicle, ratios, bounds, v_from, acc, samples, check=False):
     """Where a gripping run from ``v_from`` (per ratio) stops accelerating and
     where it first slips.
 
@@ -272,22 +310,30 @@ def _scan(vehicle, ratios, bounds, v_from, acc):
     none below the top speed). Same rules as :func:`common.top_speed` and
     :func:`common.slip_onset`.
 
-    Every (ratio, phase) pair the run passes through is sampled at once; the
-    top speed is in a ratio's first pair (by phase) where eq 15 falls to
-    <= 0, the onset in its first pair up to that one where the margin is > 0.
+    Every (ratio, phase) pair the run passes through is sampled at once, at
+    ``samples`` points; the top speed is in a ratio's first pair (by phase)
+    where eq 15 falls to <= 0, the onset in its first pair up to that one
+    where the margin is > 0. With ``check``, also returns which ratios have a
+    pair whose samples of eq 15 or of the margin may hide a sign change
+    (:func:`_may_hide_a_root`).
     """
     n = len(ratios)
     top = bounds[:, 4].copy()
     kind = np.full(n, GOVERNOR)
     onset = np.full(n, np.nan)
+    unsure = np.zeros(n, dtype=bool)
     lo = np.maximum(bounds[:, :4], v_from[:, None])
     hi = bounds[:, 1:]
     phase, row = np.nonzero((hi > lo).T)  # the pairs, by phase (each phase a slice)
     if row.size == 0:
-        return top, kind, onset
+        return top, kind, onset, unsure
     lo, hi = lo[row, phase], hi[row, phase]
-    x = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, acc.samples)
+    x = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, samples)
     a, margin = _in_phases(_accel_margin, vehicle, ratios[row], x, phase)
+    threshold = np.where(v_from[row] > 0.0, REGRIP_MARGIN, 0.0)
+    if check:
+        hides_top = _may_hide_a_root(a)
+        hides_onset = _may_hide_a_root(margin - threshold[:, None])
     # -- top speed: the first sample where eq 15 <= 0
     neg = a <= 0.0
     top_phase = np.full(n, GOVERNED)  # the phase of the pair holding the top
@@ -312,7 +358,6 @@ def _scan(vehicle, ratios, bounds, v_from, acc):
         top_phase[row[j]] = phase[j]
     # -- slip onset: the first sample where the margin > 0 (after a slide:
     # > REGRIP_MARGIN), below the top
-    threshold = np.where(v_from[row] > 0.0, REGRIP_MARGIN, 0.0)
     pos = margin > threshold[:, None]
     j = _first_per_row(row, pos.any(axis=1) & (phase <= top_phase[row]))
     if j.size:
@@ -331,7 +376,16 @@ def _scan(vehicle, ratios, bounds, v_from, acc):
         i = row[j]
         below = r_on < np.where(phase[j] == top_phase[i], top[i], np.inf)
         onset[i[below]] = r_on[below]
-    return top, kind, onset
+    if check:
+        # Only the pairs up to the one holding the top speed, and for the
+        # onset up to the one where the margin first exceeds zero, matter.
+        onset_phase = top_phase.copy()
+        if j.size:
+            onset_phase[row[j]] = phase[j]
+        matters = ((hides_top & (phase <= top_phase[row]))
+                   | (hides_onset & (phase <= onset_phase[row])))
+        unsure[row[matters]] = True
+    return top, kind, onset, unsure
 
 
 # -- quadrature ---------------------------------------------------------------------
