@@ -753,8 +753,11 @@ def _raw_at(vehicle, ratios, v, speed, phase):
 
 
 def _dense(y_old, F, x):
-    """DOP853's continuous extension (as scipy's Dop853DenseOutput) at x in [0, 1]."""
-    x = x[:, None]
+    """DOP853's continuous extension (as scipy's Dop853DenseOutput) at x in [0, 1]
+    (``y_old`` of shape (rows, components) with ``F`` (7, rows, components),
+    or one component: (rows,) with (7, rows))."""
+    if y_old.ndim == 2:
+        x = x[:, None]
     y = np.zeros_like(y_old)
     for i, f in enumerate(F[::-1]):
         y = (y + f) * (x if i % 2 == 0 else 1.0 - x)
@@ -935,24 +938,38 @@ def _slip_batch(vehicle, ratios, t0, s0, v0, distance, max_time, acc, record=Fal
             need[:] = True
         if need.any():
             e = np.nonzero(need)[0]
-            Ke = K.transpose(0, 2, 1)[:, a[e]]  # (stage, row, component)
-            he = ha[e][:, None]
+            # The extra stages of the continuous extension, components first
+            # as the step's own.
+            Kc = K[:, :, a[e]]  # (stage, component, row)
+            he = ha[e]
+            Ye = np.ascontiguousarray(ya[e].T)
             me = model if e.size == k else _model(vehicle, g[a[e]])
             rates_e = _sliding_rates(me, qa[e], held[a[e]], locked[a[e]])
             for s, coeffs in enumerate(_A_EXTRA, start=n_stages + 1):
-                Ke[s] = rates_e((ya[e] + he * np.tensordot(coeffs[:s], Ke[:s], 1)).T)[0].T
+                z = (coeffs[:s] @ Kc[:s].reshape(s, -1)).reshape(3, -1)
+                z *= he
+                z += Ye
+                rates_e(z, out=Kc[s])
+            Ke = Kc.transpose(0, 2, 1)  # (stage, row, component)
+            he = he[:, None]
             dy = y1a[e] - ya[e]
             Fe = np.empty((_dop.INTERPOLATOR_POWER, len(e), 3))
             Fe[0] = dy
             Fe[1] = he * Ke[0] - dy
             Fe[2] = 2.0 * dy - he * (Ke[n_stages] + Ke[0])
-            Fe[3:] = he * np.tensordot(_D, Ke, 1)
+            Fe[3:] = (_D @ Kc.reshape(n_all, -1)).reshape(-1, 3, len(e)).transpose(0, 2, 1) * he
             F = np.zeros((_dop.INTERPOLATOR_POWER, len(a), 3))
             F[:, e] = Fe
+            # Events linear in the state are located on their own polynomial.
+            linear = {
+                0: lambda r: (gap0[r], F[:, r, 1] - F[:, r, 0]),
+                1: lambda r: (ya[r, 1] - hi_b[r], F[:, r, 1]),
+                2: lambda r: (ya[r, 1] - lo_b[r], F[:, r, 1]),
+            }
             targets = [
-                (0, lambda z, r: z[:, 1] - z[:, 0], gap0, gap1),
-                (1, lambda z, r: z[:, 1] - hi_b[r], ya[:, 1] - hi_b, y1a[:, 1] - hi_b),
-                (2, lambda z, r: z[:, 1] - lo_b[r], ya[:, 1] - lo_b, y1a[:, 1] - lo_b),
+                (0, None, gap0, gap1),
+                (1, None, ya[:, 1] - hi_b, y1a[:, 1] - hi_b),
+                (2, None, ya[:, 1] - lo_b, y1a[:, 1] - lo_b),
                 (3, lambda z, r: _slide(_model(vehicle, g[a[r]]), z.T, qa[r])[1],
                  raw[a], raw1[a]),
                 (4, lambda z, r: _raw_at(vehicle, g[a[r]], z[:, 0], hi_b[r], qa[r]),
@@ -967,13 +984,16 @@ def _slip_batch(vehicle, ratios, t0, s0, v0, distance, max_time, acc, record=Fal
                 r = np.nonzero(cross[:, col])[0]
                 if r.size == 0:
                     continue
-                x = _illinois(_on_dense(gfun, ya[r], F[:, r], r), g0[r], g1[r])
+                if gfun is None:
+                    x = _illinois(partial(_dense, *linear[col](r)), g0[r], g1[r])
+                else:
+                    x = _illinois(_on_dense(gfun, ya[r], F[:, r], r), g0[r], g1[r])
                 first = x < x_end[r]
                 x_end[r[first]] = x[first]
                 which[r[first]] = col
             r = np.nonzero(hit)[0]
             if r.size:
-                x = _illinois(_on_dense(lambda z, _: z[:, 2] - distance, ya[r], F[:, r], r),
+                x = _illinois(partial(_dense, ya[r, 2] - distance, F[:, r, 2]),
                               ya[r, 2] - distance, y1a[r, 2] - distance)
                 now = x <= x_end[r]
                 rr = r[now]
