@@ -27,14 +27,18 @@ import time
 
 import numpy as np
 
-from cvtsim.solvers.exact import Accuracy, simulate_exact, summarize_exact
+from cvtsim.solvers.exact import Accuracy, _workers, simulate_exact, summarize_exact
 from cvtsim.solvers.stepping import simulate_stepping
 from cvtsim.vehicle import GRAVITY, RunSettings
 from cvtsim.vehiclefile import reference_vehicle
 
+#: Processes a large exact batch is shared out to on this machine.
+WORKERS = _workers()
+
 #: The converged reference: 3x the nodes, ~3x the panels, 5x the samples and
 #: 10x tighter sliding tolerances than the exact solver's defaults.
-FINE = Accuracy(nodes=30, panels=8, root_panels=10, samples=256, rtol=1e-13, atol=1e-13)
+FINE = Accuracy(nodes=30, panels=8, root_panels=10, samples=256, coarse_samples=256,
+                rtol=1e-13, atol=1e-13)
 
 
 def median_time(fn, repeats):
@@ -309,6 +313,21 @@ def main(argv=None):
           "no slower)")
     print(f"  stepping's step loop / plain loop with the step state: "
           f"{t_inner / t_loop_state:.2f}")
+    # A run whose tyres slip: the exact solver integrates the slide with DOP853.
+    slip_ratio = 9.0
+    ref_slip = float(summarize_exact(vehicle, [slip_ratio], settings,
+                                     accuracy=FINE).traversal_time[0])
+    t_step_slip, run_slip = median_time(
+        lambda: simulate_stepping(vehicle, slip_ratio, settings), repeats)
+    t_exact_slip, ex_slip = median_time(
+        lambda: simulate_exact(vehicle, slip_ratio, settings), repeats)
+    print(f"one run with wheel slip (gearbox ratio {slip_ratio:g}, slip for "
+          f"{ex_slip.slip_time:.3f} s)")
+    print(f"  stepping, 1 ms:                         {t_step_slip * 1e3:9.2f} ms  "
+          f"error {run_slip.traversal_time - ref_slip:+.3e} s")
+    print(f"  exact, with series:                     {t_exact_slip * 1e3:9.2f} ms  "
+          f"error {ex_slip.traversal_time - ref_slip:+.3e} s   speed-up "
+          f"{t_step_slip / t_exact_slip:.1f} x")
     print()
 
     # -- sweeps ---------------------------------------------------------------------
@@ -328,6 +347,10 @@ def main(argv=None):
         ratios10 = np.linspace(lo, hi, 10000)
         t_ex10, b10 = median_time(lambda: summarize_exact(vehicle, ratios10, settings),
                                   repeats)
+        t_ex10_one, _ = median_time(
+            lambda: summarize_exact(vehicle, ratios10, settings, workers=1), repeats)
+        ref10 = summarize_exact(vehicle, ratios10, settings, accuracy=FINE)
+        err10 = np.nanmax(np.abs(b10.traversal_time - ref10.traversal_time))
         print(f"sweep {label}: gearbox ratios {lo:g} to {hi:g}")
         if slipping.size:
             print(f"  wheel slip at {slipping.size} of 1000 ratios: from {slipping.min():.4f} "
@@ -339,20 +362,36 @@ def main(argv=None):
               f"max |error| {np.nanmax(np.abs(err_s)):.3e} s")
         print(f"  exact, 1,000 ratios:     {t_ex:9.4f} s   max |error| "
               f"{np.nanmax(np.abs(err_e)):.3e} s   speed-up {t_step_sweep / t_ex:.0f} x")
-        print(f"  exact, 10,000 ratios:    {t_ex10:9.4f} s   "
-              f"({int(b10.wheel_slip.sum())} slip)")
-        return t_step_sweep, t_ex, t_ex10
+        print(f"  exact, 10,000 ratios:    {t_ex10:9.4f} s   max |error| {err10:.3e} s   "
+              f"({int(b10.wheel_slip.sum())} slip; {WORKERS} processes; in one process "
+              f"{t_ex10_one:.4f} s)")
+        return dict(step_sweep=t_step_sweep, exact_sweep=t_ex, exact_10k=t_ex10,
+                    error=max(np.nanmax(np.abs(err_e)), err10))
 
     full = sweep(6.0, 10.0, "around the reference optimum")
     print()
     ratios = np.linspace(6.0, 10.0, 1000)
     first_slip = ratios[summarize_exact(vehicle, ratios, settings).wheel_slip]
+    sweeps = [full]
     if first_slip.size:
         hi = float(first_slip.min()) - 0.01
-        sweep(6.0, hi, "without wheel slip")
+        sweeps.append(sweep(6.0, hi, "without wheel slip"))
     print()
-    print("targets (issue 4): error <= 1e-6 s; exact >= 100x stepping for the sweep, >= 20x "
-          "for one run; 10,000 ratios < 0.2 s on 2 cores")
+    error = max([abs(err_exact), abs(ex_slip.traversal_time - ref_slip)]
+                + [x["error"] for x in sweeps])
+    checks = [
+        ("exact solver's error <= 1e-6 s", f"{error:.1e} s", error <= 1e-6),
+        ("exact >= 100x stepping, 1,000-ratio sweep",
+         f"{min(x['step_sweep'] / x['exact_sweep'] for x in sweeps):.0f} x",
+         all(x["step_sweep"] / x["exact_sweep"] >= 100 for x in sweeps)),
+        ("exact >= 20x stepping, one run (with series)", f"{t_step / t_exact:.1f} x",
+         t_step / t_exact >= 20),
+        ("10,000 ratios < 0.2 s", f"{max(x['exact_10k'] for x in sweeps):.3f} s",
+         all(x["exact_10k"] < 0.2 for x in sweeps)),
+    ]
+    print("targets (issue 4), on this machine:")
+    for name, figure, ok in checks:
+        print(f"  {name:48s} {figure:>10s}   {'met' if ok else 'NOT met'}")
     return full
 
 

@@ -25,7 +25,8 @@ from cvtsim.vehicle import RunSettings, Vehicle
 #: A discretisation far finer than the default, as the converged reference:
 #: 3x the Gauss-Legendre nodes, ~3x the panels, 5x the sign-change samples,
 #: and 10x tighter integrator tolerances while sliding.
-FINE = Accuracy(nodes=30, panels=8, root_panels=10, samples=256, rtol=1e-13, atol=1e-13)
+FINE = Accuracy(nodes=30, panels=8, root_panels=10, samples=256, coarse_samples=256,
+                rtol=1e-13, atol=1e-13)
 
 STEPS = (4e-3, 2e-3, 1e-3, 5e-4)
 
@@ -353,6 +354,26 @@ def test_blocks_and_processes_change_nothing(reference):
                                    rtol=0.0, atol=1e-12, equal_nan=True)
         np.testing.assert_allclose(getattr(one, name)[:: 97], getattr(small, name),
                                    rtol=0.0, atol=1e-12, equal_nan=True)
+
+
+def test_coarse_samples_flag_what_may_hide_a_root():
+    """The coarse scan's check: a parabola dipping below zero between two
+    samples of the same sign is flagged, and so is one grazing zero from
+    above; one well clear of zero, a straight line through zero (a sign
+    change the scan sees) and a constant are not."""
+    from cvtsim.solvers.exact import _may_hide_a_root
+
+    x = np.linspace(0.0, 1.0, 12)
+    mid = 0.5 * (x[5] + x[6])  # halfway between two samples
+    rows = np.stack([
+        (x - mid) ** 2 - 0.2 * (x[6] - x[5]) ** 2,  # two roots between samples 5 and 6
+        (x - mid) ** 2 + 1e-6,  # grazes zero
+        (x - mid) ** 2 + 0.5,  # clear of zero
+        x - mid,  # one sign change, seen
+        np.full_like(x, 3.0),
+    ])
+    flags = _may_hide_a_root(rows)
+    assert flags.tolist() == [True, True, False, False, False]
 
 
 def test_grip_kernel_is_the_model(reference):
