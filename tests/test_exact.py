@@ -506,6 +506,42 @@ def test_unusual_slides_agree_with_stepping(reference, case):
         assert abs(step.slips[-1].end_time - run.slips[-1].end_time) <= 10 * dt
 
 
+#: A car that barely moves off (a weak clutch on a 28 % grade: eq 15 is
+#: 0.008 m/s^2 at rest, 4 m/s^2 at engagement), found by random search: the
+#: map of the clutching phase grades its panels towards the phase's end, so
+#: dt/dv's peak at rest was under-resolved (0.013 s off in 17.5 s).
+SLOW_START = (dict(mass=208.940, static_friction=0.70547, kinetic_friction=0.61854,
+                   rolling_resistance_coefficient=0.0, drag_coefficient=0.47930,
+                   wheel_inertia=0.12660, primary_inertia=0.0049720,
+                   cvt_efficiency_fixed=0.52808, cvt_efficiency_shifting=0.61829,
+                   idle_clutch_torque=4.9788, grade=0.27668, transmission_inertia=0.0053013),
+              8.90668)
+
+
+def test_a_near_standstill_is_resolved(reference):
+    """SLOW_START: the panels where dt/dv varies steeply are halved until
+    they converge, so the default accuracy agrees with the fine one to well
+    within 1e-6 s (1e-9 s: both converge to ~1e-12 s here), the batch with
+    the single run, and the stepping solver converges towards it (its error
+    shrinks with the step, within 2 s per s of step)."""
+    changes, ratio = SLOW_START
+    vehicle = reference.replace(**changes)
+    run = simulate_exact(vehicle, ratio)
+    fine = simulate_exact(vehicle, ratio, accuracy=FINE)
+    assert run.status == COMPLETED and not run.wheel_slip
+    assert run.phases[1].start_time > 9.0  # the clutching phase takes over 9 s
+    assert run.traversal_time == pytest.approx(fine.traversal_time, abs=1e-9)
+    batch = summarize_exact(vehicle, np.array([ratio] + [ratio * 1.01] * 70))
+    assert batch.traversal_time[0] == pytest.approx(run.traversal_time, abs=1e-12)
+    errors = [abs(simulate_stepping(vehicle, ratio, RunSettings(time_step=dt)).traversal_time
+                  - run.traversal_time) for dt in (1e-3, 2.5e-4)]
+    assert errors[1] < errors[0] <= 2.0 * 1e-3
+    # The series has no repeated rows (padded panels of no width, panel ends).
+    t, phase = run.series["time"], run.series["phase"]
+    assert np.all(np.diff(t) >= 0.0)
+    assert not np.any((np.diff(t) == 0.0) & (np.diff(phase) == 0))
+
+
 def test_phases_at_once_or_one_by_one(reference, monkeypatch):
     """Rows in different phases are evaluated either at once (the phase as an
     array, every phase's formula computed and one chosen) or phase by phase

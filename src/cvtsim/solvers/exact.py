@@ -127,6 +127,14 @@ class Accuracy:
     #: cannot rule out a sign change between them (by the second differences:
     #: see _may_hide_a_root) are sampled again at ``samples``.
     coarse_samples: int = 12
+    #: Panels on which dt/dw varies by more than this factor between their
+    #: nodes are checked by halving (elsewhere it varies by 2 at most).
+    refine_spread: float = 3.0
+    #: A halved panel is accepted when its halves add up to it within this
+    #: fraction of the pair's time and distance in the phase.
+    refine_tol: float = 1e-13
+    #: The most halvings of one panel.
+    refine_levels: int = 40
     #: Newton iterations for s(v) = distance (quadratic convergence from a
     #: linear first guess inside one panel; a fixed count keeps batch and
     #: single runs bit-identical).
@@ -437,15 +445,84 @@ class _Phase:
         return ((qt[:, :-1] * wt).sum(axis=-1) * half, (qs[:, :-1] * wt).sum(axis=-1) * half,
                 qt[:, -1], qs[:, -1])
 
-    def integrate(self, wa, wb, rows=slice(None), gl=None):
-        """Time and distance from wa to wb (shape (k', m)), GL per entry."""
+    def integrate(self, wa, wb, rows=slice(None), gl=None, spread=False):
+        """Time and distance from wa to wb (shape (k', m)), GL per entry; with
+        ``spread``, also the ratio of the largest to the smallest dt/dw at
+        each entry's nodes."""
         x, wt = gl
         half = 0.5 * (wb - wa)
         w = (0.5 * (wa + wb))[..., None] + half[..., None] * x
         shape = w.shape
         qt, qs, _ = self.integrand(w.reshape(shape[0], -1), rows)
         qt, qs = qt.reshape(shape), qs.reshape(shape)
-        return (qt * wt).sum(axis=-1) * half, (qs * wt).sum(axis=-1) * half
+        out = (qt * wt).sum(axis=-1) * half, (qs * wt).sum(axis=-1) * half
+        if spread:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                out += (np.abs(qt).max(axis=-1) / np.abs(qt).min(axis=-1),)
+        return out
+
+    def subset(self, k):
+        """The pairs ``k`` (indices) as a _Phase of their own."""
+        return _Phase(self.p[k], self.rows[k], self.vehicle, self.ratios[k], self.lo[k],
+                      self.c[k], self.span[k], self.root[k], self.a1[k], self.a2[k],
+                      self.edges[k], self.t[k], self.s[k], self.switch)
+
+    def refine(self, gl, acc):
+        """Panels on which dt/dw varies by more than ``acc.refine_spread`` are
+        halved, and halved again, until the two halves add up to the whole to
+        ``acc.refine_tol`` (relative to the pair's time and distance in the
+        phase): eq 15 nearly zero near a phase's start (a car that barely
+        moves off), which the map does not grade towards. Returns the pairs
+        so refined as a _Phase of their own (with as many panels as the most
+        refined needs, the rest zero-width), or None; they are removed from
+        this one."""
+        suspect = self.spread > acc.refine_spread
+        rows = np.nonzero(suspect.any(axis=1))[0]
+        if rows.size == 0:
+            return None
+        scale_t = acc.refine_tol * (np.abs(self.t[rows]).sum(axis=1) + 1e-3)
+        scale_s = acc.refine_tol * (np.abs(self.s[rows]).sum(axis=1) + 1e-3)
+        # Panels as flat lists: (pair among rows, wa, wb, t, s).
+        P = self.edges.shape[1] - 1
+        pair = np.repeat(np.arange(rows.size), P)
+        wa, wb = self.edges[rows, :-1].ravel(), self.edges[rows, 1:].ravel()
+        t, s = self.t[rows].ravel(), self.s[rows].ravel()
+        todo = suspect[rows].ravel()
+        done = [(pair[~todo], wa[~todo], wb[~todo], t[~todo], s[~todo])]
+        pair, wa, wb, t, s = pair[todo], wa[todo], wb[todo], t[todo], s[todo]
+        for _ in range(acc.refine_levels):
+            if pair.size == 0:
+                break
+            mid = 0.5 * (wa + wb)
+            ends = np.stack([wa, mid, wb], axis=1)
+            tt, ss = self.integrate(ends[:, :-1], ends[:, 1:], rows=rows[pair], gl=gl)
+            ok = ((np.abs(tt.sum(axis=1) - t) <= scale_t[pair])
+                  & (np.abs(ss.sum(axis=1) - s) <= scale_s[pair]))
+            last = _ == acc.refine_levels - 1
+            for half, (a_, b_) in enumerate(((wa, mid), (mid, wb))):
+                keep = ok | last
+                done.append((pair[keep], a_[keep], b_[keep], tt[keep, half], ss[keep, half]))
+            again = ~ok
+            pair = np.concatenate([pair[again], pair[again]])
+            wa, wb = np.concatenate([wa[again], mid[again]]), np.concatenate([mid[again], wb[again]])
+            t, s = np.concatenate([tt[again, 0], tt[again, 1]]), np.concatenate([ss[again, 0], ss[again, 1]])
+        pair, wa, wb, t, s = (np.concatenate(x) for x in zip(*done))
+        order = np.lexsort((wa, pair))
+        pair, wa, wb, t, s = pair[order], wa[order], wb[order], t[order], s[order]
+        counts = np.bincount(pair, minlength=rows.size)
+        width = int(counts.max())
+        slot = np.arange(pair.size) - np.repeat(np.cumsum(counts) - counts, counts)
+        out = self.subset(rows)
+        w_end = self.edges[rows, -1:]
+        out.edges = np.repeat(w_end, width + 1, axis=1)
+        out.edges[pair, slot] = wa
+        out.t = np.zeros((rows.size, width))
+        out.s = np.zeros((rows.size, width))
+        out.t[pair, slot], out.s[pair, slot] = t, s
+        keep = np.setdiff1d(np.arange(len(self.p)), rows)
+        rest = self.subset(keep)
+        self.__dict__.update(rest.__dict__)
+        return out
 
 
 def _phase_quadrature(vehicle, ratios, p, rows, lo, b, root, acc, gl):
@@ -472,9 +549,9 @@ def _phase_quadrature(vehicle, ratios, p, rows, lo, b, root, acc, gl):
     edges = w_end * np.where(root, graded, uniform)
     ph = _Phase(p, rows, vehicle, g, lo, c, span, root, slope, curv, edges, None, None,
                 acc.root_switch)
-    t, s = ph.integrate(edges[:, :-1], edges[:, 1:], gl=gl)
-    ph.t, ph.s = t, s
-    return ph
+    ph.t, ph.s, ph.spread = ph.integrate(edges[:, :-1], edges[:, 1:], gl=gl, spread=True)
+    refined = ph.refine(gl, acc)
+    return [x for x in (ph, refined) if x is not None and len(x.p)]
 
 
 @dataclass
@@ -505,9 +582,6 @@ def _grip(vehicle, ratios, v0, t0, s0, distance, acc):
     slips = ~np.isnan(onset)
     stop = np.where(slips, onset, top)
     stop_kind = np.where(slips, ONSET, kind)
-    nP = max(acc.panels, acc.root_panels)
-    T = np.zeros((n, 4, nP))
-    S = np.zeros((n, 4, nP))
     phases = []
     # Every (ratio, phase) pair the stretch passes through, at once (by phase).
     lo = np.maximum(bounds[:, :4], v0[:, None])
@@ -519,9 +593,12 @@ def _grip(vehicle, ratios, v0, t0, s0, distance, acc):
     for sel in (root, ~root):
         if not sel.any():
             continue
-        ph = _phase_quadrature(vehicle, ratios, phase[sel], rows[sel], lo[sel], b[sel],
-                               root[sel], acc, gl)
-        phases.append(ph)
+        phases += _phase_quadrature(vehicle, ratios, phase[sel], rows[sel], lo[sel], b[sel],
+                                    root[sel], acc, gl)
+    nP = max([acc.panels, acc.root_panels] + [ph.t.shape[1] for ph in phases])
+    T = np.zeros((n, 4, nP))
+    S = np.zeros((n, 4, nP))
+    for ph in phases:
         P = ph.t.shape[1]
         T[ph.rows, ph.p, :P] = ph.t
         S[ph.rows, ph.p, :P] = ph.s
@@ -1533,7 +1610,9 @@ def _build_series(model, parts, out, settings, acc, samples):
             tt = (np.array(t_start)[:, None] + tp).ravel()
             ss = (np.array(s_start)[:, None] + sp).ravel()
             vv = (ph.c[j] - ph.span[j] * np.exp(-w)).ravel()
-            keep = tt <= end
+            # (Refined pairs are padded with panels of no width: no samples there.)
+            wide = np.repeat(ph.edges[j, 1:] > ph.edges[j, :-1], w.shape[1])
+            keep = (tt <= end) & wide
             add(tt[keep], ss[keep], vv[keep], vv[keep], p_, False)
         kind_ = int(seg.kind[i])
         if kind_ == DRAG:
@@ -1558,7 +1637,13 @@ def _build_series(model, parts, out, settings, acc, samples):
         start(0, 0.0, 0.0, 0.0)
     cols = [np.concatenate([c[k] for c in chunks]) for k in range(6)]
     order = np.argsort(cols[0], kind="stable")
-    return [c[order] for c in cols], slips, starts
+    cols = [c[order] for c in cols]
+    # Adjacent panels share an end: keep one row of it (a phase change keeps
+    # both sides, with their own phase).
+    t, phase, slipping = cols[0], cols[4], cols[5]
+    again = np.concatenate([[False], (t[1:] == t[:-1]) & (phase[1:] == phase[:-1])
+                            & (slipping[1:] == slipping[:-1])])
+    return [c[~again] for c in cols], slips, starts
 
 
 def _series_columns(model, rows):
