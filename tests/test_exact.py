@@ -483,6 +483,24 @@ REGRESSIONS = [
 ]
 
 
+#: A car whose tyres slip from rest, sliding with no sliding speed: once the
+#: wheels spin up, a trial step of 2 s took the clutching phase's formula far
+#: past the phase, overflowed, and its error estimate (NaN) let it through;
+#: the slide then never ended (found by random search).
+REGRESSIONS.append((
+    dict(mass=351.958, static_friction=0.535559, kinetic_friction=0.528513,
+         rolling_resistance_coefficient=0.120425, drag_coefficient=0.88341,
+         wheel_inertia=1.99692, primary_inertia=0.000130063, cvt_efficiency_fixed=0.612958,
+         cvt_efficiency_shifting=0.947658, idle_clutch_torque=12.0859, grade=0.143706,
+         final_drive_ratio=1.67049, driveshaft_inertia=0.00272867, idle_speed=1665.95,
+         engagement_speed=1874.77, shift_speed=2326.09, governed_speed=2827.81,
+         torque_polynomial=(-5.83274e-07, 0.00511945, 4.37597), cvt_low_ratio=3.88930,
+         cvt_high_ratio=0.994984, tyre_radius=0.236178, wheelbase=1.84516,
+         cg_height=0.308249, cg_to_front_axle=1.36477, aero_center_height=0.310382,
+         frontal_area=1.05903, gearbox_efficiency=0.945365, cv_joint_efficiency=0.952445),
+    9.64517))
+
+
 @pytest.mark.parametrize("case", range(len(REGRESSIONS)))
 def test_unusual_slides_agree_with_stepping(reference, case):
     """The regression vehicles: same status and slip as the stepping solver,

@@ -881,6 +881,13 @@ class _SlipBatch:
 
 
 def _slip_batch(vehicle, ratios, t0, s0, v0, distance, max_time, acc, record=False):
+    """:func:`_slide_batch`, quietly: a trial step that overflows is rejected
+    (its error estimate is not finite), not reported."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _slide_batch(vehicle, ratios, t0, s0, v0, distance, max_time, acc, record)
+
+
+def _slide_batch(vehicle, ratios, t0, s0, v0, distance, max_time, acc, record=False):
     """Integrate the sliding tyres of many ratios at once from their onsets
     (t0, s0, v0) until they grip again (or max_time).
 
@@ -959,6 +966,9 @@ def _slip_batch(vehicle, ratios, t0, s0, v0, distance, max_time, acc, record=Fal
         den = n5 + 0.01 * n3
         with np.errstate(divide="ignore", invalid="ignore"):
             err = np.where(den > 0.0, hs * n5 / np.sqrt(den * 3.0), 0.0)
+            # A step that overflows (a phase's formula taken far beyond the
+            # phase) has no error estimate: it is rejected.
+            err[~np.isfinite(den) | ~np.isfinite(Y1).all(axis=0)] = np.inf
             factor = np.where(err == 0.0, _MAX_FACTOR,
                               np.minimum(_MAX_FACTOR, _SAFETY * err ** _ERROR_EXPONENT))
         ok = err < 1.0
