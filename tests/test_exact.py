@@ -501,6 +501,24 @@ REGRESSIONS.append((
     9.64517))
 
 
+#: Tyres that slip from rest with no sliding speed until eq 15 is back within
+#: eq 28 at 1.08 m/s: a 2.7 s step (the solution is that smooth) went past
+#: it, and the margin's sign at the step's ends did not show it; a longest
+#: step puts that right (found by random search).
+REGRESSIONS.append((
+    dict(mass=148.510, static_friction=0.670519, kinetic_friction=0.527076,
+         rolling_resistance_coefficient=0.133521, drag_coefficient=0.00974904,
+         wheel_inertia=1.80508, primary_inertia=5.49385e-05, cvt_efficiency_fixed=0.649952,
+         cvt_efficiency_shifting=0.919918, idle_clutch_torque=14.6917, grade=-0.0649314,
+         idle_speed=1222.27, engagement_speed=1500.30, shift_speed=2545.92,
+         governed_speed=2545.92, torque_polynomial=(-2.21992e-06, 0.00892176, 2.14523),
+         cvt_low_ratio=2.57861, cvt_high_ratio=0.919552, tyre_radius=0.226705,
+         wheelbase=1.60999, cg_height=0.516661, cg_to_front_axle=0.655465,
+         aero_center_height=0.442146, frontal_area=0.976695, gearbox_efficiency=0.905128,
+         cv_joint_efficiency=0.920796),
+    5.55165))
+
+
 @pytest.mark.parametrize("case", range(len(REGRESSIONS)))
 def test_unusual_slides_agree_with_stepping(reference, case):
     """The regression vehicles: same status and slip as the stepping solver,

@@ -144,6 +144,11 @@ class Accuracy:
     atol: float = 1e-12
     #: First trial step of that integrator [s] (it adapts from there).
     first_step: float = 1e-4
+    #: Its longest step [s]. Events are found from the signs at the ends of a
+    #: step, so one that comes and goes within a step would be missed; while
+    #: the wheels slide with no sliding speed the solution is so smooth that
+    #: steps would otherwise grow to seconds.
+    max_step: float = 0.05
 
 
 DEFAULT_ACCURACY = Accuracy()
@@ -940,7 +945,7 @@ def _slide_batch(vehicle, ratios, t0, s0, v0, distance, max_time, acc, record=Fa
     buffer = np.empty(n_all * 3 * m)
     while rows.size:
         k = rows.size
-        hs = np.minimum(h, max_time - t)
+        hs = np.minimum(np.minimum(h, acc.max_step), max_time - t)
         K = buffer[:n_all * 3 * k].reshape(n_all, 3, k)
         flat = K.reshape(n_all, 3 * k)
         Y = np.ascontiguousarray(y.T)
