@@ -519,6 +519,56 @@ REGRESSIONS.append((
     5.55165))
 
 
+#: More found by random search (full precision: they sit on knife edges):
+#: the wheels' surface speed, back down to the car's from a gap of zero,
+#: went on falling without the slide ending (it ran away to -4e24 m/s and
+#: hung); tyres whose grip would have lasted no time at all (mu_k = mu, at
+#: the start of shifting) slid and gripped 10,000 times over at one speed,
+#: where they go on sliding with no sliding speed; a slide that left the car
+#: above a phase boundary it is held at, which it then passed on the way
+#: down; a slide that ended exactly on a phase boundary, taken as held there
+#: though eq 15 below it slows the car too.
+REGRESSIONS += [
+    (dict(mass=420.61635942572065, static_friction=0.34135061625512164,
+          kinetic_friction=0.31113429769626355,
+          rolling_resistance_coefficient=0.011653233983314675,
+          drag_coefficient=0.6956064895593644, wheel_inertia=2.1923349661313263,
+          primary_inertia=0.00011558436669642772, cvt_efficiency_fixed=0.6093184886999335,
+          cvt_efficiency_shifting=0.9760794082061947, idle_clutch_torque=13.25282530380513,
+          grade=-0.11530559550116126, idle_speed=1522.2024894846913,
+          engagement_speed=1626.5256091738197, shift_speed=2402.7768033754064,
+          governed_speed=2402.7768033754064,
+          torque_polynomial=(-1.8244266901084925e-06, 0.006967152588871062, 7.52869919043512),
+          cvt_low_ratio=2.9080661426865286, cvt_high_ratio=1.1278120590610137,
+          tyre_radius=0.28052443577132335, wheelbase=1.835521916320158,
+          cg_height=0.3999684178477162, cg_to_front_axle=0.710589677229086,
+          aero_center_height=0.7760368264051541, frontal_area=0.5423169714776472,
+          gearbox_efficiency=0.8383414161252135, cv_joint_efficiency=0.9713880866514822),
+     4.701205121971272),
+    (dict(mass=245.47853727874272, static_friction=1.0562286720764997,
+          kinetic_friction=1.0562286720764997,
+          rolling_resistance_coefficient=0.03371624618975144,
+          drag_coefficient=0.852969605216389, wheel_inertia=1.2114570541322744,
+          primary_inertia=4.12388584629036e-05, cvt_efficiency_fixed=0.5893213883479289,
+          cvt_efficiency_shifting=0.6234596947318658, idle_clutch_torque=14.297316652472395,
+          grade=-0.10625036063308617), 15.310348462543637),
+    (dict(mass=125.39582618821863, static_friction=0.5094914651915041,
+          kinetic_friction=0.45718197155142604,
+          rolling_resistance_coefficient=0.014778924046613634,
+          drag_coefficient=0.7078799640674096, wheel_inertia=1.4542347162221179,
+          primary_inertia=0.0012942246288713554, cvt_efficiency_fixed=0.5621707860448761,
+          cvt_efficiency_shifting=1.0, idle_clutch_torque=6.304713564908942,
+          grade=0.26306239321850233, hitch_force_longitudinal=178.9932999123401,
+          hitch_height=0.5989805322591064), 15.329272203589188),
+    (dict(kinetic_friction=0.3857, wheel_inertia=1.7407878031594672, primary_inertia=0.0001177,
+          cvt_efficiency_fixed=0.564068733418532, hitch_force_longitudinal=218.6,
+          torque_polynomial=(-2.973588587192367e-06, 0.011817930886544934, 4.837860192535207),
+          cvt_high_ratio=1.052, wheelbase=1.8102408804850836,
+          cg_to_front_axle=0.43215470062093697, gearbox_efficiency=0.8365,
+          cv_joint_efficiency=0.9146626426661724), 13.188846312948428),
+]
+
+
 @pytest.mark.parametrize("case", range(len(REGRESSIONS)))
 def test_unusual_slides_agree_with_stepping(reference, case):
     """The regression vehicles: same status and slip as the stepping solver,

@@ -358,10 +358,18 @@ def _scan_at(vehicle, ratios, bounds, v_from, acc, samples, check=False):
     if j.size:
         k = np.argmax(neg[j], axis=1)
         start = k == 0
-        i, lo_s = row[j[start]], lo[j[start]]
+        i, lo_s, p_s = row[j[start]], lo[j[start]], phase[j[start]]
         top[i] = lo_s
-        kind[i] = np.where(lo_s == 0.0, NONE,
-                           np.where(lo_s == bounds[i, phase[j[start]]], HOLD, DECEL))
+        at_bound = lo_s == bounds[i, p_s]
+        kind[i] = np.where(lo_s == 0.0, NONE, np.where(at_bound, HOLD, DECEL))
+        # A run that starts on a phase boundary (a slide ended there) is held
+        # there only if eq 15 of the phase below pushes it up to it; if it
+        # pulls it down too, the car slows down through the boundary.
+        here = np.nonzero(at_bound & (lo_s == v_from[i]) & (lo_s > 0.0))[0]
+        if here.size:
+            below = np.array([_accel(_model(vehicle, ratios[i[h]:i[h] + 1]), lo_s[h:h + 1],
+                                     int(p_s[h]) - 1)[0] for h in here])
+            kind[i[here[below <= 0.0]]] = DECEL
         jj, kk = j[~start], k[~start]
         if jj.size:
             root = x[jj, kk].copy()
@@ -995,7 +1003,9 @@ def _slide_batch(vehicle, ratios, t0, s0, v0, distance, max_time, acc, record=Fa
         ha_ = held[a]
         la_ = locked[a]
         cross = np.zeros((len(a), 8), dtype=bool)
-        cross[:, 0] = ~la_ & (gap0 > 0.0) & (gap1 <= 0.0)
+        # Grip: the surface speed back down to the vehicle speed (from a gap
+        # of zero too: wheels that stop spinning up as soon as they start).
+        cross[:, 0] = ~la_ & (((gap0 >= 0.0) & (gap1 < 0.0)) | ((gap0 > 0.0) & (gap1 == 0.0)))
         cross[:, 1] = ~ha_ & (qa < GOVERNED) & (ya[:, 1] < hi_b) & (y1a[:, 1] >= hi_b)
         cross[:, 2] = (~ha_ & (qa > 0) & (qa < GOVERNED) & (ya[:, 1] > lo_b)
                        & (y1a[:, 1] <= lo_b))
@@ -1101,6 +1111,10 @@ def _slide_batch(vehicle, ratios, t0, s0, v0, distance, max_time, acc, record=Fa
         if ev.any():
             r = np.nonzero(ev)[0]
             y_next[r] = _dense(ya[r], F[:, r], x_end[r])
+            # Gripping again: the vehicle speed is the surface speed (to the
+            # bit: wheels held at a boundary grip exactly on it).
+            r = np.nonzero(which == 0)[0]
+            y_next[r, 0] = y_next[r, 1]
         if record:
             for j in range(len(a)):
                 steps[ra[j]].append((int(qa[j]) + int(ha_[j]), float(t[a[j]]), float(ha[j]),
@@ -1151,6 +1165,21 @@ def _slide_batch(vehicle, ratios, t0, s0, v0, distance, max_time, acc, record=Fa
             which[r[at]] = 6
             spin = ~at & (_spin(vehicle, gr, y_next[r], q_next[r]) > 0.0)
             locked_next[r[spin]] = False
+        # Back to no sliding speed while eq 15 still exceeds eq 28: the tyres
+        # go on sliding (section IV.D), with no sliding speed, rather than
+        # grip and slip again at once.
+        r = np.nonzero(which == 0)[0]
+        if r.size:
+            vg = y_next[r, 0]
+            qv = (vg[:, None] >= bounds[a[r], 1:]).sum(axis=1)
+            on = np.nonzero(_margin_at(vehicle, g[a[r]], vg, qv) > REGRIP_MARGIN)[0]
+            if on.size:
+                r = r[on]
+                which[r] = -1
+                y_next[r, 1] = y_next[r, 0]
+                q_next[r] = qv[on]
+                held_next[r] = False
+                locked_next[r] = True
         y[a] = y_next
         q[a] = q_next
         held[a] = held_next
@@ -1242,6 +1271,15 @@ def _decel(vehicle, ratio, t0, s0, v0, distance, max_time, acc, top, top_kind):
             break
         y = sol.y_events[1][0].copy()
         y[0] = bounds[phase]
+        # Down to a phase boundary that eq 15 of the phase below pushes back
+        # up to: the car is held there (the top speed, if the run's top is a
+        # hold; a lower one it would have settled at first).
+        if float(_accel(model, y[0], phase - 1)) > 0.0:
+            t_top, s_top = t1, float(y[1])
+            if traversal is None:
+                traversal = t_top + (distance - s_top) / y[0]
+                speed = float(y[0])
+            break
         phase -= 1
         t = t1
     return _Decel(traversal, speed, t_top, s_top, pieces, float(t1), float(y[1]), float(y[0]))
