@@ -139,9 +139,11 @@ class Accuracy:
     #: linear first guess inside one panel; a fixed count keeps batch and
     #: single runs bit-identical).
     newton: int = 8
-    #: Tolerances of the sliding system's integrator (per step, as solve_ivp's).
-    rtol: float = 1e-12
-    atol: float = 1e-12
+    #: Tolerances of the sliding system's integrator (per step, as solve_ivp's):
+    #: traversal times to ~1e-12 s for the reference car and ~1e-10 s for the
+    #: hardest random vehicles found (tests/test_exact.py).
+    rtol: float = 1e-11
+    atol: float = 1e-11
     #: First trial step of that integrator [s] (it adapts from there).
     first_step: float = 1e-4
     #: Its longest step [s]. Events are found from the signs at the ends of a
@@ -471,7 +473,7 @@ class _Phase:
         out = (qt * wt).sum(axis=-1) * half, (qs * wt).sum(axis=-1) * half
         if spread:
             with np.errstate(divide="ignore", invalid="ignore"):
-                out += (np.abs(qt).max(axis=-1) / np.abs(qt).min(axis=-1),)
+                out += (qt.max(axis=-1) / qt.min(axis=-1),)  # (dt/dw > 0 while gripping)
         return out
 
     def subset(self, k):
