@@ -401,10 +401,12 @@ def test_grip_kernel_is_the_model(reference):
 
 
 def test_sliding_kernel_is_the_model(reference):
-    """Model.sliding_kernel (the exact solver's sliding rates) gives the same
-    floats, to the last bit, as Model.sliding_rates with the phase held, in
-    every phase, over arrays of ratios and states, for the reference car and
-    one with a final drive, a grade and a hitch."""
+    """Model.sliding_kernel (the exact solver's sliding rates, its constants
+    folded) agrees with Model.sliding_rates with the phase held to rounding:
+    1e-13 of the largest value in the array (the drive and the friction
+    nearly cancel near the slide's equilibrium, so relative to each value it
+    may be less), in every phase, over arrays of ratios and states, for the
+    reference car and one with a final drive, a grade and a hitch."""
     from cvtsim.dynamics import wheel_angular_acceleration
 
     rng = np.random.default_rng(7)
@@ -424,9 +426,12 @@ def test_sliding_kernel_is_the_model(reference):
             want = wheel_angular_acceleration(d.torque, d.overall_ratio, d.efficiency,
                                               rd.sliding_friction_force, vehicle.tyre_radius,
                                               d.inertia) * vehicle.tyre_radius
-            np.testing.assert_array_equal(raw, want)
-            np.testing.assert_array_equal(out[0], rd.sliding_acceleration)
-            np.testing.assert_array_equal(out[1], 0.0 * want if phase == GOVERNED else want)
+            def close(a, b):
+                np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13 * np.abs(b).max())
+
+            close(raw, want)
+            close(out[0], rd.sliding_acceleration)
+            close(out[1], 0.0 * want if phase == GOVERNED else want)
             np.testing.assert_array_equal(out[2], u)
 
 

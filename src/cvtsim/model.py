@@ -349,10 +349,12 @@ class Model:
         governor holds the wheels) and the speed into ``out[2]``, and returns
         r times eq 29 itself (whose sign ends the governor's hold).
 
-        The same floating-point operations in the same order as
-        :meth:`road`, :meth:`drive` and eq 29 (so the same floats; the tests
-        check this), without what sliding does not use (eq 28 with mu, the
-        tractive force, eq 15's mass). Performance only.
+        The same equations as :meth:`road`, :meth:`drive` and eq 29 with the
+        constants folded once: the sliding friction force as
+        ``F_0 + F_2 v^2`` (eq 28's moment), and while shifting the overall
+        ratio as ``N_s r / (60 / 2 pi) / V`` (eq 26 times the gearbox and
+        final drive). So they agree to rounding, not to the bit (the tests
+        check 1e-12 of the terms). Performance only.
         """
         cache = self.__dict__.setdefault("_sliding_kernels", {})
         if phase in cache:
@@ -360,54 +362,62 @@ class Model:
         v = self.vehicle
         ve, vs1, vs2, _ = self.boundaries
         r = v.tyre_radius
-        g_ratio, nf = self.gearbox_ratio, v.final_drive_ratio
         low, high = self.low_ratio, self.high_ratio
         (_, j_low, _), (_, j_high, _) = self._fixed_ratio_terms
-        drag_factor, moment0, h_a = self.drag_factor, self.moment_at_rest, v.aero_center_height
-        mu_k, base, mass = v.kinetic_friction, v.wheelbase - v.kinetic_friction * v.cg_height, v.mass
+        mu_k = v.kinetic_friction
+        base = v.wheelbase - mu_k * v.cg_height
+        # mu_k (W b + D_A h_a) / (L - mu_k h), with D_A = drag_factor V^2; times r.
+        f0 = mu_k * self.moment_at_rest / base * r
+        f2 = mu_k * self.drag_factor * v.aero_center_height / base * r
+        per_mass = 1.0 / (v.mass * r)
         poly = v.torque_polynomial
         idle, span = v.idle_speed, v.engagement_speed - v.idle_speed
         eta_f, eta_s = self.efficiency_fixed, self.efficiency_shifting
-        shift = v.shift_speed
-        shift_num = shift * r
-        shift_den = cvt.RPM_PER_RAD_S * g_ratio * nf
+        shift_ratio = v.shift_speed * r / cvt.RPM_PER_RAD_S  # N_tf V while shifting
         rot = v.primary_inertia + v.transmission_inertia
-        shaft_term = v.driveshaft_inertia * nf * nf
-        wheel = v.wheel_inertia
-        k_low, k_high = cvt.RPM_PER_RAD_S * low, cvt.RPM_PER_RAD_S * high
-        torque_shift = engine_torque(shift, poly)
-        torque_governed = engine_torque(v.governed_speed, poly)
-
-        def friction_of(u):
-            drag = drag_factor * u * u
-            return mu_k * ((moment0 + drag * h_a) / base)
+        j_fixed = v.driveshaft_inertia * v.final_drive_ratio ** 2 + v.wheel_inertia
+        k_low, k_high = cvt.RPM_PER_RAD_S * low / r, cvt.RPM_PER_RAD_S * high / r
+        drive_shift = engine_torque(v.shift_speed, poly) * eta_s
+        drive_governed = engine_torque(v.governed_speed, poly) * high * eta_f
 
         if phase == SHIFTING:
-            def surface(uw, friction):
-                ratio = shift_num / (shift_den * np.minimum(np.maximum(uw, vs1), vs2)) \
-                    * g_ratio * nf
-                j = rot * ratio * ratio + shaft_term + wheel
-                return (torque_shift * ratio * eta_s - friction * r) / j
+            def surface(uw, friction_r):
+                ratio = shift_ratio / np.minimum(np.maximum(uw, vs1), vs2)
+                j = ratio * ratio
+                j *= rot
+                j += j_fixed
+                s = ratio * drive_shift
+                s -= friction_r
+                s /= j
+                return s
         elif phase == GOVERNED:
-            def surface(uw, friction):
-                return (torque_governed * high * eta_f - friction * r) / j_high
+            def surface(uw, friction_r):
+                return (drive_governed - friction_r) / j_high
         else:
-            ratio, j, k = (low, j_low, k_low) if phase < SHIFTING else (high, j_high, k_high)
+            gain, j, k = ((low * eta_f, j_low, k_low) if phase < SHIFTING
+                          else (high * eta_f, j_high, k_high))
+            inv_ve2 = 1.0 / (ve * ve)
 
-            def surface(uw, friction):
+            def surface(uw, friction_r):
                 if phase == CLUTCHING:
-                    n = idle + span * (uw / ve) ** 2
+                    n = idle + span * (uw * uw * inv_ve2)
                 else:
-                    n = k * uw / r
-                return (engine_torque(n, poly) * ratio * eta_f - friction * r) / j
+                    n = k * uw
+                return (engine_torque(n, poly) * gain - friction_r) / j
 
         governed = phase == GOVERNED
 
         def rates(u, uw, out):
-            friction = friction_of(u)
-            raw = surface(uw, friction) * r
-            out[0] = friction / mass
-            out[1] = 0.0 * raw if governed else raw
+            friction_r = u * u
+            friction_r *= f2
+            friction_r += f0
+            raw = surface(uw, friction_r)
+            raw *= r
+            out[0] = friction_r * per_mass
+            if governed:
+                out[1] = 0.0
+            else:
+                out[1] = raw
             out[2] = u
             return raw
 
