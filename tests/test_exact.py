@@ -377,11 +377,13 @@ def test_coarse_samples_flag_what_may_hide_a_root():
 
 
 def test_grip_kernel_is_the_model(reference):
-    """Model.grip_kernel (the exact solver's eq 15 and slip margin) gives the
-    same floats, to the last bit, as drive/road/power_limited_acceleration
-    with the phase held, in every phase, over arrays of ratios and speeds
-    (beyond each phase's own speeds too), for the reference car and one with
-    a final drive, a grade and a hitch."""
+    """Model.grip_kernel (the exact solver's eq 15 and slip margin, its
+    constants folded) agrees with drive/road/power_limited_acceleration with
+    the phase held to rounding: 1e-13 of the largest value in the array (eq
+    15 is a difference of forces that nearly cancel near the top speed), in
+    every phase, over arrays of ratios and speeds (beyond each phase's own
+    speeds too), for the reference car and one with a final drive, a grade
+    and a hitch."""
     rng = np.random.default_rng(8)
     other = reference.replace(final_drive_ratio=1.3, driveshaft_inertia=0.01, grade=0.05,
                               hitch_force_longitudinal=30.0, hitch_height=0.3)
@@ -395,9 +397,13 @@ def test_grip_kernel_is_the_model(reference):
             want = model.power_limited_acceleration(
                 u, drive=model.drive(u, phase=phase), road=rd)
             a, margin = accel_margin(u)
-            np.testing.assert_array_equal(accel(u), want)
-            np.testing.assert_array_equal(a, want)
-            np.testing.assert_array_equal(margin, want - rd.traction_limit)
+
+            def close(x, y):
+                np.testing.assert_allclose(x, y, rtol=1e-13, atol=1e-13 * np.abs(y).max())
+
+            close(accel(u), want)
+            close(a, want)
+            close(margin, want - rd.traction_limit)
 
 
 def test_sliding_kernel_is_the_model(reference):
@@ -633,10 +639,10 @@ def test_a_near_standstill_is_resolved(reference):
     assert not np.any((np.diff(t) == 0.0) & (np.diff(phase) == 0))
 
 
-def test_phases_at_once_or_one_by_one(reference, monkeypatch):
-    """Rows in different phases are evaluated either at once (the phase as an
-    array, every phase's formula computed and one chosen) or phase by phase
-    (each formula alone, slices or subsets): the same floats either way."""
+def test_phases_at_once_or_one_by_one(reference):
+    """Rows in different phases are evaluated phase by phase, as slices
+    (rows sorted by phase) or as subsets: the same floats either way, and
+    the same as each row evaluated alone."""
     from cvtsim.solvers import exact
 
     rng = np.random.default_rng(7)
@@ -646,8 +652,7 @@ def test_phases_at_once_or_one_by_one(reference, monkeypatch):
     lo, hi = bounds[np.arange(60), np.minimum(phase, 3)], bounds[np.arange(60), 4]
     x = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, 7)
     results = []
-    for limit, order in ((10**9, None), (0, None), (0, np.argsort(phase, kind="stable"))):
-        monkeypatch.setattr(exact, "ONE_EVALUATION", limit)
+    for order in (None, np.argsort(phase, kind="stable")):
         k = np.arange(60) if order is None else order
         a, margin = exact._in_phases(exact._accel_margin, reference, ratios[k], x[k], phase[k])
         back = np.empty_like(a), np.empty_like(margin)
@@ -656,6 +661,10 @@ def test_phases_at_once_or_one_by_one(reference, monkeypatch):
     for other in results[1:]:
         np.testing.assert_array_equal(other[0], results[0][0])
         np.testing.assert_array_equal(other[1], results[0][1])
+    for i in (0, 17, 59):
+        alone = exact._in_phases(exact._accel_margin, reference, ratios[i:i + 1], x[i:i + 1],
+                                 phase[i:i + 1])
+        np.testing.assert_array_equal(alone[0][0], results[0][0][i])
 
 
 def _hang_guard(seconds):

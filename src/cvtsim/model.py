@@ -269,9 +269,11 @@ class Model:
         constants: ``accel(u)`` (eq 15) and ``accel_margin(u) -> (eq 15,
         eq 15 - eq 28)``.
 
-        The same floating-point operations in the same order as :meth:`drive`,
-        :meth:`road` and eq 15 (so the same floats; the tests check this),
-        without what eq 15 does not use. Performance only.
+        The same equations as :meth:`drive`, :meth:`road` and eq 15 with the
+        constants folded once (eq 28 as ``a_0 + a_2 D_A``, the tractive force
+        as the torque times one gain, while shifting the overall ratio as
+        ``N_s r / (60 / 2 pi) / V``), so they agree to rounding, not to the
+        bit (the tests check 1e-12). Performance only.
         """
         cache = self.__dict__.setdefault("_grip_kernels", {})
         if phase in cache:
@@ -280,54 +282,57 @@ class Model:
         ve, vs1, vs2, _ = self.boundaries
         r = v.tyre_radius
         rr = r * r
-        g_ratio, nf = self.gearbox_ratio, v.final_drive_ratio
         (low, _, m_low), (high, _, m_high) = self._fixed_ratio_terms
-        drag_factor, moment0, h_a = self.drag_factor, self.moment_at_rest, v.aero_center_height
+        drag_factor = self.drag_factor
         mu, mass = v.static_friction, v.mass
-        grip_base = v.wheelbase - mu * v.cg_height
-        weight = self.weight
-        resist = self.rolling_force
-        other = self.other_force
+        # Eq 28: mu (W b + D_A h_a) / (L - mu h) g / W = limit_0 + limit_2 D_A.
+        limit_scale = mu / (v.wheelbase - mu * v.cg_height) * GRAVITY / self.weight
+        limit_0 = self.moment_at_rest * limit_scale
+        limit_2 = v.aero_center_height * limit_scale
+        resist = self.rolling_force + self.other_force
         poly = v.torque_polynomial
         idle, span = v.idle_speed, v.engagement_speed - v.idle_speed
         clutch = self.clutch_coefficients
         eta_c, eta_f, eta_s = (self.efficiency_clutching, self.efficiency_fixed,
                                self.efficiency_shifting)
-        shift = v.shift_speed
-        shift_num = shift * r
-        shift_den = cvt.RPM_PER_RAD_S * g_ratio * nf
+        shift_ratio = v.shift_speed * r / cvt.RPM_PER_RAD_S  # N_tf V while shifting
         rot = v.primary_inertia + v.transmission_inertia
-        shaft_term = v.driveshaft_inertia * nf * nf
-        wheel = v.wheel_inertia
-        k_low, k_high = cvt.RPM_PER_RAD_S * low, cvt.RPM_PER_RAD_S * high
-        torque_shift = engine_torque(shift, poly)
-        torque_governed = engine_torque(v.governed_speed, poly)
+        j_fixed = v.driveshaft_inertia * v.final_drive_ratio ** 2 + v.wheel_inertia
+        k_low, k_high = cvt.RPM_PER_RAD_S * low / r, cvt.RPM_PER_RAD_S * high / r
+        drive_shift = engine_torque(v.shift_speed, poly) * eta_s / r
+        drive_governed = engine_torque(v.governed_speed, poly) * high * eta_f / r
 
         if phase == CLUTCHING:
-            def force_mass(u):
-                n = idle + span * (u / ve) ** 2
-                return cvt.clutch_torque(n, clutch) * low * eta_c / r, m_low
-        elif phase == SHIFTING:
-            def force_mass(u):
-                ratio = shift_num / (shift_den * np.minimum(np.maximum(u, vs1), vs2)) \
-                    * g_ratio * nf
-                em = mass + (rot * ratio * ratio + shaft_term + wheel) / rr
-                return torque_shift * ratio * eta_s / r, em
-        elif phase == GOVERNED:
-            def force_mass(u):
-                return torque_governed * high * eta_f / r, m_high
-        else:
-            ratio, em, k = (low, m_low, k_low) if phase < SHIFTING else (high, m_high, k_high)
+            gain, inv_ve2 = low * eta_c / r, 1.0 / (ve * ve)
 
             def force_mass(u):
-                return engine_torque(k * u / r, poly) * ratio * eta_f / r, em
+                n = idle + span * (u * u * inv_ve2)
+                return cvt.clutch_torque(n, clutch) * gain, m_low
+        elif phase == SHIFTING:
+            def force_mass(u):
+                ratio = shift_ratio / np.minimum(np.maximum(u, vs1), vs2)
+                em = ratio * ratio
+                em *= rot
+                em += j_fixed
+                em *= 1.0 / rr
+                em += mass
+                return ratio * drive_shift, em
+        elif phase == GOVERNED:
+            def force_mass(u):
+                return drive_governed, m_high
+        else:
+            gain, em, k = ((low * eta_f / r, m_low, k_low) if phase < SHIFTING
+                           else (high * eta_f / r, m_high, k_high))
+
+            def force_mass(u):
+                return engine_torque(k * u, poly) * gain, em
 
         governed = phase == GOVERNED
 
         def accel_drag(u):
-            drag = drag_factor * u * u
+            drag = drag_factor * (u * u)
             force, em = force_mass(u)
-            a = (force - drag - resist - other) / em
+            a = (force - drag - resist) / em
             return (0.0 * a if governed else a), drag
 
         def accel(u):
@@ -335,8 +340,7 @@ class Model:
 
         def accel_margin(u):
             a, drag = accel_drag(u)
-            limit = mu * ((moment0 + drag * h_a) / grip_base) * GRAVITY / weight
-            return a, a - limit
+            return a, a - (limit_0 + limit_2 * drag)
 
         cache[phase] = accel, accel_margin
         return accel, accel_margin

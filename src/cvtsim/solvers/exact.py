@@ -227,21 +227,12 @@ def _polish(vehicle, phase, which, ratios, xl, xr, shift=0.0):
     return xl + x * width
 
 
-#: Up to this many points, the model is evaluated for rows in different
-#: phases at once, with the phase as an array (every phase's formula is then
-#: computed and one chosen: cheaper than a call per phase on small arrays);
-#: beyond, phase by phase. Elementwise the same arithmetic either way.
-ONE_EVALUATION = 4096
-
-
 def _in_phases(fn, vehicle, ratios, x, phase):
     """``fn(model, x, phase)`` (a tuple of arrays shaped like ``x``) for rows
     of ``x`` (shape (k, m)) with gearbox ratios ``ratios`` and each its own
     ``phase`` (shape (k,))."""
     if phase.size and (phase == phase[0]).all():
         return fn(_model(vehicle, ratios[:, None]), x, int(phase[0]))
-    if x.size <= ONE_EVALUATION:
-        return fn(_model(vehicle, ratios[:, None]), x, phase[:, None])
     if np.all(phase[1:] >= phase[:-1]):  # sorted by phase: each phase a slice
         ends = np.searchsorted(phase, np.arange(GOVERNED + 2))
         groups = [(slice(ends[p], ends[p + 1]), p) for p in range(GOVERNED + 1)
