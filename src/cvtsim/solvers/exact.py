@@ -27,7 +27,7 @@ The traversal time solves ``s(v) = distance`` by Newton's method inside the
 panel holding the distance. All of this is vectorised over gearbox ratios;
 eq 15, the slip margin and the sliding rates come from the model's lean
 per-phase forms (:meth:`Model.grip_kernel`, :meth:`Model.sliding_kernel`:
-the same floats as its general functions, fewer operations), and a large
+its equations with their constants folded, equal to rounding), and a large
 batch is shared out to one worker process per CPU.
 
 Where the tyres slip (eq 15 above eq 28, found as a root of the margin), the
