@@ -639,6 +639,42 @@ def test_a_near_standstill_is_resolved(reference):
     assert not np.any((np.diff(t) == 0.0) & (np.diff(phase) == 0))
 
 
+def test_a_slip_that_would_begin_after_max_time(reference):
+    """A car (a heavy hitch load) that creeps for 200 s before its tyres
+    slip: the slide would begin after max_time = 120 s; the run stops at
+    max_time (the sliding integrator was once handed a negative step there
+    and looped for ever; found by random search)."""
+    changes = dict(
+        mass=193.81258234669326, static_friction=0.5568549071301796,
+        kinetic_friction=0.3141663207490184, rolling_resistance_coefficient=0.03440870792556276,
+        drag_coefficient=0.0, wheel_inertia=1.6499928800098447,
+        primary_inertia=0.0013705166140223625, cvt_efficiency_fixed=0.7926138419894524,
+        cvt_efficiency_shifting=0.8859322789814896, idle_clutch_torque=4.947766854617099,
+        grade=0.0, hitch_force_longitudinal=178.03236989028585, hitch_height=0.365219732697305,
+        hitch_force_vertical=134.83230607238545, hitch_to_rear_axle=0.5879868982295752,
+        idle_speed=1797.6901235174469, engagement_speed=2304.6937866232606,
+        shift_speed=3691.4803749869316, governed_speed=4161.539980418061,
+        torque_polynomial=(-9.569090144450419e-07, 0.011579997662425606, 10.88315352642172),
+        cvt_low_ratio=2.597622794763453, cvt_high_ratio=0.8449001975231936,
+        tyre_radius=0.346552133178189, wheelbase=1.8832950262675718,
+        cg_height=0.43879362125820603, cg_to_front_axle=0.7727040632188824,
+        aero_center_height=0.7411456247213754, frontal_area=1.2111721616594695,
+        gearbox_efficiency=0.9916179558672917, cv_joint_efficiency=0.9131634624741545)
+    vehicle = reference.replace(**changes)
+    settings = RunSettings(max_time=120.0)
+    import signal
+
+    _hang_guard(60)
+    try:
+        batch = summarize_exact(vehicle, [7.2500425356614], settings)
+        run = simulate_exact(vehicle, 7.2500425356614, settings)
+        longer = summarize_exact(vehicle, [7.2500425356614], RunSettings(max_time=600.0))
+    finally:
+        signal.alarm(0)
+    assert batch.slip_time[0] == 0.0 and not run.wheel_slip
+    assert longer.slip_time[0] > 0.0  # given the time, it does slip
+
+
 def test_phases_at_once_or_one_by_one(reference):
     """Rows in different phases are evaluated phase by phase, as slices
     (rows sorted by phase) or as subsets: the same floats either way, and

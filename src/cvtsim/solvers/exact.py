@@ -1364,6 +1364,13 @@ def _solve(vehicle, ratios, settings, acc, record=False, workers=None) -> _Outco
     unresolved = np.zeros(n, dtype=bool)
     slides = 0
     while idx.size:
+        # A gripping stretch may end (and a slide begin) past max_time: the
+        # run is over there.
+        late = ~(t < max_time)
+        if late.any():
+            idx, t, s, v = idx[~late], t[~late], s[~late], v[~late]
+            if idx.size == 0:
+                break
         slides += 1
         if slides > MAX_SLIDES:
             # A guard, never met in the tests: a run is never left to hang.
