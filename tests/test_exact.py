@@ -639,6 +639,29 @@ def test_a_near_standstill_is_resolved(reference):
     assert not np.any((np.diff(t) == 0.0) & (np.diff(phase) == 0))
 
 
+def test_a_phase_that_ends_nearly_stalled_is_resolved(reference):
+    """A heavy, poorly efficient car whose shifting phase ends with eq 15 at
+    3e-4 m/s^2 (26 s of shifting): the panels' dt/dw varied too little
+    between nodes to be flagged, yet the default accuracy was 1.2e-5 s off;
+    the panels whose Legendre tail is large are now halved too (found by
+    random search)."""
+    vehicle = reference.replace(
+        mass=367.14150341259756, static_friction=1.1955214765236004,
+        kinetic_friction=1.1955214765236004, rolling_resistance_coefficient=0.1112956160644696,
+        drag_coefficient=0.6602504061238084, wheel_inertia=1.0031090981251702,
+        primary_inertia=0.019273080649021467, cvt_efficiency_fixed=0.522023273586683,
+        cvt_efficiency_shifting=0.5455345616346811, idle_clutch_torque=14.71101834670411,
+        grade=0.03368671180550861, hitch_force_longitudinal=195.85943721255853,
+        hitch_height=0.08258123020701348, hitch_force_vertical=-176.10990407949043,
+        hitch_to_rear_axle=0.3527508903608641, final_drive_ratio=1.7084594465186227,
+        driveshaft_inertia=0.0026423131988581117)
+    ratio = 14.148036618289733
+    run = simulate_exact(vehicle, ratio)
+    fine = simulate_exact(vehicle, ratio, accuracy=FINE)
+    assert not run.wheel_slip and run.phases[3].start_time > 25.0
+    assert run.traversal_time == pytest.approx(fine.traversal_time, abs=1e-9)
+
+
 def test_a_slip_that_would_begin_after_max_time(reference):
     """A car (a heavy hitch load) that creeps for 200 s before its tyres
     slip: the slide would begin after max_time = 120 s; the run stops at

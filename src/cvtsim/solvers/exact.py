@@ -158,6 +158,24 @@ DEFAULT_ACCURACY = Accuracy()
 
 
 @lru_cache(maxsize=16)
+def _legendre_rows(n):
+    """Rows of the discrete Legendre transform at n Gauss-Legendre nodes that
+    give the coefficients of degree 0, n - 2 and n - 1 of the interpolant."""
+    x, w = leggauss(n)
+    rows = []
+    for k in (0, n - 2, n - 1):
+        pk = np.polynomial.legendre.legval(x, np.eye(n)[k])
+        rows.append((2 * k + 1) / 2.0 * w * pk)
+    return np.array(rows)
+
+
+#: A panel whose integrand keeps more than this share in its two highest
+#: Legendre coefficients is checked by halving (on the reference car's
+#: panels it is 7e-9 in the median and 3e-4 at most).
+_TAIL = 1e-3
+
+
+@lru_cache(maxsize=16)
 def _gl(n):
     x, w = leggauss(n)
     return x, w
@@ -464,7 +482,12 @@ class _Phase:
         out = (qt * wt).sum(axis=-1) * half, (qs * wt).sum(axis=-1) * half
         if spread:
             with np.errstate(divide="ignore", invalid="ignore"):
-                out += (qt.max(axis=-1) / qt.min(axis=-1),)  # (dt/dw > 0 while gripping)
+                # How far dt/dw varies over each panel, and how much of it its
+                # two highest Legendre coefficients (from the nodes) carry.
+                ratio = qt.max(axis=-1) / qt.min(axis=-1)  # (dt/dw > 0 while gripping)
+                c = qt @ _legendre_rows(x.size).T
+                tail = (np.abs(c[..., 1]) + np.abs(c[..., 2])) / np.abs(c[..., 0])
+            out += (np.maximum(ratio, np.where(tail > _TAIL, np.inf, 1.0)),)
         return out
 
     def subset(self, k):
