@@ -16,7 +16,7 @@ from scipy.integrate import quad
 
 from cvtsim.cvt import GOVERNED, OVERDRIVE, PHASES
 from cvtsim.model import Model
-from cvtsim.results import CANNOT_START, COMPLETED, SERIES_COLUMNS
+from cvtsim.results import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, SERIES_COLUMNS
 from cvtsim.solvers.common import slip_onset, top_speed
 from cvtsim.solvers.exact import (Accuracy, _slip, simulate_exact, summarize_exact)
 from cvtsim.solvers.stepping import simulate_stepping
@@ -660,6 +660,25 @@ def test_a_phase_that_ends_nearly_stalled_is_resolved(reference):
     fine = simulate_exact(vehicle, ratio, accuracy=FINE)
     assert not run.wheel_slip and run.phases[3].start_time > 25.0
     assert run.traversal_time == pytest.approx(fine.traversal_time, abs=1e-9)
+
+
+def test_a_car_that_cannot_quite_move_off_stays_cheap(reference):
+    """Eq 15 at rest of 3e-6 m/s^2, a rounding error's worth of the forces
+    behind it: the clutching phase's panels never agree to refine_tol, so
+    their halving stops at refine_panels (it once made 15,807 panels, and a
+    batch holding this ratio took 8 s and 2.4 GB; found by random search).
+    The run is the same in a batch as alone, and as the stepping solver's."""
+    vehicle = reference.replace(
+        mass=315.005900624171, rolling_resistance_coefficient=0.12111649631139201,
+        idle_clutch_torque=8.54850970495994, grade=0.23043083121075147,
+        hitch_force_longitudinal=-53.65192968974168)
+    settings = RunSettings(max_time=120.0)
+    ratios = np.append(np.linspace(3.0, 16.0, 100), 9.3691)
+    batch = summarize_exact(vehicle, ratios, settings)
+    run = simulate_exact(vehicle, 9.3691, settings)
+    step = simulate_stepping(vehicle, 9.3691, RunSettings(max_time=120.0, time_step=5e-4))
+    assert batch.status[-1] == run.status == step.status == DISTANCE_NOT_COVERED
+    assert len(run.series["time"]) < 50 * 256 + 1000
 
 
 def test_a_slip_that_would_begin_after_max_time(reference):

@@ -133,8 +133,9 @@ class Accuracy:
     #: A halved panel is accepted when its halves add up to it within this
     #: fraction of the pair's time and distance in the phase.
     refine_tol: float = 1e-13
-    #: The most halvings of one panel.
+    #: The most halvings of one panel, and the most panels of one phase.
     refine_levels: int = 40
+    refine_panels: int = 256
     #: Newton iterations for s(v) = distance (quadratic convergence from a
     #: linear first guess inside one panel; a fixed count keeps batch and
     #: single runs bit-identical).
@@ -528,6 +529,13 @@ class _Phase:
             ok = ((np.abs(tt.sum(axis=1) - t) <= scale_t[pair])
                   & (np.abs(ss.sum(axis=1) - s) <= scale_s[pair]))
             last = _ == acc.refine_levels - 1
+            # A pair with refine_panels panels already stops there: where eq 15
+            # is a rounding error away from zero (a car that cannot quite move
+            # off) the halves never agree to refine_tol.
+            panels = np.bincount(pair, minlength=rows.size)[pair]
+            for x_ in done:
+                panels += np.bincount(x_[0], minlength=rows.size)[pair]
+            ok |= panels >= acc.refine_panels
             for half, (a_, b_) in enumerate(((wa, mid), (mid, wb))):
                 keep = ok | last
                 done.append((pair[keep], a_[keep], b_[keep], tt[keep, half], ss[keep, half]))
