@@ -580,6 +580,28 @@ REGRESSIONS += [
 ]
 
 
+#: A slide that ends as the car reaches the governed speed with the wheels
+#: held there: it ended one bit below it, and the car then slowed down
+#: instead of being governed (the grip now sets the car's speed to the
+#: wheels', to the bit).
+REGRESSIONS.append((
+    dict(mass=255.83067730208228, static_friction=0.5228537201750816,
+         kinetic_friction=0.370541481947132, rolling_resistance_coefficient=0.02273891886302851,
+         drag_coefficient=0.43833896104150366, wheel_inertia=2.4825501993505243,
+         primary_inertia=0.0001651545525792437, cvt_efficiency_fixed=0.9900422084594611,
+         cvt_efficiency_shifting=0.6589169452250287, idle_clutch_torque=11.030196825602824,
+         grade=0.2514573878726007, idle_speed=1293.228154271976,
+         engagement_speed=1975.5782698381086, shift_speed=2375.79025779918,
+         governed_speed=2472.3583884149534,
+         torque_polynomial=(-1.8402937916947572e-06, 0.0065160994411182635, 10.30716255706537),
+         cvt_low_ratio=3.5242389677468204, cvt_high_ratio=1.1909317633718892,
+         tyre_radius=0.300555316600299, wheelbase=1.7490674737395193,
+         cg_height=0.5572232175515597, cg_to_front_axle=0.47162349421725497,
+         aero_center_height=0.09061771121156681, frontal_area=0.8849969793015329,
+         gearbox_efficiency=0.9342964108869832, cv_joint_efficiency=0.9824832718530792),
+    11.049278485132627))
+
+
 @pytest.mark.parametrize("case", range(len(REGRESSIONS)))
 def test_unusual_slides_agree_with_stepping(reference, case):
     """The regression vehicles: same status and slip as the stepping solver,
