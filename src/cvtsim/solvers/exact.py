@@ -136,9 +136,10 @@ class Accuracy:
     #: The most halvings of one panel, and the most panels of one phase.
     refine_levels: int = 40
     refine_panels: int = 256
-    #: Newton iterations for s(v) = distance (quadratic convergence from a
-    #: linear first guess inside one panel; a fixed count keeps batch and
-    #: single runs bit-identical).
+    #: The most Newton iterations for s(v) = distance (quadratic convergence
+    #: from a linear first guess inside one panel; they stop once the whole
+    #: batch has converged, so a ratio's result may differ in the last bits
+    #: with the batch it is in).
     newton: int = 8
     #: Tolerances of the sliding system's integrator (per step, as solve_ivp's):
     #: traversal times to ~1e-12 s for the reference car and ~1e-10 s for the
