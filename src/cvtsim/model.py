@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from types import SimpleNamespace
 from typing import NamedTuple
 
 import numpy as np
@@ -263,6 +264,51 @@ class Model:
         return rd.sliding_acceleration, surface, d, rd
 
     # -- lean array forms of eq 15 and the sliding rates, for the exact solver -------
+    @cached_property
+    def _folded(self):
+        """Constants the lean kernels share, worked out once: N_tf V while
+        shifting (eq 26 times the gearbox and final drive ratios), the
+        inertia charged with N_tf^2 and the rest of eq 13's bracket, rpm per
+        m/s of tyre speed in low and in overdrive (eq 25), 1 / V_e^2 (eq 20)
+        and the engine torque at the shift and the governed speeds (eq 16)."""
+        v = self.vehicle
+        r = v.tyre_radius
+        ve = self.boundaries[0]
+        return SimpleNamespace(
+            shift_ratio=v.shift_speed * r / cvt.RPM_PER_RAD_S,
+            rot=v.primary_inertia + v.transmission_inertia,
+            j_fixed=v.driveshaft_inertia * v.final_drive_ratio ** 2 + v.wheel_inertia,
+            k_low=cvt.RPM_PER_RAD_S * self.low_ratio / r,
+            k_high=cvt.RPM_PER_RAD_S * self.high_ratio / r,
+            inv_ve2=1.0 / (ve * ve),
+            torque_shift=engine_torque(v.shift_speed, v.torque_polynomial),
+            torque_governed=engine_torque(v.governed_speed, v.torque_polynomial))
+
+    def _shifting_terms(self, u):
+        """While shifting, at tyre speed ``u``: N_tf (eq 26) and eq 13's
+        bracket, as the lean kernels fold them."""
+        folded = self._folded
+        _, vs1, vs2, _ = self.boundaries
+        ratio = folded.shift_ratio / np.minimum(np.maximum(u, vs1), vs2)
+        j = ratio * ratio
+        j *= folded.rot
+        j += folded.j_fixed
+        return ratio, j
+
+    def _kernel_engine_speed(self, phase):
+        """The engine speed [rpm] at tyre speed ``u`` as a function, in the
+        clutching phase (eq 20) and at the fixed ratios (eq 25), as the lean
+        kernels fold it; None in the other phases."""
+        folded = self._folded
+        if phase == CLUTCHING:
+            idle = self.vehicle.idle_speed
+            span, inv_ve2 = self.vehicle.engagement_speed - idle, folded.inv_ve2
+            return lambda u: idle + span * (u * u * inv_ve2)
+        if phase in (cvt.LOW, cvt.OVERDRIVE):
+            k = folded.k_low if phase == cvt.LOW else folded.k_high
+            return lambda u: k * u
+        return None
+
     def grip_kernel(self, phase: int):
         """:meth:`power_limited_acceleration` and :meth:`slip_margin` with the
         phase held at ``phase`` (an int), as two functions over the model's
@@ -279,7 +325,6 @@ class Model:
         if phase in cache:
             return cache[phase]
         v = self.vehicle
-        ve, vs1, vs2, _ = self.boundaries
         r = v.tyre_radius
         rr = r * r
         (low, _, m_low), (high, _, m_high) = self._fixed_ratio_terms
@@ -291,29 +336,22 @@ class Model:
         limit_2 = v.aero_center_height * limit_scale
         resist = self.rolling_force + self.other_force
         poly = v.torque_polynomial
-        idle, span = v.idle_speed, v.engagement_speed - v.idle_speed
-        clutch = self.clutch_coefficients
         eta_c, eta_f, eta_s = (self.efficiency_clutching, self.efficiency_fixed,
                                self.efficiency_shifting)
-        shift_ratio = v.shift_speed * r / cvt.RPM_PER_RAD_S  # N_tf V while shifting
-        rot = v.primary_inertia + v.transmission_inertia
-        j_fixed = v.driveshaft_inertia * v.final_drive_ratio ** 2 + v.wheel_inertia
-        k_low, k_high = cvt.RPM_PER_RAD_S * low / r, cvt.RPM_PER_RAD_S * high / r
-        drive_shift = engine_torque(v.shift_speed, poly) * eta_s / r
-        drive_governed = engine_torque(v.governed_speed, poly) * high * eta_f / r
+        folded = self._folded
+        drive_shift = folded.torque_shift * eta_s / r
+        drive_governed = folded.torque_governed * high * eta_f / r
+        shifting_terms = self._shifting_terms
+        engine_speed = self._kernel_engine_speed(phase)
 
         if phase == CLUTCHING:
-            gain, inv_ve2 = low * eta_c / r, 1.0 / (ve * ve)
+            gain, clutch = low * eta_c / r, self.clutch_coefficients
 
             def force_mass(u):
-                n = idle + span * (u * u * inv_ve2)
-                return cvt.clutch_torque(n, clutch) * gain, m_low
+                return cvt.clutch_torque(engine_speed(u), clutch) * gain, m_low
         elif phase == SHIFTING:
             def force_mass(u):
-                ratio = shift_ratio / np.minimum(np.maximum(u, vs1), vs2)
-                em = ratio * ratio
-                em *= rot
-                em += j_fixed
+                ratio, em = shifting_terms(u)
                 em *= 1.0 / rr
                 em += mass
                 return ratio * drive_shift, em
@@ -321,11 +359,10 @@ class Model:
             def force_mass(u):
                 return drive_governed, m_high
         else:
-            gain, em, k = ((low * eta_f / r, m_low, k_low) if phase < SHIFTING
-                           else (high * eta_f / r, m_high, k_high))
+            gain, em = (low * eta_f / r, m_low) if phase < SHIFTING else (high * eta_f / r, m_high)
 
             def force_mass(u):
-                return engine_torque(k * u, poly) * gain, em
+                return engine_torque(engine_speed(u), poly) * gain, em
 
         governed = phase == GOVERNED
 
@@ -364,10 +401,8 @@ class Model:
         if phase in cache:
             return cache[phase]
         v = self.vehicle
-        ve, vs1, vs2, _ = self.boundaries
         r = v.tyre_radius
-        low, high = self.low_ratio, self.high_ratio
-        (_, j_low, _), (_, j_high, _) = self._fixed_ratio_terms
+        (low, j_low, _), (high, j_high, _) = self._fixed_ratio_terms
         mu_k = v.kinetic_friction
         base = v.wheelbase - mu_k * v.cg_height
         # mu_k (W b + D_A h_a) / (L - mu_k h), with D_A = drag_factor V^2; times r.
@@ -375,21 +410,16 @@ class Model:
         f2 = mu_k * self.drag_factor * v.aero_center_height / base * r
         per_mass = 1.0 / (v.mass * r)
         poly = v.torque_polynomial
-        idle, span = v.idle_speed, v.engagement_speed - v.idle_speed
         eta_f, eta_s = self.efficiency_fixed, self.efficiency_shifting
-        shift_ratio = v.shift_speed * r / cvt.RPM_PER_RAD_S  # N_tf V while shifting
-        rot = v.primary_inertia + v.transmission_inertia
-        j_fixed = v.driveshaft_inertia * v.final_drive_ratio ** 2 + v.wheel_inertia
-        k_low, k_high = cvt.RPM_PER_RAD_S * low / r, cvt.RPM_PER_RAD_S * high / r
-        drive_shift = engine_torque(v.shift_speed, poly) * eta_s
-        drive_governed = engine_torque(v.governed_speed, poly) * high * eta_f
+        folded = self._folded
+        drive_shift = folded.torque_shift * eta_s
+        drive_governed = folded.torque_governed * high * eta_f
+        shifting_terms = self._shifting_terms
+        engine_speed = self._kernel_engine_speed(phase)
 
         if phase == SHIFTING:
             def surface(uw, friction_r):
-                ratio = shift_ratio / np.minimum(np.maximum(uw, vs1), vs2)
-                j = ratio * ratio
-                j *= rot
-                j += j_fixed
+                ratio, j = shifting_terms(uw)
                 s = ratio * drive_shift
                 s -= friction_r
                 s /= j
@@ -398,16 +428,10 @@ class Model:
             def surface(uw, friction_r):
                 return (drive_governed - friction_r) / j_high
         else:
-            gain, j, k = ((low * eta_f, j_low, k_low) if phase < SHIFTING
-                          else (high * eta_f, j_high, k_high))
-            inv_ve2 = 1.0 / (ve * ve)
+            gain, j = (low * eta_f, j_low) if phase < SHIFTING else (high * eta_f, j_high)
 
             def surface(uw, friction_r):
-                if phase == CLUTCHING:
-                    n = idle + span * (uw * uw * inv_ve2)
-                else:
-                    n = k * uw
-                return (engine_torque(n, poly) * gain - friction_r) / j
+                return (engine_torque(engine_speed(uw), poly) * gain - friction_r) / j
 
         governed = phase == GOVERNED
 

@@ -68,12 +68,12 @@ import math
 import multiprocessing as mp
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, fields
 from functools import lru_cache, partial
 
 import numpy as np
-from numpy.polynomial.legendre import leggauss
+from numpy.polynomial.legendre import leggauss, legvander
 from scipy.integrate import solve_ivp
 from scipy.integrate._ivp import dop853_coefficients as _dop
 
@@ -158,17 +158,13 @@ class Accuracy:
 DEFAULT_ACCURACY = Accuracy()
 
 
-
 @lru_cache(maxsize=16)
 def _legendre_rows(n):
     """Rows of the discrete Legendre transform at n Gauss-Legendre nodes that
     give the coefficients of degree 0, n - 2 and n - 1 of the interpolant."""
     x, w = leggauss(n)
-    rows = []
-    for k in (0, n - 2, n - 1):
-        pk = np.polynomial.legendre.legval(x, np.eye(n)[k])
-        rows.append((2 * k + 1) / 2.0 * w * pk)
-    return np.array(rows)
+    k = np.array([0, n - 2, n - 1])
+    return ((2 * k + 1) / 2.0)[:, None] * (w[:, None] * legvander(x, n - 1)[:, k]).T
 
 
 #: A panel whose integrand keeps more than this share in its two highest
@@ -204,10 +200,9 @@ def _model(vehicle, ratios):
 # -- the model, phase by phase --------------------------------------------------
 
 def _accel(model, speed, phase):
-    """Eq 15 with the phase fixed (its formula then holds at the phase's ends)."""
-    if isinstance(phase, (int, np.integer)):
-        return model.grip_kernel(int(phase))[0](speed)
-    return model.power_limited_acceleration(speed, drive=model.drive(speed, phase=phase))
+    """Eq 15 with the phase (an int) fixed (its formula then holds at the
+    phase's ends)."""
+    return model.grip_kernel(int(phase))[0](speed)
 
 
 def _accel_only(model, speed, phase):
@@ -216,13 +211,8 @@ def _accel_only(model, speed, phase):
 
 
 def _accel_margin(model, speed, phase):
-    """Eq 15 and eq 15 - eq 28 with the phase fixed."""
-    if isinstance(phase, (int, np.integer)):
-        return model.grip_kernel(int(phase))[1](speed)
-    drive = model.drive(speed, phase=phase)
-    road = model.road(speed)
-    a = model.power_limited_acceleration(speed, drive=drive, road=road)
-    return a, a - road.traction_limit
+    """Eq 15 and eq 15 - eq 28 with the phase (an int) fixed."""
+    return model.grip_kernel(int(phase))[1](speed)
 
 
 def _bounds(model):
@@ -380,8 +370,7 @@ def _scan_at(vehicle, ratios, bounds, v_from, acc, samples, check=False):
         # pulls it down too, the car slows down through the boundary.
         here = np.nonzero(at_bound & (lo_s == v_from[i]) & (lo_s > 0.0))[0]
         if here.size:
-            below = np.array([_accel(_model(vehicle, ratios[i[h]:i[h] + 1]), lo_s[h:h + 1],
-                                     int(p_s[h]) - 1)[0] for h in here])
+            below = _grip_at(vehicle, ratios[i[here]], lo_s[here], p_s[here] - 1, 0)
             kind[i[here[below <= 0.0]]] = DECEL
         jj, kk = j[~start], k[~start]
         if jj.size:
@@ -856,13 +845,19 @@ def _spin(vehicle, ratios, y, phase):
     return raw - out[0]
 
 
-def _margin_at(vehicle, ratios, v, phase):
-    """Eq 15 - eq 28 at vehicle speed ``v`` with gripping tyres in ``phase``."""
+def _grip_at(vehicle, ratios, v, phase, which):
+    """Eq 15 (``which`` = 0) or eq 15 - eq 28 (1) at vehicle speeds ``v``
+    with gripping tyres, each row in its own ``phase``."""
     out = np.empty(len(v))
     for p in np.unique(phase):
         k = np.nonzero(phase == p)[0]
-        out[k] = _accel_margin(_model(vehicle, ratios[k]), v[k], int(p))[1]
+        out[k] = _accel_margin(_model(vehicle, ratios[k]), v[k], int(p))[which]
     return out
+
+
+def _margin_at(vehicle, ratios, v, phase):
+    """Eq 15 - eq 28 at vehicle speed ``v`` with gripping tyres in ``phase``."""
+    return _grip_at(vehicle, ratios, v, phase, 1)
 
 
 def _raw_at(vehicle, ratios, v, speed, phase):
@@ -1338,9 +1333,8 @@ class _Outcome:
 MAX_SLIDES = 10_000
 
 
-#: Ratios per block of the first (gripping) pass: blocks of this size keep
-#: the (ratios x nodes) arrays in cache, and blocks run on several threads
-#: (numpy releases the GIL inside its loops).
+#: Ratios per block of a gripping pass: blocks of this size keep the
+#: (ratios x nodes) arrays in cache.
 BLOCK = 2048
 
 
@@ -1353,34 +1347,25 @@ def _workers():
     return max(1, min(4, cpus))
 
 
-def _grip_blocks(vehicle, ratios, v0, t0, s0, distance, acc, workers):
-    """:func:`_grip` block by block (the blocks on ``workers`` threads),
-    without the quadrature objects a series needs."""
+def _grip_blocks(vehicle, ratios, v0, t0, s0, distance, acc):
+    """:func:`_grip` block by block, without the quadrature objects a series
+    needs."""
     n = len(ratios)
     if n <= BLOCK:
         return _grip(vehicle, ratios, v0, t0, s0, distance, acc)
-    blocks = [slice(i, i + BLOCK) for i in range(0, n, BLOCK)]
-
-    def one(b):
-        return _grip(vehicle, ratios[b], v0[b], t0[b], s0[b], distance, acc)
-
-    if workers > 1:
-        with ThreadPoolExecutor(workers) as pool:
-            segs = list(pool.map(one, blocks))
-    else:
-        segs = [one(b) for b in blocks]
+    segs = [_grip(vehicle, ratios[b], v0[b], t0[b], s0[b], distance, acc)
+            for b in (slice(i, i + BLOCK) for i in range(0, n, BLOCK))]
     cat = {f.name: np.concatenate([getattr(s, f.name) for s in segs])
            for f in fields(_Segment) if f.name != "phases"}
     return _Segment(phases=[], **cat)
 
 
-def _solve(vehicle, ratios, settings, acc, record=False, workers=None) -> _Outcome:
+def _solve(vehicle, ratios, settings, acc, record=False) -> _Outcome:
     ratios = np.atleast_1d(np.asarray(ratios, dtype=float)).ravel()
     n = len(ratios)
     distance, max_time = settings.distance, settings.max_time
-    workers = _workers() if workers is None else workers
-    # (A series needs the quadrature objects; a sweep runs in blocks on threads.)
-    grip = _grip if record else partial(_grip_blocks, workers=workers)
+    # (A series needs the quadrature objects; a sweep runs in blocks.)
+    grip = _grip if record else _grip_blocks
     zeros = np.zeros(n)
     seg = grip(vehicle, ratios, zeros, zeros, zeros, distance, acc)
     traversal = seg.traversal.copy()
@@ -1500,7 +1485,7 @@ _SUMMARY = ("traversal", "speed_at_distance", "top_speed", "time_to_top",
 
 def _solve_share(vehicle, ratios, settings, acc):
     """One worker's share of a batch: the summary arrays of :func:`_solve`."""
-    out = _solve(vehicle, ratios, settings, acc, workers=1)
+    out = _solve(vehicle, ratios, settings, acc)
     return tuple(getattr(out, name) for name in _SUMMARY)
 
 
