@@ -376,6 +376,20 @@ def test_coarse_samples_flag_what_may_hide_a_root():
     assert flags.tolist() == [True, True, False, False, False]
 
 
+def _kernel_cars(reference):
+    """The cars the model's fast forms are checked on: the reference, and one
+    with a final drive, a grade and a hitch."""
+    return reference, reference.replace(final_drive_ratio=1.3, driveshaft_inertia=0.01,
+                                        grade=0.05, hitch_force_longitudinal=30.0,
+                                        hitch_height=0.3)
+
+
+def _close(x, want):
+    """Equal to rounding: 1e-13 of each value or of the largest in the array
+    (terms that nearly cancel lose relative accuracy)."""
+    np.testing.assert_allclose(x, want, rtol=1e-13, atol=1e-13 * np.abs(want).max())
+
+
 def test_grip_kernel_is_the_model(reference):
     """Model.grip_kernel (the exact solver's eq 15 and slip margin, its
     constants folded) agrees with drive/road/power_limited_acceleration with
@@ -385,9 +399,7 @@ def test_grip_kernel_is_the_model(reference):
     speeds too), for the reference car and one with a final drive, a grade
     and a hitch."""
     rng = np.random.default_rng(8)
-    other = reference.replace(final_drive_ratio=1.3, driveshaft_inertia=0.01, grade=0.05,
-                              hitch_force_longitudinal=30.0, hitch_height=0.3)
-    for vehicle in (reference, other):
+    for vehicle in _kernel_cars(reference):
         ratios = rng.uniform(3.0, 14.0, 300)
         model = Model.of(vehicle, ratios)
         u = rng.uniform(0.0, 1.1, 300) * model.boundaries[3]
@@ -397,13 +409,9 @@ def test_grip_kernel_is_the_model(reference):
             want = model.power_limited_acceleration(
                 u, drive=model.drive(u, phase=phase), road=rd)
             a, margin = accel_margin(u)
-
-            def close(x, y):
-                np.testing.assert_allclose(x, y, rtol=1e-13, atol=1e-13 * np.abs(y).max())
-
-            close(accel(u), want)
-            close(a, want)
-            close(margin, want - rd.traction_limit)
+            _close(accel(u), want)
+            _close(a, want)
+            _close(margin, want - rd.traction_limit)
 
 
 def test_sliding_kernel_is_the_model(reference):
@@ -416,9 +424,7 @@ def test_sliding_kernel_is_the_model(reference):
     from cvtsim.dynamics import wheel_angular_acceleration
 
     rng = np.random.default_rng(7)
-    other = reference.replace(final_drive_ratio=1.3, driveshaft_inertia=0.01, grade=0.05,
-                              hitch_force_longitudinal=30.0, hitch_height=0.3)
-    for vehicle in (reference, other):
+    for vehicle in _kernel_cars(reference):
         ratios = rng.uniform(3.0, 14.0, 300)
         model = Model.of(vehicle, ratios)
         vmax = model.boundaries[3]
@@ -432,12 +438,9 @@ def test_sliding_kernel_is_the_model(reference):
             want = wheel_angular_acceleration(d.torque, d.overall_ratio, d.efficiency,
                                               rd.sliding_friction_force, vehicle.tyre_radius,
                                               d.inertia) * vehicle.tyre_radius
-            def close(a, b):
-                np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13 * np.abs(b).max())
-
-            close(raw, want)
-            close(out[0], rd.sliding_acceleration)
-            close(out[1], 0.0 * want if phase == GOVERNED else want)
+            _close(raw, want)
+            _close(out[0], rd.sliding_acceleration)
+            _close(out[1], 0.0 * want if phase == GOVERNED else want)
             np.testing.assert_array_equal(out[2], u)
 
 
@@ -449,9 +452,7 @@ def test_scalar_kernel_is_the_model(reference):
     from cvtsim.dynamics import acceleration
 
     rng = np.random.default_rng(4)
-    other = reference.replace(final_drive_ratio=1.3, driveshaft_inertia=0.01, grade=0.05,
-                              hitch_force_longitudinal=30.0, hitch_height=0.3)
-    for vehicle in (reference, other):
+    for vehicle in _kernel_cars(reference):
         for ratio in (3.0, 7.3, 8.03, 12.0):
             model = Model.of(vehicle, ratio)
             grip, slide = model.scalar_kernel()

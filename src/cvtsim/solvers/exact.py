@@ -1191,7 +1191,7 @@ def _slide_batch(vehicle, ratios, t0, s0, v0, distance, max_time, acc, record=Fa
         r = np.nonzero(which == 0)[0]
         if r.size:
             vg = y_next[r, 0]
-            qv = (vg[:, None] >= bounds[a[r], 1:]).sum(axis=1)
+            qv = np.asarray(_model(vehicle, g[a[r]]).phase(vg), dtype=int)
             on = np.nonzero(_margin_at(vehicle, g[a[r]], vg, qv) > REGRIP_MARGIN)[0]
             if on.size:
                 r = r[on]
