@@ -1,6 +1,8 @@
 """The centrifugal CVT: its four phases (paper section IV.A-C, eqs 17-26).
 
-Engine speeds are in rpm, road speeds in m/s. A "road speed" here is the speed
+Engine speeds are in rpm, road speeds in m/s. Parameters may be floats or
+per-design arrays; factors that hold only parameters are grouped so that they
+fold into one number (or one number a design) before they meet the state. A "road speed" here is the speed
 of the driven tyres' surface, ``omega_w * r``: it equals the vehicle speed
 while the tyres grip, and it is what sets the engine speed and the CVT ratio
 when they slip (paper IV.D).
@@ -10,6 +12,8 @@ All functions take scalars or numpy arrays.
 
 from __future__ import annotations
 
+from enum import IntEnum
+
 import numpy as np
 
 from .engine import engine_torque, engine_torque_slope
@@ -17,14 +21,31 @@ from .engine import engine_torque, engine_torque_slope
 #: The phases of a run, in the order they occur (paper fig. 4), and a fifth,
 #: ``governed``, once the engine reaches its governed speed in overdrive.
 PHASES = ("clutching", "low", "shifting", "overdrive", "governed")
-CLUTCHING, LOW, SHIFTING, OVERDRIVE, GOVERNED = range(5)
+
+
+class Phase(IntEnum):
+    """A phase of the run, numbered in the order they occur (series and
+    batches store these numbers; ``PHASES[p]`` is the name)."""
+
+    CLUTCHING = 0
+    LOW = 1
+    SHIFTING = 2
+    OVERDRIVE = 3
+    GOVERNED = 4
+
+    @property
+    def label(self) -> str:
+        return PHASES[self]
+
+
+CLUTCHING, LOW, SHIFTING, OVERDRIVE, GOVERNED = Phase
 
 RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
 
 
 def overall_ratio(cvt_ratio, gearbox_ratio, final_drive_ratio=1.0):
     """N_tf = N_CVT * N_gearbox * N_f (paper section III.B) [-]."""
-    return cvt_ratio * gearbox_ratio * final_drive_ratio
+    return cvt_ratio * (gearbox_ratio * final_drive_ratio)
 
 
 def engine_speed_at(road_speed, overall_ratio, tyre_radius):
@@ -33,7 +54,7 @@ def engine_speed_at(road_speed, overall_ratio, tyre_radius):
     >>> round(engine_speed_at(10.0, 3.9 * 8.03, 0.2921), 1)
     10238.1
     """
-    return RPM_PER_RAD_S * overall_ratio * road_speed / tyre_radius
+    return road_speed * (RPM_PER_RAD_S * overall_ratio / tyre_radius)
 
 
 def road_speed_at(engine_speed, overall_ratio, tyre_radius):
@@ -85,7 +106,7 @@ def clutch_torque_coefficients(idle_clutch_torque, idle_speed, engagement_speed,
     # T = a (N - N_e)^2 + C_1 (N - N_e) + T_e, expanded.
     b = slope_at_engagement - 2.0 * a * engagement_speed
     c = torque_at_engagement - slope_at_engagement * engagement_speed + a * engagement_speed**2
-    return (float(a), float(b), float(c))
+    return (a, b, c)
 
 
 def clutch_torque(engine_speed, coefficients):
@@ -100,9 +121,8 @@ def shifting_cvt_ratio(road_speed, shift_speed, gearbox_ratio, tyre_radius,
 
     N_CVT = 2 pi r N_s / (60 N_gearbox V) (times 1/N_f with a final drive).
     """
-    return shift_speed * tyre_radius / (
-        RPM_PER_RAD_S * gearbox_ratio * final_drive_ratio * road_speed
-    )
+    return (shift_speed * tyre_radius
+            / (RPM_PER_RAD_S * gearbox_ratio * final_drive_ratio)) / road_speed
 
 
 def phase_boundaries(vehicle, gearbox_ratio=None):

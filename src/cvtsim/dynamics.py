@@ -13,7 +13,7 @@ def tractive_force(torque, overall_ratio, efficiency, tyre_radius):
     >>> round(tractive_force(18.0, 30.0, 0.9, 0.3), 6)
     1620.0
     """
-    return torque * overall_ratio * efficiency / tyre_radius
+    return torque * (overall_ratio * efficiency / tyre_radius)
 
 
 def equivalent_inertia(overall_ratio, primary_inertia, transmission_inertia,
@@ -24,8 +24,8 @@ def equivalent_inertia(overall_ratio, primary_inertia, transmission_inertia,
     >>> round(equivalent_inertia(10.0, 0.01, 0.005, 1.0), 6)
     2.5
     """
-    return ((primary_inertia + transmission_inertia) * overall_ratio * overall_ratio
-            + driveshaft_inertia * final_drive_ratio * final_drive_ratio + wheel_inertia)
+    return (overall_ratio * overall_ratio * (primary_inertia + transmission_inertia)
+            + (driveshaft_inertia * final_drive_ratio * final_drive_ratio + wheel_inertia))
 
 
 def effective_mass(mass, inertia, tyre_radius):
@@ -44,7 +44,7 @@ def acceleration(tractive, drag, rolling, effective_mass, other_resistance=0.0):
     >>> round(acceleration(1000.0, 50.0, 100.0, 250.0), 6)
     3.4
     """
-    return (tractive - drag - rolling - other_resistance) / effective_mass
+    return (tractive - drag - (rolling + other_resistance)) / effective_mass
 
 
 def wheel_angular_acceleration(torque, overall_ratio, efficiency, friction_force,
@@ -56,4 +56,4 @@ def wheel_angular_acceleration(torque, overall_ratio, efficiency, friction_force
     >>> round(wheel_angular_acceleration(18.0, 30.0, 0.9, 1000.0, 0.3, 10.0), 6)
     18.6
     """
-    return (torque * overall_ratio * efficiency - friction_force * tyre_radius) / inertia
+    return (torque * (overall_ratio * efficiency) - friction_force * tyre_radius) / inertia

@@ -22,8 +22,10 @@ def polyval(coefficients, x):
     >>> polyval((1.0, -2.0, 3.0), 2.0)
     3.0
     """
-    result = 0.0 * x
-    for c in coefficients:
+    if len(coefficients) == 1:
+        return coefficients[0] + 0.0 * x
+    result = coefficients[0] * x + coefficients[1]
+    for c in coefficients[2:]:
         result = result * x + c
     return result
 

@@ -15,7 +15,7 @@ def aerodynamic_drag(speed, air_density, drag_coefficient, frontal_area):
     >>> round(aerodynamic_drag(10.0, 1.204, 0.7, 0.78), 3)
     32.869
     """
-    return 0.5 * air_density * speed * speed * drag_coefficient * frontal_area
+    return speed * speed * (0.5 * air_density * drag_coefficient * frontal_area)
 
 
 def rolling_resistance(weight, rolling_resistance_coefficient, grade=0.0):

@@ -7,6 +7,7 @@ called, so the model and the solvers never import matplotlib.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import math
@@ -152,6 +153,68 @@ class RunResult:
         from . import plots  # noqa: PLC0415
 
         return plots.plot_run(self, kind=kind, **kwargs)
+
+
+@dataclass(frozen=True)
+class BatchSummary:
+    """The summary figures of a batch of runs, one array entry a design.
+
+    Times [s], distances [m], speeds [m/s]; NaN where a figure does not
+    exist (a run that does not cover the distance, a top speed only
+    approached). ``status`` holds each run's status string,
+    ``top_speed_limit`` what limits each top speed, and ``inputs`` the
+    inputs that vary from design to design (name -> array), the gearbox
+    ratio always among them.
+    """
+
+    gearbox_ratio: np.ndarray
+    traversal_time: np.ndarray
+    speed_at_distance: np.ndarray
+    top_speed: np.ndarray
+    time_to_top_speed: np.ndarray
+    distance_to_top_speed: np.ndarray
+    wheel_slip: np.ndarray
+    slip_time: np.ndarray
+    status: np.ndarray
+    top_speed_limit: np.ndarray | None = None
+    inputs: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_runs(cls, ratios, runs, inputs: dict | None = None) -> "BatchSummary":
+        """The summary of single runs (one :class:`RunResult` a design)."""
+        def col(name):
+            return np.array([np.nan if getattr(r, name) is None else getattr(r, name)
+                             for r in runs], dtype=float)
+
+        ratios = np.asarray(ratios, dtype=float)
+        return cls(
+            gearbox_ratio=ratios,
+            traversal_time=col("traversal_time"),
+            speed_at_distance=col("speed_at_distance"),
+            top_speed=col("top_speed"),
+            time_to_top_speed=col("time_to_top_speed"),
+            distance_to_top_speed=col("distance_to_top_speed"),
+            wheel_slip=np.array([r.wheel_slip for r in runs], dtype=bool),
+            slip_time=col("slip_time"),
+            status=np.array([r.status for r in runs], dtype=object),
+            top_speed_limit=np.array([r.top_speed_limit for r in runs], dtype=object),
+            inputs=dict(inputs or {"gearbox_ratio": ratios}),
+        )
+
+    def __len__(self):
+        return len(self.gearbox_ratio)
+
+    def columns(self) -> dict:
+        """Every per-design column by name: the varied inputs first, then the
+        figures."""
+        out = {name: value for name, value in self.inputs.items()}
+        for f in dataclasses.fields(self):
+            if f.name in ("inputs",) or f.name in out:
+                continue
+            value = getattr(self, f.name)
+            if value is not None:
+                out[f.name] = value
+        return out
 
 
 def _clean(value):

@@ -13,6 +13,25 @@ import numpy as np
 from .vehicle import GRAVITY
 
 
+def moment_at_rest(weight, cg_to_front_axle, grade=0.0, cg_height=0.0,
+                   hitch_force_longitudinal=0.0, hitch_height=0.0,
+                   hitch_force_vertical=0.0, hitch_to_rear_axle=0.0, wheelbase=0.0):
+    """The numerator of eq 1 without its d'Alembert and drag terms [N m]:
+
+    W b cos(theta) + R_hx h_h + R_hz (d_h + L) + W h sin(theta).
+    """
+    return (weight * cg_to_front_axle * np.cos(grade)
+            + hitch_force_longitudinal * hitch_height
+            + hitch_force_vertical * (hitch_to_rear_axle + wheelbase)
+            + weight * cg_height * np.sin(grade))
+
+
+def with_drag_moment(moment, drag_force, aero_center_height):
+    """A moment about the front contact patch plus the drag's, D_A h_a
+    (eq 27's aerodynamic term) [N m]."""
+    return moment + drag_force * aero_center_height
+
+
 def static_moment(weight, cg_to_front_axle, drag_force=0.0, aero_center_height=0.0,
                   grade=0.0, cg_height=0.0, hitch_force_longitudinal=0.0,
                   hitch_height=0.0, hitch_force_vertical=0.0, hitch_to_rear_axle=0.0,
@@ -21,11 +40,10 @@ def static_moment(weight, cg_to_front_axle, drag_force=0.0, aero_center_height=0
 
     W b cos(theta) + R_hx h_h + R_hz (d_h + L) + D_A h_a + W h sin(theta).
     """
-    return (weight * cg_to_front_axle * np.cos(grade)
-            + hitch_force_longitudinal * hitch_height
-            + hitch_force_vertical * (hitch_to_rear_axle + wheelbase)
-            + drag_force * aero_center_height
-            + weight * cg_height * np.sin(grade))
+    return with_drag_moment(
+        moment_at_rest(weight, cg_to_front_axle, grade, cg_height, hitch_force_longitudinal,
+                       hitch_height, hitch_force_vertical, hitch_to_rear_axle, wheelbase),
+        drag_force, aero_center_height)
 
 
 def rear_axle_load(acceleration, weight, cg_to_front_axle, wheelbase, cg_height,
@@ -45,14 +63,20 @@ def rear_axle_load(acceleration, weight, cg_to_front_axle, wheelbase, cg_height,
     moment = static_moment(weight, cg_to_front_axle, drag_force, aero_center_height,
                            grade, cg_height, hitch_force_longitudinal, hitch_height,
                            hitch_force_vertical, hitch_to_rear_axle, wheelbase)
-    return (moment + weight / GRAVITY * acceleration * cg_height) / wheelbase
+    return rear_axle_load_at(moment, weight / GRAVITY, acceleration, cg_height, wheelbase)
+
+
+def rear_axle_load_at(moment, mass, acceleration, cg_height, wheelbase):
+    """Eq 1 from its moment: W_r = (moment + M a_x h) / L [N], ``moment`` from
+    :func:`static_moment`."""
+    return (moment + mass * acceleration * cg_height) / wheelbase
 
 
 def traction_limited_rear_axle_load(friction, moment, wheelbase, cg_height):
     """W_r when the whole traction is used, eq 4 (eq 27 with eq 3) [N]:
     W_r = moment / (L - mu h), ``moment`` from :func:`static_moment`
     (W b on level ground with no drag, so W_r = W b / (L - mu h))."""
-    return moment / (wheelbase - friction * cg_height)
+    return moment * (1.0 / (wheelbase - friction * cg_height))
 
 
 def available_tractive_force(friction, moment, wheelbase, cg_height):
@@ -75,4 +99,4 @@ def traction_limit(friction, moment, wheelbase, cg_height, weight):
     >>> round(traction_limit(0.9, 2000.0 * 0.9, 1.5, 0.5, 2000.0), 4)
     7.5677
     """
-    return available_tractive_force(friction, moment, wheelbase, cg_height) * GRAVITY / weight
+    return available_tractive_force(friction, moment, wheelbase, cg_height) * (GRAVITY / weight)

@@ -18,12 +18,13 @@ import math
 
 import numpy as np
 
+from .. import phases
 from ..cvt import GOVERNED, PHASES
+from ..limits import cannot_start_message, top_speed
 from ..model import Model
 from ..results import (CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, PhaseSpan,
                        RunResult, SlipSpan)
 from ..vehicle import RunSettings, Vehicle
-from .common import cannot_start_message, top_speed
 
 
 def _time_to_cover(gap, speed, accel):
@@ -50,10 +51,20 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
     vmax_speed, limit, finite = top_speed(model)
     governed_speed = model.boundaries[3]
 
-    # The model's per-step quantities as fast scalar closures (bit-identical to
-    # drive/road/sliding_rates); the state of each step is recorded here and
-    # the other series columns derived from it, vectorised, after the loop.
-    grip, slide = model.scalar_kernel()
+    # Each step evaluates the model (cvtsim.phases) on floats; the state of
+    # each step is recorded here and the other series columns derived from it,
+    # vectorised, after the loop.
+    phase_at, grip_in, slide_in, hold = (phases.phase_at, phases.grip, phases.slide,
+                                        phases.governor_hold)
+
+    def grip(u):
+        p = phase_at(model, u)
+        return (*grip_in(model, p, u), p)
+
+    def slide(u, uw):
+        p = phase_at(model, uw)
+        a, rate = slide_in(model, p, u, uw)
+        return a, hold(p, rate), p
     rec = tuple([] for _ in range(7))
     rec_t, rec_s, rec_v, rec_vw, rec_a, rec_phase, rec_slip = (col.append for col in rec)
     governed = GOVERNED
@@ -69,14 +80,14 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
     step = 0
     while True:
         if not slipping:
-            a, phase, limit_a, _, _ = grip(v)
+            a, margin, phase = grip(v)
             if phase == governed:
                 a = 0.0
-            elif a > limit_a:
+            elif margin > 0.0:
                 slipping = True
                 slip_start = (t, s, v)
         if slipping:
-            a, aw, phase, _, _ = slide(v, vw)
+            a, aw, phase = slide(v, vw)
         else:
             aw = a
         rec_t(t)
@@ -157,7 +168,10 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
 
     if slipping and slip_start is not None:
         _add_slip(slips, SlipSpan(slip_start[0], t, slip_start[1], s, slip_start[2], v))
-    series = _series(model, grip, slide, *rec)
+    n = len(rec[0])
+    t_, s_, v_, vw_, a_ = (np.fromiter(x, float, n) for x in rec[:5])
+    series = phases.series_columns(model, t_, s_, v_, vw_, np.fromiter(rec[5], np.int64, n),
+                                   np.fromiter(rec[6], bool, n), acceleration=a_)
     return RunResult(
         vehicle=vehicle, gearbox_ratio=ratio, settings=settings, solver="stepping",
         status=status, message=message, traversal_time=traversal_time,
@@ -180,40 +194,6 @@ def _add_slip(slips, span):
                              span.end_distance, last.start_speed, span.end_speed)
     else:
         slips.append(span)
-
-
-def _series(model: Model, grip, slide, t, s, v, vw, a, phase, slipping):
-    """The time series from the recorded state of each step; the other
-    columns are the model's (drive at the tyre surface speed, road at the
-    vehicle speed), evaluated on the arrays. In the clutching phase the engine
-    speed (eq 20) squares the speed, which numpy rounds differently from a
-    Python float in the last bit now and then: those rows are evaluated with
-    the scalar kernel the loop used, so every column is the loop's to the bit.
-    """
-    n = len(t)
-    t, s, v, vw, a = (np.fromiter(x, float, n) for x in (t, s, v, vw, a))
-    phase = np.fromiter(phase, np.int64, n)
-    slipping = np.fromiter(slipping, bool, n)
-    d = model.drive(np.where(slipping, vw, v), slipping=slipping, phase=phase)
-    rd = model.road(v)
-    engine_speed = np.array(d.engine_speed, dtype=float)
-    tractive_force = np.array(d.tractive_force, dtype=float)
-    for k in np.nonzero(phase == 0)[0].tolist():
-        u = float(v[k])
-        engine_speed[k], tractive_force[k] = (
-            slide(u, float(vw[k])) if slipping[k] else grip(u))[3:]
-    return {
-        "time": t, "distance": s, "speed": v, "wheel_speed": vw, "acceleration": a,
-        "phase": phase, "engine_speed": engine_speed,
-        "cvt_ratio": np.asarray(d.cvt_ratio, dtype=float),
-        "overall_ratio": np.asarray(d.overall_ratio, dtype=float),
-        "tractive_force": tractive_force,
-        "drag_force": rd.drag_force,
-        "rolling_resistance_force": np.full(n, rd.rolling_resistance_force),
-        "rear_axle_load": model.rear_axle_load(rd, a),
-        "traction_limit": rd.traction_limit,
-        "wheel_slip": slipping,
-    }
 
 
 def _phase_spans(model: Model, series) -> tuple[PhaseSpan, ...]:

@@ -1,0 +1,137 @@
+"""The exact solver: the model of :mod:`cvtsim.phases` integrated to rounding
+error instead of stepped, for one run or for a batch of designs at once.
+
+While the tyres grip, time and distance are integrals over speed, taken
+phase by phase between the exact phase boundaries with Gauss-Legendre
+quadrature (:mod:`.quadrature`); the top speed and the slip onset come from
+the one root scanner, :mod:`cvtsim.limits`. Where the tyres slip, the
+two-state system of section IV.D is integrated by a vectorised DOP853 with
+located events (:mod:`.sliding`, :mod:`.dop853`); a slide that carries the
+car past its top speed is followed by a gripping slowdown (:mod:`.decel`).
+:mod:`.batch` runs these in turn for every design of a batch and splits a
+large batch over worker processes; :mod:`.series` samples one run's time
+series. Every tolerance is in :class:`cvtsim.accuracy.Accuracy`.
+
+The reading of the model (the phase and slip rules) is the one in
+:mod:`cvtsim.phases`; only the integration differs from
+:mod:`cvtsim.solvers.stepping`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...accuracy import DEFAULT_ACCURACY, Accuracy
+from ...limits import LIMIT_NAMES, Stop, cannot_start_message
+from ...model import Model
+from ...results import (CANNOT_START, DISTANCE_NOT_COVERED, BatchSummary, PhaseSpan,
+                        RunResult)
+from ...vehicle import RunSettings, Vehicle
+from ... import phases
+from .batch import default_workers, solve, solve_summary
+from .series import build_series
+
+__all__ = ["Accuracy", "DEFAULT_ACCURACY", "simulate_exact", "summarize_exact",
+           "summarize_model"]
+
+
+def _limit_names(kind):
+    """What limits each top speed, by name, from the :class:`Stop` numbers."""
+    table = np.array([LIMIT_NAMES.get(stop, "none") for stop in Stop], dtype=object)
+    return table[np.asarray(kind, dtype=int)]
+
+
+def summarize_model(model: Model, settings: RunSettings | None = None,
+                    accuracy: Accuracy = DEFAULT_ACCURACY,
+                    workers: int | None = None) -> BatchSummary:
+    """Summary figures of every design of ``model`` (a batch)."""
+    settings = settings or RunSettings()
+    workers = default_workers() if workers is None else workers
+    (traversal, v_dist, top, top_kind, t_top, s_top, slip_time,
+     status) = solve_summary(model, settings, accuracy, workers)
+    inputs = {"gearbox_ratio": model.column("gearbox_ratio")}
+    inputs.update((name, model.column(name)) for name in model.varying())
+    return BatchSummary(
+        gearbox_ratio=model.column("gearbox_ratio"),
+        traversal_time=traversal,
+        speed_at_distance=v_dist,
+        top_speed=top,
+        time_to_top_speed=t_top,
+        distance_to_top_speed=s_top,
+        wheel_slip=slip_time > 0.0,
+        slip_time=slip_time,
+        status=status,
+        top_speed_limit=_limit_names(top_kind),
+        inputs=inputs,
+    )
+
+
+def summarize_exact(vehicle: Vehicle, ratios=None, settings: RunSettings | None = None,
+                    accuracy: Accuracy = DEFAULT_ACCURACY, workers: int | None = None,
+                    designs: dict | None = None) -> BatchSummary:
+    """Summary figures of many runs at once: one a gearbox ratio of
+    ``ratios``, or one a design of ``designs`` (input name -> array; the
+    arrays broadcast together), vectorised over the designs.
+
+    A batch of ``accuracy.process_min`` designs or more is shared out to
+    ``workers`` processes (default: the CPUs, at most 4; forked, on Linux);
+    in each, the first gripping stretch runs in blocks of ``accuracy.block``
+    designs, the designs that slip are then integrated together through the
+    sliding and vectorised again once they grip.
+    """
+    if ratios is not None:
+        ratios = np.atleast_1d(np.asarray(ratios, dtype=float)).ravel()
+    model = Model.of(vehicle, ratios, designs=dict(designs or {}))
+    return summarize_model(model, settings, accuracy, workers)
+
+
+def _opt(x):
+    x = float(x)
+    return None if math.isnan(x) else x
+
+
+def simulate_exact(vehicle: Vehicle, gearbox_ratio: float | None = None,
+                   settings: RunSettings | None = None,
+                   accuracy: Accuracy = DEFAULT_ACCURACY, samples: int = 48) -> RunResult:
+    """Simulate one run exactly (to rounding and the quadrature's accuracy).
+
+    Same summary as :func:`cvtsim.solvers.stepping.simulate_stepping`; the
+    time series is sampled from the exact solution (``samples`` points per
+    quadrature panel and per slip piece, plus every phase change, the
+    distance and the end of the run).
+    """
+    settings = settings or RunSettings()
+    ratio = float(vehicle.gearbox_ratio if gearbox_ratio is None else gearbox_ratio)
+    batch = Model.of(vehicle, designs={"gearbox_ratio": [ratio]})
+    model = batch.row(0)
+    out = solve(batch, settings, accuracy, record=True)
+    status = str(out.status[0])
+    limit = LIMIT_NAMES[Stop(int(out.top_kind[0]))]
+    parts = out.parts[0]
+    rows, slips, starts = build_series(model, parts, out, settings, accuracy, samples)
+    series = phases.series_columns(model, *rows)
+    end = float(out.end_time[0])
+    spans = []
+    for k, (name, t0, s0, v0) in enumerate(starts):
+        t1, s1, v1 = starts[k + 1][1:] if k + 1 < len(starts) else (
+            end, float(series["distance"][-1]), float(series["speed"][-1]))
+        spans.append(PhaseSpan(name, t0, t1, s0, s1, v0, v1))
+    return RunResult(
+        vehicle=vehicle, gearbox_ratio=ratio, settings=settings, solver="exact",
+        status=status,
+        message=cannot_start_message(model) if status == CANNOT_START else (
+            f"the tyres slipped and gripped again more than {accuracy.max_slides} times; "
+            "the run was stopped there" if out.unresolved[0] else
+            f"the run did not cover {settings.distance:.6g} m within max_time = "
+            f"{settings.max_time:.6g} s" if status == DISTANCE_NOT_COVERED else ""),
+        traversal_time=_opt(out.traversal[0]),
+        speed_at_distance=_opt(out.speed_at_distance[0]),
+        top_speed=float(out.top_speed[0]),
+        top_speed_limit=limit,
+        time_to_top_speed=_opt(out.time_to_top[0]),
+        distance_to_top_speed=_opt(out.distance_to_top[0]),
+        wheel_slip=bool(slips), slip_time=float(out.slip_time[0]), slips=tuple(slips),
+        phases=tuple(spans), series=series,
+    )

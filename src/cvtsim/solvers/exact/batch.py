@@ -1,0 +1,201 @@
+"""The exact solver's whole run, for a batch of designs: gripping stretches
+(:mod:`.quadrature`), slides (:mod:`.sliding`) and, rarely, a slowdown from
+above the top speed (:mod:`.decel`), in turn until no design slips on; and
+the split of a large batch over an executor."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...limits import GOVERNOR, HOLD, NONE, ONSET, DECEL, is_one_of
+from ...results import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
+from .decel import decel
+from .quadrature import Segment, grip, grip_blocks
+from .sliding import slide_batch
+
+
+@dataclass
+class Outcome:
+    """Summary figures for every design, and for single runs what a series needs."""
+
+    traversal: np.ndarray
+    speed_at_distance: np.ndarray
+    top_speed: np.ndarray
+    top_kind: np.ndarray
+    time_to_top: np.ndarray
+    distance_to_top: np.ndarray
+    slip_time: np.ndarray
+    status: np.ndarray
+    end_time: np.ndarray
+    #: per design (single runs only): [("grip", segment, row), ("slip", record), ...]
+    parts: dict
+    first: Segment
+    #: runs stopped by ``Accuracy.max_slides``
+    unresolved: np.ndarray
+
+
+
+def default_workers():
+    """The CPUs this process may use, at most 4."""
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on every platform
+        cpus = os.cpu_count() or 1
+    return max(1, min(4, cpus))
+
+
+
+def solve(model, settings, acc, record=False) -> Outcome:
+    """Every design of ``model`` (a batch) from rest: gripping stretches by
+    quadrature, slides by the vectorised DOP853, again and again until none
+    slips on (or ``settings.max_time``)."""
+    n = len(model)
+    distance, max_time = settings.distance, settings.max_time
+    # (A series needs the quadrature objects; a sweep runs in blocks.)
+    grip_pass = grip if record else grip_blocks
+    zeros = np.zeros(n)
+    seg = grip_pass(model, zeros, zeros, zeros, distance, acc)
+    traversal = seg.traversal.copy()
+    v_dist = seg.speed_at_distance.copy()
+    finite = is_one_of(seg.kind, GOVERNOR, HOLD)
+    t_top = np.where(finite, seg.t_end, np.nan)
+    s_top = np.where(finite, seg.s_end, np.nan)
+    slip_time = np.zeros(n)
+    parts = {i: [("grip", seg, i)] for i in range(n)} if record else {}
+    # Ratios that slip: sliding, then gripping again, until none slips on.
+    idx = np.nonzero(seg.kind == ONSET)[0]
+    t, s, v = seg.t_end[idx], seg.s_end[idx], seg.top[idx]
+    unresolved = np.zeros(n, dtype=bool)
+    slides = 0
+    while idx.size:
+        # A gripping stretch may end (and a slide begin) past max_time: the
+        # run is over there.
+        late = ~(t < max_time)
+        if late.any():
+            idx, t, s, v = idx[~late], t[~late], s[~late], v[~late]
+            if idx.size == 0:
+                break
+        slides += 1
+        if slides > acc.max_slides:
+            # A guard, never met in the tests: a run is never left to hang.
+            unresolved[idx] = True
+            break
+        run = slide_batch(model.take(idx), t, s, v, distance, max_time, acc, record)
+        slip_time[idx] += run.t_end - t
+        new = np.isnan(traversal[idx]) & ~np.isnan(run.traversal)
+        traversal[idx[new]] = run.traversal[new]
+        v_dist[idx[new]] = run.speed_at_distance[new]
+        if record:
+            for j, i in enumerate(idx):
+                parts[i].append(("slip", SlipRecord(
+                    float(t[j]), float(s[j]), float(v[j]), float(run.t_end[j]),
+                    float(run.s_end[j]), float(run.v_end[j]), run.steps[j])))
+        keep = ~run.timed_out
+        idx, run_t, run_s, run_v = idx[keep], run.t_end[keep], run.s_end[keep], run.v_end[keep]
+        if idx.size == 0:
+            break
+        nxt = grip_pass(model.take(idx), run_v, run_t, run_s, distance, acc)
+        for j in np.nonzero(nxt.kind == DECEL)[0]:
+            # The slide (eq 28 leaves drag out) carried the car past its top
+            # speed: it slows down towards it, gripping. Rare: one at a time.
+            i = idx[j]
+            dec = decel(model.row(i), float(run_t[j]), float(run_s[j]),
+                        float(run_v[j]), distance, max_time, acc,
+                        float(seg.top_speed[i]), int(seg.top_kind[i]))
+            if np.isnan(traversal[i]) and dec.traversal is not None:
+                traversal[i], v_dist[i] = dec.traversal, dec.speed_at_distance
+            if dec.t_top is not None:
+                t_top[i], s_top[i] = dec.t_top, dec.s_top
+            if record:
+                parts[i].append(("decel", dec))
+        new = np.isnan(traversal[idx]) & ~np.isnan(nxt.traversal)
+        traversal[idx[new]] = nxt.traversal[new]
+        v_dist[idx[new]] = nxt.speed_at_distance[new]
+        fin = is_one_of(nxt.kind, GOVERNOR, HOLD)
+        t_top[idx[fin]] = nxt.t_end[fin]
+        s_top[idx[fin]] = nxt.s_end[fin]
+        if record:
+            for j, i in enumerate(idx):
+                if nxt.kind[j] != DECEL:
+                    parts[i].append(("grip", nxt, j))
+        again = nxt.kind == ONSET
+        idx, t, s, v = idx[again], nxt.t_end[again], nxt.s_end[again], nxt.top[again]
+
+    cannot = seg.top_kind == NONE
+    status = np.full(n, COMPLETED, dtype=object)
+    status[cannot] = CANNOT_START
+    traversal[unresolved] = np.nan
+    late = ~cannot & ~(traversal <= max_time)
+    status[late] = DISTANCE_NOT_COVERED
+    traversal[late | cannot] = np.nan
+    v_dist[late | cannot] = np.nan
+    over = ~(t_top <= max_time)
+    t_top[over] = np.nan
+    s_top[over] = np.nan
+    top_speed = np.where(cannot, 0.0, seg.top_speed)
+    end = np.fmax(traversal, t_top)
+    end = np.where(np.isnan(end), np.where(cannot, 0.0, max_time), end)
+    end = np.minimum(end, max_time)
+    return Outcome(traversal, v_dist, top_speed, seg.top_kind, t_top, s_top,
+                   slip_time, status, end, parts, seg, unresolved)
+
+
+@dataclass
+class SlipRecord:
+    t0: float
+    s0: float
+    v0: float
+    t_end: float
+    s_end: float
+    v_end: float
+    steps: list
+
+
+#: The summary arrays of :class:`Outcome`, in the order :func:`solve_share` gives them.
+SUMMARY = ("traversal", "speed_at_distance", "top_speed", "top_kind", "time_to_top",
+           "distance_to_top", "slip_time", "status")
+
+
+def solve_share(model, settings, acc):
+    """One share of a batch: the summary arrays of :func:`solve`."""
+    out = solve(model, settings, acc)
+    return tuple(getattr(out, name) for name in SUMMARY)
+
+
+def solve_summary(model, settings, acc, workers):
+    """The summary arrays of :func:`solve` for every design, a large batch
+    (``acc.process_min`` designs or more) shared out to ``workers`` forked
+    processes. Each takes every ``workers``-th design, so that the designs
+    that slip (which cost the most) are shared evenly; every design's
+    arithmetic is the same as in one process. This process takes the first
+    share while the workers take the others."""
+    n = len(model)
+    if workers <= 1 or n < acc.process_min or not _can_fork():
+        return solve_share(model, settings, acc)
+    import multiprocessing as mp  # noqa: PLC0415
+    from concurrent.futures import ProcessPoolExecutor  # noqa: PLC0415
+
+    shares = [model.take(slice(k, None, workers)) for k in range(workers)]
+    with ProcessPoolExecutor(workers - 1, mp_context=mp.get_context("fork")) as pool:
+        others = [pool.submit(solve_share, share, settings, acc) for share in shares[1:]]
+        parts = [solve_share(shares[0], settings, acc)]
+        parts += [job.result() for job in others]
+    merged = []
+    for j in range(len(SUMMARY)):
+        whole = np.empty(n, dtype=parts[0][j].dtype)
+        for k, part in enumerate(parts):
+            whole[k::workers] = part[j]
+        merged.append(whole)
+    return tuple(merged)
+
+
+def _can_fork():
+    """Whether worker processes can be forked (Linux): they then start in
+    milliseconds with the model already imported."""
+    import multiprocessing as mp  # noqa: PLC0415
+    import sys  # noqa: PLC0415
+
+    return sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()

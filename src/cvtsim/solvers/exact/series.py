@@ -1,0 +1,136 @@
+"""The time series of one exact run, sampled from the exact solution:
+``samples`` points per quadrature panel and per slip piece, plus every phase
+change, the distance and the end of the run. The columns come from
+:func:`cvtsim.phases.series_columns`, as the stepping solver's do."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ... import phases
+from ...cvt import PHASES
+from ...limits import GOVERNOR, HOLD, NONE, RESISTANCE
+from ...results import SlipSpan
+from .dop853 import dense
+from .quadrature import gauss_legendre
+
+
+def build_series(model, parts, out, settings, acc, samples):
+    """Rows (t, s, v, vw, phase, slipping) along the run, as arrays in time
+    order, the slip spans and the phase starts (name, t, s, v)."""
+    end = float(out.end_time[0])
+    gl = gauss_legendre(acc.nodes)
+    chunks = []  # (t, s, v, vw, phase, slipping) arrays
+    starts = []
+    slips = []
+
+    def start(p, t, s, v):
+        name = PHASES[p]
+        if not starts or starts[-1][0] != name:
+            starts.append((name, float(t), float(s), float(v)))
+
+    def add(t, s, v, vw, p, slipping):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        n = t.size
+
+        def full(x, dtype=float):
+            return x if np.ndim(x) else np.full(n, x, dtype=dtype)
+
+        chunks.append((t, full(s), full(v), full(vw), full(p, int), full(slipping, bool)))
+
+    for kind, *what in parts:
+        if kind == "slip":
+            rec = what[0]
+            if rec.steps:
+                phase = np.array([st[0] for st in rec.steps])
+                t_old = np.array([st[1] for st in rec.steps])
+                h = np.array([st[2] for st in rec.steps])
+                x_end = np.array([st[3] for st in rec.steps])
+                y_old = np.stack([st[4] for st in rec.steps])
+                F = np.stack([st[5] for st in rec.steps], axis=1)
+                for p_, t_, y_ in zip(phase, t_old, y_old):
+                    start(int(p_), t_, y_[2], y_[0])
+                for frac in (0.0, 1.0 / 3.0, 2.0 / 3.0):
+                    z = dense(y_old, F, frac * x_end)
+                    add(t_old + frac * x_end * h, z[:, 2], z[:, 0], z[:, 1], phase, True)
+            slips.append(SlipSpan(rec.t0, rec.t_end, rec.s0, rec.s_end, rec.v0, rec.v_end))
+            add(rec.t_end, rec.s_end, rec.v_end, rec.v_end, int(phases.phase_at(model, rec.v_end)),
+                False)
+            continue
+        if kind == "decel":
+            dec = what[0]
+            for p_, ta, tb, sol in dec.pieces:
+                z0 = sol(ta)
+                start(p_, ta, z0[1], z0[0])
+                ts = np.linspace(ta, min(tb, end), samples + 1)
+                z = sol(ts)
+                add(ts, z[1], z[0], z[0], p_, False)
+            if dec.t_top is not None and dec.t_top < end:
+                ts = np.linspace(dec.t_top, end, samples + 1)
+                p_ = int(phases.phase_at(model, dec.v_end))
+                start(p_, dec.t_top, dec.s_top, dec.v_end)
+                add(ts, dec.s_top + dec.v_end * (ts - dec.t_top), dec.v_end, dec.v_end, p_,
+                    False)
+            continue
+        seg, i = what
+        t0 = float(seg.t0[i])
+        s0 = float(seg.s0[i])
+        lin = np.linspace(0.0, 1.0, samples + 1)
+        pieces = []  # (phase, quadrature, pair, t and s from each panel's start, w)
+        for ph in seg.phases:
+            js = np.nonzero(ph.rows == i)[0]
+            if js.size == 0:
+                continue
+            edges = ph.edges[js]
+            w = edges[:, :-1, None] + (edges[:, 1:] - edges[:, :-1])[:, :, None] * lin
+            wa = np.broadcast_to(edges[:, :-1, None], w.shape)
+            tp, sp = ph.integrate(wa.reshape(js.size, -1), w.reshape(js.size, -1), rows=js,
+                                  gl=gl)
+            for n, j in enumerate(js):
+                pieces.append((int(ph.p[j]), ph, int(j), tp[n].reshape(w.shape[1:]),
+                               sp[n].reshape(w.shape[1:]), w[n]))
+        for p_, ph, j, tp, sp, w in sorted(pieces, key=lambda piece: piece[0]):
+            start(p_, t0, s0, float(ph.lo[j, 0]))
+            t_start, s_start = [], []
+            for k in range(w.shape[0]):
+                t_start.append(t0)
+                s_start.append(s0)
+                t0 += ph.t[j, k]
+                s0 += ph.s[j, k]
+            tt = (np.array(t_start)[:, None] + tp).ravel()
+            ss = (np.array(s_start)[:, None] + sp).ravel()
+            vv = (ph.c[j] - ph.span[j] * np.exp(-w)).ravel()
+            # (Refined pairs are padded with panels of no width: no samples there.)
+            wide = np.repeat(ph.edges[j, 1:] > ph.edges[j, :-1], w.shape[1])
+            keep = (tt <= end) & wide
+            add(tt[keep], ss[keep], vv[keep], vv[keep], p_, False)
+        kind_ = int(seg.kind[i])
+        if kind_ == RESISTANCE:
+            # The run ends at the distance: drop what lies beyond and add it exactly.
+            if out.traversal[0] == out.traversal[0]:
+                tr = float(out.traversal[0])
+                chunks = [tuple(c[m] for c in chunk) for chunk in chunks
+                          for m in [chunk[0] < tr]]
+                last = next((int(c[4][-1]) for c in reversed(chunks) if c[0].size), 0)
+                vd = float(out.speed_at_distance[0])
+                add(tr, settings.distance, vd, vd, last, False)
+        elif kind_ in (GOVERNOR, HOLD):
+            v = float(seg.top[i])
+            p = int(phases.phase_at(model, v))
+            start(p, t0, s0, v)
+            ts = np.linspace(t0, max(end, t0), samples + 1)
+            add(ts, s0 + v * (ts - t0), v, v, p, False)
+        elif kind_ == NONE:
+            add(0.0, 0.0, 0.0, 0.0, 0, False)
+            start(0, 0.0, 0.0, 0.0)
+    if not starts:
+        start(0, 0.0, 0.0, 0.0)
+    cols = [np.concatenate([c[k] for c in chunks]) for k in range(6)]
+    order = np.argsort(cols[0], kind="stable")
+    cols = [c[order] for c in cols]
+    # Adjacent panels share an end: keep one row of it (a phase change keeps
+    # both sides, with their own phase).
+    t, phase, slipping = cols[0], cols[4], cols[5]
+    again = np.concatenate([[False], (t[1:] == t[:-1]) & (phase[1:] == phase[:-1])
+                            & (slipping[1:] == slipping[:-1])])
+    return [c[~again] for c in cols], slips, starts

@@ -1,0 +1,446 @@
+"""The exact solver's sliding tyres (paper IV.D): the two-state system of
+vehicle speed (eq 28 with mu_k) and tyre surface speed (r times eq 29),
+distance alongside, integrated for many designs at once.
+
+An explicit Runge-Kutta method of order 8 (:mod:`.dop853`), each design with
+its own step size, in pieces inside which the tyre surface speed keeps its
+CVT phase (so the right-hand side is smooth in each): events located on the
+method's continuous extension end a piece where the surface speed is back
+down to the vehicle speed (grip), where it crosses a phase boundary, where
+the governor releases the wheels, and record the distance. The same reading
+of the model also covers two rarer cases the stepping solver meets as a
+chatter:
+
+* wheels held at a phase boundary that eq 29 cannot cross (positive below,
+  negative above it, e.g. a poor fixed-ratio CVT efficiency at the end of
+  shifting), as the governor holds them;
+* tyres sliding with no sliding speed (eq 15 above eq 28 but eq 29 slowing the
+  wheels below the vehicle: the sliding drive is weaker than the gripping
+  one in the clutching phase), the car at eq 28 with ``mu_k``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+
+import numpy as np
+
+from ... import phases
+from ...cvt import GOVERNED
+from ...limits import grip_at, illinois
+from . import dop853 as dop
+from .dop853 import dense
+
+A = dop.A[:dop.N_STAGES, :dop.N_STAGES]
+B = dop.B
+A_EXTRA = dop.A[dop.N_STAGES + 1:]
+
+
+def sliding_rates(model, q, held=None, locked=None):
+    """The right-hand side of the sliding system (eq 28 with mu_k, r times
+    eq 29, ds/dt = v) for rows with tyre-surface phases ``q``, the surface
+    speed held (rate zero) where ``held`` and moving with the vehicle speed
+    where ``locked``: a function ``rates(z, out=None) -> (out, raw)`` of
+    states ``z`` (shape (3, n): vehicle speed, tyre surface speed, distance),
+    with ``raw`` r times eq 29 itself (whose sign ends the governor's hold).
+    Rows are taken phase by phase, so that each phase's formula is evaluated
+    alone; the split is worked out once, for all the stages of a step."""
+    first, last = int(q.min()), int(q.max())
+    groups = None
+    if first != last:
+        groups = []
+        for p in range(first, last + 1):
+            k = np.nonzero(q == p)[0]
+            if k.size:
+                groups.append((k, model.take(k), p))
+    held = held if held is not None and held.any() else None
+    locked = locked if locked is not None and locked.any() else None
+
+    def rates(z, out=None):
+        out = np.empty_like(z) if out is None else out
+        if groups is None:
+            raw = _slide_phase(model, z, first, out)
+        else:
+            raw = np.empty(z.shape[1])
+            for k, sub, p in groups:
+                part = np.empty((3, k.size))
+                raw[k] = _slide_phase(sub, z[:, k], p, part)
+                out[:, k] = part
+        if held is not None:
+            out[1, held] = 0.0
+        if locked is not None:
+            out[1, locked] = out[0, locked]
+        return out, raw
+
+    return rates
+
+
+def _slide(model, z, q):
+    """:func:`sliding_rates` at states ``z``, with nothing held or locked."""
+    return sliding_rates(model, q)(z)
+
+
+def _slide_phase(model, z, phase, out):
+    """The sliding rates of rows with the surface speed in ``phase`` into
+    ``out`` (eq 28 with mu_k, r times eq 29 held by the governor, ds/dt =
+    v); returns r times eq 29 itself (whose sign ends the governor's hold)."""
+    a, raw = phases.slide(model, phase, z[0], z[1])
+    out[0] = a
+    out[1] = 0.0 if phase == GOVERNED else raw
+    out[2] = z[0]
+    return raw
+
+
+def _spin(model, y, phase):
+    """r eq 29 at the surface speed minus eq 28 with mu_k, at states ``y``
+    (shape (n, 3)): whether sliding wheels at the vehicle speed would spin up."""
+    out, raw = _slide(model, y.T, phase)
+    return raw - out[0]
+
+
+def _margin_at(model, v, phase):
+    """Eq 15 - eq 28 at vehicle speed ``v`` with gripping tyres in ``phase``."""
+    return grip_at(model, v, phase, 1)
+
+
+def _raw_at(model, v, speed, phase):
+    """r times eq 29 of ``phase`` with the surface speed at ``speed``."""
+    z = np.stack([v, speed, np.zeros_like(v)])
+    return _slide(model, z, phase)[1]
+
+
+def _on_dense(gfun, y_old, F, rows):
+    """``x -> gfun(z(x), rows)`` with ``z`` the continuous extension of the
+    steps of ``rows`` (their states and coefficients taken once)."""
+    return lambda x: gfun(dense(y_old, F, x), rows)
+
+
+@dataclass
+class SlipBatch:
+    t_end: np.ndarray
+    s_end: np.ndarray
+    v_end: np.ndarray
+    traversal: np.ndarray
+    speed_at_distance: np.ndarray
+    timed_out: np.ndarray
+    steps: list | None  #: per row: (phase, t_old, h, x_end, y_old, F) of each step
+
+
+def slide_batch(model, t0, s0, v0, distance, max_time, acc, record=False):
+    """:func:`_slide_batch`, quietly: a trial step that overflows is rejected
+    (its error estimate is not finite), not reported."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _slide_batch(model, t0, s0, v0, distance, max_time, acc, record)
+
+
+def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
+    """Integrate the sliding tyres of many designs at once from their onsets
+    (t0, s0, v0) until they grip again (or max_time).
+
+    An explicit Runge-Kutta method of order 8 (DOP853: scipy's coefficients,
+    error estimate and step-size control, per ratio) with events located on
+    its 7th-order continuous extension: the surface speed back down to the
+    vehicle speed (grip), the surface speed crossing a phase boundary (the
+    right-hand side then changes formula, so a step never straddles one), the
+    governor releasing the wheels, and the distance (recorded, not terminal).
+    The arrays hold only the designs still sliding.
+    """
+    m = len(full)
+    bounds_all = full.bounds()
+    # Results, by row of the batch.
+    t_out = np.array(t0, dtype=float)
+    y_out = np.stack([v0, np.minimum(v0, bounds_all[:, 4]), s0], axis=1).astype(float)
+    traversal = np.full(m, np.nan)
+    v_dist = np.full(m, np.nan)
+    timed = np.zeros(m, dtype=bool)
+    steps = [[] for _ in range(m)] if record else None
+    # The state of the rows still sliding (compacted as rows finish).
+    rows = np.arange(m)
+    bounds = bounds_all
+    t = t_out.copy()
+    y = y_out.copy()
+    q = np.asarray(full.phase(y[:, 1]), dtype=int).reshape(m)
+    model = full
+    held = np.zeros(m, dtype=bool)  # surface speed held at the boundary above phase q
+    f, raw = _slide(model, y.T, q)
+    f = f.T  # (rows, 3), as y
+    # Where eq 29 would slow the wheels below the vehicle at the onset (the
+    # sliding drive is weaker than the gripping one: in the clutching phase the
+    # clutch locks, eq 24 gives way to eq 16 at the fixed-ratio efficiency),
+    # the tyres grip and slip again at once: they slide with no sliding speed,
+    # the car at eq 28 with mu_k (the limit of the stepping solver's
+    # alternation), until eq 15 is back within eq 28 or eq 29 spins the wheels
+    # up after all.
+    locked = (f[:, 1] < f[:, 0]) & (q != GOVERNED)
+    if locked.any():
+        f[locked, 1] = f[locked, 0]
+    h = np.full(m, acc.first_step)
+    rejected = np.zeros(m, dtype=bool)
+    reached = s0 >= distance
+    rtol, atol = acc.rtol, acc.atol
+    n_stages, n_all = dop.N_STAGES, dop.N_STAGES_EXTENDED
+    # The stages, components first (stage, component, row) so that each
+    # component is contiguous, in one buffer reused by every step.
+    buffer = np.empty(n_all * 3 * m)
+    while rows.size:
+        k = rows.size
+        hs = np.minimum(np.minimum(h, acc.max_step), max_time - t)
+        K = buffer[:n_all * 3 * k].reshape(n_all, 3, k)
+        flat = K.reshape(n_all, 3 * k)
+        Y = np.ascontiguousarray(y.T)
+        K[0] = f.T
+
+        def state(coefficients, stages):
+            """Y + h (coefficients . K[:stages])."""
+            z = (coefficients @ flat[:stages]).reshape(3, k)
+            z *= hs
+            z += Y
+            return z
+
+        rates = sliding_rates(model, q, held, locked)
+        for s in range(1, n_stages):
+            rates(state(A[s, :s], s), out=K[s])
+        Y1 = state(B, n_stages)
+        raw1 = rates(Y1, out=K[n_stages])[1]
+        y1, f1 = Y1.T, K[n_stages].T  # (rows, 3) views
+        scale = atol + np.maximum(np.abs(Y), np.abs(Y1)) * rtol
+        e5 = (dop.E5 @ flat[:n_stages + 1]).reshape(3, k) / scale
+        e3 = (dop.E3 @ flat[:n_stages + 1]).reshape(3, k) / scale
+        n5, n3 = (e5 * e5).sum(axis=0), (e3 * e3).sum(axis=0)
+        den = n5 + 0.01 * n3
+        with np.errstate(divide="ignore", invalid="ignore"):
+            err = np.where(den > 0.0, hs * n5 / np.sqrt(den * 3.0), 0.0)
+            # A step that overflows (a phase's formula taken far beyond the
+            # phase) has no error estimate: it is rejected.
+            err[~np.isfinite(den) | ~np.isfinite(Y1).all(axis=0)] = np.inf
+            factor = np.where(err == 0.0, dop.MAX_FACTOR,
+                              np.minimum(dop.MAX_FACTOR, dop.SAFETY * err ** dop.ERROR_EXPONENT))
+        ok = err < 1.0
+        if not ok.all():
+            bad = ~ok
+            h[bad] = hs[bad] * np.maximum(dop.MIN_FACTOR, dop.SAFETY * err[bad] ** dop.ERROR_EXPONENT)
+            rejected |= bad
+            if not ok.any():
+                continue
+        # -- accepted steps (a: their positions among the active rows)
+        a = np.nonzero(ok)[0]
+        grow = np.where(rejected[a], np.minimum(1.0, factor[a]), factor[a])
+        rejected[a] = False
+        ya, y1a, qa, ha = y[a], y1[a], q[a], hs[a]
+        ra = rows[a]
+        lo_b = bounds[a, np.maximum(qa, 0)]
+        hi_b = bounds[a, np.minimum(qa + 1, 4)]
+        gap0, gap1 = ya[:, 1] - ya[:, 0], y1a[:, 1] - y1a[:, 0]
+        ha_ = held[a]
+        la_ = locked[a]
+        cross = np.zeros((len(a), 8), dtype=bool)
+        # Grip: the surface speed back down to the vehicle speed (from a gap
+        # of zero too: wheels that stop spinning up as soon as they start).
+        cross[:, 0] = ~la_ & (((gap0 >= 0.0) & (gap1 < 0.0)) | ((gap0 > 0.0) & (gap1 == 0.0)))
+        cross[:, 1] = ~ha_ & (qa < GOVERNED) & (ya[:, 1] < hi_b) & (y1a[:, 1] >= hi_b)
+        cross[:, 2] = (~ha_ & (qa > 0) & (qa < GOVERNED) & (ya[:, 1] > lo_b)
+                       & (y1a[:, 1] <= lo_b))
+        cross[:, 3] = (qa == GOVERNED) & (raw[a] > 0.0) & (raw1[a] <= 0.0)
+        # Held at a boundary: released when eq 29 of the phase below turns
+        # negative there (down) or that of the phase above turns positive (up).
+        below0 = below1 = above0 = above1 = np.zeros(len(a))
+        if ha_.any():
+            hr = np.nonzero(ha_)[0]
+            gh, qh, bh = model.take(a[hr]), qa[hr], hi_b[hr]
+            below0, below1 = np.zeros(len(a)), np.zeros(len(a))
+            above0, above1 = np.zeros(len(a)), np.zeros(len(a))
+            below0[hr] = _raw_at(gh, ya[hr, 0], bh, qh)
+            below1[hr] = _raw_at(gh, y1a[hr, 0], bh, qh)
+            above0[hr] = _raw_at(gh, ya[hr, 0], bh, qh + 1)
+            above1[hr] = _raw_at(gh, y1a[hr, 0], bh, qh + 1)
+            cross[hr, 4] = (below0[hr] > 0.0) & (below1[hr] <= 0.0)
+            cross[hr, 5] = (above0[hr] <= 0.0) & (above1[hr] > 0.0)
+        # Sliding with no sliding speed: ends where eq 15 is back within eq 28
+        # (grip) or where eq 29 would spin the wheels up (sliding proper).
+        margin0 = margin1 = spin0 = spin1 = np.zeros(len(a))
+        if la_.any():
+            lr = np.nonzero(la_)[0]
+            margin0, margin1 = np.zeros(len(a)), np.zeros(len(a))
+            margin0[lr] = _margin_at(model.take(a[lr]), ya[lr, 0], qa[lr])
+            margin1[lr] = _margin_at(model.take(a[lr]), y1a[lr, 0], qa[lr])
+            spin0, spin1 = raw[a] - f[a, 0], raw1[a] - f1[a, 0]
+            cross[lr, 6] = (margin0[lr] > 0.0) & (margin1[lr] <= 0.0)
+            cross[lr, 7] = (spin0[lr] <= 0.0) & (spin1[lr] > 0.0)
+        hit = ~reached[a] & (ya[:, 2] < distance) & (y1a[:, 2] >= distance)
+        x_end = np.ones(len(a))
+        which = np.full(len(a), -1)
+        F = None
+        need = cross.any(axis=1) | hit
+        if record:
+            need[:] = True
+        if need.any():
+            e = np.nonzero(need)[0]
+            # The extra stages of the continuous extension, components first
+            # as the step's own.
+            Kc = K[:, :, a[e]]  # (stage, component, row)
+            he = ha[e]
+            Ye = np.ascontiguousarray(ya[e].T)
+            me = model if e.size == k else model.take(a[e])
+            rates_e = sliding_rates(me, qa[e], held[a[e]], locked[a[e]])
+            for s, coeffs in enumerate(A_EXTRA, start=n_stages + 1):
+                z = (coeffs[:s] @ Kc[:s].reshape(s, -1)).reshape(3, -1)
+                z *= he
+                z += Ye
+                rates_e(z, out=Kc[s])
+            Ke = Kc.transpose(0, 2, 1)  # (stage, row, component)
+            he = he[:, None]
+            dy = y1a[e] - ya[e]
+            Fe = np.empty((dop.INTERPOLATOR_POWER, len(e), 3))
+            Fe[0] = dy
+            Fe[1] = he * Ke[0] - dy
+            Fe[2] = 2.0 * dy - he * (Ke[n_stages] + Ke[0])
+            Fe[3:] = (dop.D @ Kc.reshape(n_all, -1)).reshape(-1, 3, len(e)).transpose(0, 2, 1) * he
+            F = np.zeros((dop.INTERPOLATOR_POWER, len(a), 3))
+            F[:, e] = Fe
+            # Events linear in the state are located on their own polynomial.
+            linear = {
+                0: lambda r: (gap0[r], F[:, r, 1] - F[:, r, 0]),
+                1: lambda r: (ya[r, 1] - hi_b[r], F[:, r, 1]),
+                2: lambda r: (ya[r, 1] - lo_b[r], F[:, r, 1]),
+            }
+            targets = [
+                (0, None, gap0, gap1),
+                (1, None, ya[:, 1] - hi_b, y1a[:, 1] - hi_b),
+                (2, None, ya[:, 1] - lo_b, y1a[:, 1] - lo_b),
+                (3, lambda z, r: _slide(model.take(a[r]), z.T, qa[r])[1],
+                 raw[a], raw1[a]),
+                (4, lambda z, r: _raw_at(model.take(a[r]), z[:, 0], hi_b[r], qa[r]),
+                 below0, below1),
+                (5, lambda z, r: _raw_at(model.take(a[r]), z[:, 0], hi_b[r], qa[r] + 1),
+                 above0, above1),
+                (6, lambda z, r: _margin_at(model.take(a[r]), z[:, 0], qa[r]),
+                 margin0, margin1),
+                (7, lambda z, r: _spin(model.take(a[r]), z, qa[r]), spin0, spin1),
+            ]
+            for col, gfun, g0, g1 in targets:
+                r = np.nonzero(cross[:, col])[0]
+                if r.size == 0:
+                    continue
+                if gfun is None:
+                    x = illinois(partial(dense, *linear[col](r)), g0[r], g1[r])
+                else:
+                    x = illinois(_on_dense(gfun, ya[r], F[:, r], r), g0[r], g1[r])
+                first = x < x_end[r]
+                x_end[r[first]] = x[first]
+                which[r[first]] = col
+            r = np.nonzero(hit)[0]
+            if r.size:
+                x = illinois(partial(dense, ya[r, 2] - distance, F[:, r, 2]),
+                              ya[r, 2] - distance, y1a[r, 2] - distance)
+                now = x <= x_end[r]
+                rr = r[now]
+                traversal[ra[rr]] = t[a[rr]] + x[now] * ha[rr]
+                v_dist[ra[rr]] = dense(ya[rr], F[:, rr], x[now])[:, 0]
+                reached[a[rr]] = True
+        ev = which >= 0
+        y_next = y1a.copy()
+        if ev.any():
+            r = np.nonzero(ev)[0]
+            y_next[r] = dense(ya[r], F[:, r], x_end[r])
+            # Gripping again: the vehicle speed is the surface speed (to the
+            # bit: wheels held at a boundary grip exactly on it).
+            r = np.nonzero(which == 0)[0]
+            y_next[r, 0] = y_next[r, 1]
+        if record:
+            for j in range(len(a)):
+                steps[ra[j]].append((int(qa[j]) + int(ha_[j]), float(t[a[j]]), float(ha[j]),
+                                     float(x_end[j]), ya[j].copy(), F[:, j].copy()))
+        t[a] = t[a] + x_end * ha
+        q_next = qa.copy()
+        held_next = ha_.copy()
+        up, down, release = which == 1, which == 2, which == 3
+        q_next[up] += 1
+        q_next[down] -= 1
+        q_next[release] = GOVERNED - 1
+        y_next[up, 1] = bounds[a[up], q_next[up]]
+        y_next[down, 1] = bounds[a[down], q_next[down] + 1]
+        y_next[release, 1] = bounds[a[release], 4]
+        # A phase of no width (shift speed = governed speed: no overdrive) is
+        # passed through at once.
+        empty = up & (q_next < GOVERNED)
+        while empty.any():
+            r = np.nonzero(empty)[0]
+            through = bounds[a[r], q_next[r] + 1] <= y_next[r, 1]
+            q_next[r[through]] += 1
+            empty[r[~through]] = False
+            empty &= q_next < GOVERNED
+        # A boundary the surface speed cannot cross (eq 29 jumps from positive
+        # below it to negative above it, e.g. where the CVT efficiency drops):
+        # the wheels are held there, as the governor holds them (the stepping
+        # solver chatters across it).
+        for sel, lower in ((up & (q_next < GOVERNED) & ~la_, q_next - 1), (down & ~la_, q_next)):
+            r = np.nonzero(sel)[0]
+            if r.size == 0:
+                continue
+            gr, vr, br = model.take(a[r]), y_next[r, 0], y_next[r, 1]
+            stuck = ((_raw_at(gr, vr, br, lower[r]) > 0.0)
+                     & (_raw_at(gr, vr, br, lower[r] + 1) <= 0.0))
+            q_next[r[stuck]] = lower[r[stuck]]
+            held_next[r[stuck]] = True
+        off_down, off_up = which == 4, which == 5
+        held_next[off_down | off_up] = False
+        q_next[off_up] += 1
+        locked_next = la_ & (which != 7)
+        # A phase change of a locked row changes eq 15, eq 28 and eq 29's
+        # formulas: it may grip there (eq 15 within eq 28) or spin up at once.
+        moved = locked_next & ((which == 1) | (which == 2))
+        if moved.any():
+            r = np.nonzero(moved)[0]
+            gr = model.take(a[r])
+            at = _margin_at(gr, y_next[r, 0], q_next[r]) <= 0.0
+            which[r[at]] = 6
+            spin = ~at & (_spin(gr, y_next[r], q_next[r]) > 0.0)
+            locked_next[r[spin]] = False
+        # Back to no sliding speed while eq 15 still exceeds eq 28: the tyres
+        # go on sliding (section IV.D), with no sliding speed, rather than
+        # grip and slip again at once.
+        r = np.nonzero(which == 0)[0]
+        if r.size:
+            vg = y_next[r, 0]
+            gr = model.take(a[r])
+            qv = np.asarray(phases.phase_at(gr, vg), dtype=int)
+            on = np.nonzero(_margin_at(gr, vg, qv) > acc.regrip_margin)[0]
+            if on.size:
+                r = r[on]
+                which[r] = -1
+                y_next[r, 1] = y_next[r, 0]
+                q_next[r] = qv[on]
+                held_next[r] = False
+                locked_next[r] = True
+        y[a] = y_next
+        q[a] = q_next
+        held[a] = held_next
+        locked[a] = locked_next
+        f[a], raw[a] = f1[a], raw1[a]
+        if ev.any():
+            r = np.nonzero(ev)[0]
+            mr = model if r.size == k else model.take(a[r])
+            out, raw[a[r]] = sliding_rates(mr, q_next[r], held_next[r],
+                                           locked_next[r])(y_next[r].T)
+            f[a[r]] = out.T
+        h[a] = ha * grow
+        gripped = np.zeros(k, dtype=bool)
+        gripped[a] = (which == 0) | (which == 6)
+        gone = gripped.copy()
+        gone[a] |= t[a] >= max_time
+        if gone.any():
+            done = np.nonzero(gone)[0]
+            t_out[rows[done]] = t[done]
+            y_out[rows[done]] = y[done]
+            timed[rows[done]] = ~gripped[done]
+            keep = ~gone
+            rows, bounds = rows[keep], bounds[keep]
+            t, y, q, f, raw = t[keep], y[keep], q[keep], f[keep], raw[keep]
+            h, rejected, reached = h[keep], rejected[keep], reached[keep]
+            held, locked = held[keep], locked[keep]
+            if rows.size:
+                model = model.take(keep)
+    return SlipBatch(t_out, y_out[:, 2].copy(), y_out[:, 0].copy(), traversal, v_dist,
+                      timed, steps)
+
