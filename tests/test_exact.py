@@ -12,13 +12,17 @@ import math
 
 import numpy as np
 import pytest
+
+import scan_reference
+from exact_reference import slip_reference
 from scipy.integrate import quad
 
 from cvtsim.cvt import GOVERNED, OVERDRIVE, PHASES
 from cvtsim.model import Model
 from cvtsim.results import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, SERIES_COLUMNS
-from cvtsim.solvers.common import slip_onset, top_speed
-from cvtsim.solvers.exact import (Accuracy, _slip, simulate_exact, summarize_exact)
+from cvtsim.accuracy import DEFAULT_ACCURACY
+from cvtsim.limits import slip_onset, top_speed
+from cvtsim.solvers.exact import Accuracy, simulate_exact, summarize_exact
 from cvtsim.solvers.stepping import simulate_stepping
 from cvtsim.vehicle import RunSettings, Vehicle
 
@@ -42,8 +46,9 @@ def _ratios(reference, kind):
     if kind == "slip":
         pick = np.nonzero(batch.wheel_slip)[0]
         return float(grid[pick[len(pick) // 3]])
-    if kind == "drag":
-        pick = [k for k, lim in enumerate(limits) if lim == "drag" and batch.status[k] == COMPLETED]
+    if kind == "resistance":
+        pick = [k for k, lim in enumerate(limits)
+                if lim == "resistance" and batch.status[k] == COMPLETED]
         return float(grid[pick[len(pick) // 2]])
     pick = [k for k, lim in enumerate(limits)
             if lim == "governor" and not batch.wheel_slip[k]]
@@ -55,7 +60,7 @@ def _slope(dts, errors):
     return float(np.polyfit(np.log(dts), np.log(np.abs(errors)), 1)[0])
 
 
-@pytest.mark.parametrize("kind", ["governor", "slip", "drag"])
+@pytest.mark.parametrize("kind", ["governor", "slip", "resistance"])
 def test_stepping_converges_to_exact(reference, kind):
     """Eqs 9-10 are first order (constant acceleration over a step, and phase
     changes and the slip check placed on the step grid), so the stepping
@@ -148,19 +153,21 @@ def test_batch_equals_single_runs(reference):
         assert run.wheel_slip == batch.wheel_slip[k]
 
 
-def test_same_limits_as_common(reference):
-    """Top speed and slip onset agree with the scalar root finders of
-    solvers.common (Brent to 1e-13 m/s): 1e-9 m/s."""
+def test_same_limits_as_an_independent_scan(reference):
+    """Top speed and slip onset agree with an independent scalar root finder
+    (256 samples a phase and Brent to 1e-13 m/s, tests/scan_reference.py):
+    1e-9 m/s."""
     for ratio in np.linspace(3.0, 16.0, 14):
         model = Model.of(reference, float(ratio))
         run = simulate_exact(reference, float(ratio))
-        speed, limit, _ = top_speed(model)
+        speed, limit, _ = scan_reference.top_speed(model)
         assert run.top_speed == pytest.approx(speed, abs=1e-9)
         assert run.top_speed_limit == limit
-        onset = slip_onset(model)
+        onset = scan_reference.slip_onset(model)
         assert run.wheel_slip == (onset is not None)
         if onset is not None:
             assert run.slips[0].start_speed == pytest.approx(onset, abs=1e-9)
+        assert top_speed(model)[0] == pytest.approx(speed, abs=1e-9)
 
 
 def test_drag_limited(reference):
@@ -169,10 +176,10 @@ def test_drag_limited(reference):
     traversal time is checked against scipy's adaptive quad of the same
     integrals (independent of the Gauss-Legendre panels and of the map
     around the root), to 1e-8 s (quad's tolerance 1e-11 on each piece)."""
-    ratio = _ratios(reference, "drag")
+    ratio = _ratios(reference, "resistance")
     model = Model.of(reference, ratio)
     run = simulate_exact(reference, ratio)
-    assert run.top_speed_limit == "drag"
+    assert run.top_speed_limit == "resistance"
     assert run.time_to_top_speed is None and run.distance_to_top_speed is None
     assert run.speed_at_distance < run.top_speed
     bounds = (0.0,) + tuple(float(b) for b in model.boundaries)
@@ -237,7 +244,7 @@ def test_hold_at_a_phase_change(reference):
     ratio = 7.0
     model = Model.of(vehicle, ratio)
     speed, limit, finite = top_speed(model)
-    if not (finite and limit == "drag"):
+    if not (finite and limit == "resistance"):
         pytest.skip("this vehicle has no hold at a phase change")
     run = simulate_exact(vehicle, ratio)
     assert run.top_speed == pytest.approx(speed, abs=1e-12)
@@ -288,7 +295,7 @@ def test_slipping_ratio(reference):
     assert run.wheel_slip and run.slip_time > 0
     span = run.slips[0]
     assert span.start_speed == pytest.approx(slip_onset(model), abs=1e-9)
-    ref = _slip(model, span.start_time, span.start_distance, span.start_speed,
+    ref = slip_reference(model, span.start_time, span.start_distance, span.start_speed,
                 run.settings.distance, run.settings.max_time, Accuracy())
     assert ref.t_end == pytest.approx(span.end_time, abs=1e-9)
     assert ref.v_end == pytest.approx(span.end_speed, abs=1e-9)
@@ -308,7 +315,7 @@ def test_series(reference):
     """The time series has every column, runs in time order from rest to the
     end of the run, holds every phase change at its boundary speed, and passes
     through the distance at the traversal time."""
-    for kind in ("governor", "slip", "drag"):
+    for kind in ("governor", "slip", "resistance"):
         ratio = _ratios(reference, kind)
         run = simulate_exact(reference, ratio)
         series = run.series
@@ -341,9 +348,8 @@ def test_blocks_and_processes_change_nothing(reference):
     process and shared out to two: each ratio's arithmetic is the same, so
     the same figures but for rounding (Newton's iterations for s(v) = distance
     stop when the whole batch has converged, so a ratio may get one more)."""
-    from cvtsim.solvers import exact
-
-    grid = np.linspace(3.0, 16.0, max(exact.BLOCK, exact.PROCESS_MIN) + 37)
+    acc = DEFAULT_ACCURACY
+    grid = np.linspace(3.0, 16.0, max(acc.block, acc.process_min) + 37)
     one = summarize_exact(reference, grid, workers=1)
     two = summarize_exact(reference, grid, workers=2)
     small = summarize_exact(reference, grid[:: 97])
@@ -361,7 +367,7 @@ def test_coarse_samples_flag_what_may_hide_a_root():
     samples of the same sign is flagged, and so is one grazing zero from
     above; one well clear of zero, a straight line through zero (a sign
     change the scan sees) and a constant are not."""
-    from cvtsim.solvers.exact import _may_hide_a_root
+    from cvtsim.limits import may_hide_a_root
 
     x = np.linspace(0.0, 1.0, 12)
     mid = 0.5 * (x[5] + x[6])  # halfway between two samples
@@ -372,103 +378,8 @@ def test_coarse_samples_flag_what_may_hide_a_root():
         x - mid,  # one sign change, seen
         np.full_like(x, 3.0),
     ])
-    flags = _may_hide_a_root(rows)
+    flags = may_hide_a_root(rows)
     assert flags.tolist() == [True, True, False, False, False]
-
-
-def _kernel_cars(reference):
-    """The cars the model's fast forms are checked on: the reference, and one
-    with a final drive, a grade and a hitch."""
-    return reference, reference.replace(final_drive_ratio=1.3, driveshaft_inertia=0.01,
-                                        grade=0.05, hitch_force_longitudinal=30.0,
-                                        hitch_height=0.3)
-
-
-def _close(x, want):
-    """Equal to rounding: 1e-13 of each value or of the largest in the array
-    (terms that nearly cancel lose relative accuracy)."""
-    np.testing.assert_allclose(x, want, rtol=1e-13, atol=1e-13 * np.abs(want).max())
-
-
-def test_grip_kernel_is_the_model(reference):
-    """Model.grip_kernel (the exact solver's eq 15 and slip margin, its
-    constants folded) agrees with drive/road/power_limited_acceleration with
-    the phase held to rounding: 1e-13 of the largest value in the array (eq
-    15 is a difference of forces that nearly cancel near the top speed), in
-    every phase, over arrays of ratios and speeds (beyond each phase's own
-    speeds too), for the reference car and one with a final drive, a grade
-    and a hitch."""
-    rng = np.random.default_rng(8)
-    for vehicle in _kernel_cars(reference):
-        ratios = rng.uniform(3.0, 14.0, 300)
-        model = Model.of(vehicle, ratios)
-        u = rng.uniform(0.0, 1.1, 300) * model.boundaries[3]
-        rd = model.road(u)
-        for phase in range(GOVERNED + 1):
-            accel, accel_margin = model.grip_kernel(phase)
-            want = model.power_limited_acceleration(
-                u, drive=model.drive(u, phase=phase), road=rd)
-            a, margin = accel_margin(u)
-            _close(accel(u), want)
-            _close(a, want)
-            _close(margin, want - rd.traction_limit)
-
-
-def test_sliding_kernel_is_the_model(reference):
-    """Model.sliding_kernel (the exact solver's sliding rates, its constants
-    folded) agrees with Model.sliding_rates with the phase held to rounding:
-    1e-13 of the largest value in the array (the drive and the friction
-    nearly cancel near the slide's equilibrium, so relative to each value it
-    may be less), in every phase, over arrays of ratios and states, for the
-    reference car and one with a final drive, a grade and a hitch."""
-    from cvtsim.dynamics import wheel_angular_acceleration
-
-    rng = np.random.default_rng(7)
-    for vehicle in _kernel_cars(reference):
-        ratios = rng.uniform(3.0, 14.0, 300)
-        model = Model.of(vehicle, ratios)
-        vmax = model.boundaries[3]
-        u = rng.uniform(0.0, 1.1, 300) * vmax
-        uw = u * rng.uniform(0.5, 2.0, 300)
-        rd = model.road(u)
-        for phase in range(GOVERNED + 1):
-            out = np.empty((3, 300))
-            raw = model.sliding_kernel(phase)(u, uw, out)
-            d = model.drive(uw, slipping=True, phase=phase)
-            want = wheel_angular_acceleration(d.torque, d.overall_ratio, d.efficiency,
-                                              rd.sliding_friction_force, vehicle.tyre_radius,
-                                              d.inertia) * vehicle.tyre_radius
-            _close(raw, want)
-            _close(out[0], rd.sliding_acceleration)
-            _close(out[1], 0.0 * want if phase == GOVERNED else want)
-            np.testing.assert_array_equal(out[2], u)
-
-
-def test_scalar_kernel_is_the_model(reference):
-    """Model.scalar_kernel (the stepping solver's fast path) gives the same
-    floats, to the last bit, as drive/road/eq 15/sliding_rates, in every phase
-    and at the phase boundaries, for the reference car and one with a final
-    drive, a grade and a hitch."""
-    from cvtsim.dynamics import acceleration
-
-    rng = np.random.default_rng(4)
-    for vehicle in _kernel_cars(reference):
-        for ratio in (3.0, 7.3, 8.03, 12.0):
-            model = Model.of(vehicle, ratio)
-            grip, slide = model.scalar_kernel()
-            vmax = float(model.boundaries[3])
-            speeds = [float(x) for x in rng.uniform(0.0, 1.1 * vmax, 400)]
-            speeds += [0.0] + [float(b) for b in model.boundaries]
-            for u in speeds:
-                d, rd = model.drive(u), model.road(u)
-                a = acceleration(d.tractive_force, rd.drag_force, rd.rolling_resistance_force,
-                                 d.effective_mass, rd.other_resistance)
-                assert grip(u) == (a, d.phase, rd.traction_limit, d.engine_speed,
-                                   d.tractive_force)
-                for uw in (u, u * float(rng.uniform(0.5, 2.0)), vmax):
-                    av, aw, ds, _ = model.sliding_rates(u, uw)
-                    assert slide(u, uw) == (av, aw, ds.phase, ds.engine_speed,
-                                            ds.tractive_force)
 
 
 #: Vehicles (inputs only) that once broke the exact solver, found by random
@@ -744,18 +655,19 @@ def test_phases_at_once_or_one_by_one(reference):
     """Rows in different phases are evaluated phase by phase, as slices
     (rows sorted by phase) or as subsets: the same floats either way, and
     the same as each row evaluated alone."""
-    from cvtsim.solvers import exact
+    from cvtsim import limits
 
     rng = np.random.default_rng(7)
     ratios = rng.uniform(3.0, 16.0, 60)
     phase = rng.integers(0, 5, 60)
-    bounds = exact._bounds(exact._model(reference, ratios))
+    model = Model.of(reference, ratios)
+    bounds = model.bounds()
     lo, hi = bounds[np.arange(60), np.minimum(phase, 3)], bounds[np.arange(60), 4]
     x = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, 7)
     results = []
     for order in (None, np.argsort(phase, kind="stable")):
         k = np.arange(60) if order is None else order
-        a, margin = exact._in_phases(exact._accel_margin, reference, ratios[k], x[k], phase[k])
+        a, margin = limits.in_phases(limits.accel_margin, model.take(k), x[k], phase[k])
         back = np.empty_like(a), np.empty_like(margin)
         back[0][k], back[1][k] = a, margin
         results.append(back)
@@ -763,8 +675,8 @@ def test_phases_at_once_or_one_by_one(reference):
         np.testing.assert_array_equal(other[0], results[0][0])
         np.testing.assert_array_equal(other[1], results[0][1])
     for i in (0, 17, 59):
-        alone = exact._in_phases(exact._accel_margin, reference, ratios[i:i + 1], x[i:i + 1],
-                                 phase[i:i + 1])
+        alone = limits.in_phases(limits.accel_margin, model.take(slice(i, i + 1)),
+                                 x[i:i + 1], phase[i:i + 1])
         np.testing.assert_array_equal(alone[0][0], results[0][0][i])
 
 
@@ -784,7 +696,7 @@ def test_grip_right_after_a_slide_does_not_slip_again_forever():
     # A vehicle from the random-vehicle tests: after its slide the tyres grip
     # where the slip margin is zero to rounding; evaluated again it came out
     # 1e-16 above zero, and slides of no length followed one another without
-    # end. REGRIP_MARGIN makes the regrip stick.
+    # end. Accuracy.regrip_margin makes the regrip stick.
     from cvtsim.vehiclefile import reference_vehicle
 
     car = reference_vehicle().replace(
@@ -815,12 +727,10 @@ def test_grip_right_after_a_slide_does_not_slip_again_forever():
     assert exact.traversal_time == pytest.approx(stepping.traversal_time, abs=10 * 2e-3)
 
 
-def test_a_run_that_slips_without_end_is_stopped_with_a_message(monkeypatch):
-    from cvtsim.solvers import exact as exact_module
+def test_a_run_that_slips_without_end_is_stopped_with_a_message():
     from cvtsim.vehiclefile import reference_vehicle
 
-    monkeypatch.setattr(exact_module, "MAX_SLIDES", 0)
-    run = exact_module.simulate_exact(reference_vehicle(), 9.0)  # slips once
+    run = simulate_exact(reference_vehicle(), 9.0, accuracy=Accuracy(max_slides=0))  # slips once
     assert run.status == "distance_not_covered"
     assert "slipped and gripped again" in run.message
     assert run.traversal_time is None

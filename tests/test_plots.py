@@ -239,13 +239,15 @@ def test_the_model_never_imports_matplotlib():
 
 def test_traction_figure_shows_each_ratio_against_the_limit():
     from cvtsim.model import Model
-    from cvtsim.solvers.common import slip_onset
+    from cvtsim.limits import slip_onset
     from cvtsim.vehiclefile import reference_vehicle
 
     car = reference_vehicle()
     grip, slip = 7.5, 9.0
     assert slip_onset(Model.of(car, grip)) is None and slip_onset(Model.of(car, slip)) is not None
-    ax = plots.plot_traction(car, [grip, slip], labels=["mild", "aggressive"])
+    from cvtsim.traction_curves import traction_curves
+
+    ax = traction_curves(car, [grip, slip], labels=["mild", "aggressive"]).plot()
     curves = [line for line in ax.get_lines() if line.get_gid() == "power_limited"]
     limits = [line for line in ax.get_lines() if line.get_gid() == "traction_limit"]
     assert len(curves) == 2 and len(limits) == 1

@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, assume, given, settings, strategies as st
 from cvtsim import cvt
 from cvtsim.model import Model
 from cvtsim.results import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
-from cvtsim.solvers.common import slip_onset, top_speed
+from cvtsim.limits import slip_onset, top_speed
 from cvtsim.solvers.stepping import simulate_stepping
 from cvtsim.vehicle import ParameterError, RunSettings, Vehicle
 
@@ -155,7 +155,7 @@ def test_car_that_cannot_start(reference):
 def test_drag_limited_run_still_covers_the_distance(reference):
     draggy = reference.replace(frontal_area=6.0)
     speed, limit, finite = top_speed(Model.of(draggy, NO_SLIP_RATIO))
-    assert limit == "drag" and not finite
+    assert limit == "resistance" and not finite
     run = simulate_stepping(draggy, NO_SLIP_RATIO, RunSettings(time_step=2e-3))
     assert run.completed
     assert run.time_to_top_speed is None and run.distance_to_top_speed is None

@@ -23,7 +23,7 @@ from cvtsim.engine import engine_torque
 from cvtsim.estimate import analytic_ratio
 from cvtsim.model import Model
 from cvtsim.simulate import BatchSummary, simulate, simulate_batch
-from cvtsim.solvers.common import slip_onset
+from cvtsim.limits import slip_onset
 from cvtsim.vehicle import GRAVITY, ParameterError, RunSettings
 
 SOLVER = "stepping"

@@ -260,7 +260,8 @@ def format_run(result, name: str) -> str:
     if result.top_speed_limit == "none":
         lines.append("top speed           - (the car does not move)")
     else:
-        limit = {"governor": "governor-limited", "drag": "drag-limited"}.get(
+        limit = {"governor": "governor-limited", "resistance": "resistance-limited",
+                 "phase_boundary": "held at a phase boundary"}.get(
             result.top_speed_limit, result.top_speed_limit)
         lines.append(f"top speed           {_speed(result.top_speed)}, {limit}")
         if result.time_to_top_speed is not None:

@@ -78,9 +78,10 @@ def phase_at(model, road_speed):
 
 # -- one phase --------------------------------------------------------------------
 
-def drive(model, phase: int, road_speed, sliding: bool = False) -> DriveState:
-    """Engine and CVT state in ``phase`` at a tyre surface speed ``omega_w r``
-    [m/s] (paper IV.A-C: eqs 16-26, eq 6, eq 13, eq 15's denominator).
+def transmission(model, phase: int, road_speed, sliding: bool = False):
+    """Engine and CVT in ``phase`` at a tyre surface speed ``omega_w r`` [m/s]
+    (paper IV.A-C: eqs 16-26, eq 13): ``(engine_speed, cvt_ratio,
+    overall_ratio, torque, efficiency, inertia)``.
 
     Sliding in the clutching phase locks the clutch: eq 16's torque at the
     fixed-ratio efficiency instead of eq 24 at the clutching one.
@@ -95,28 +96,38 @@ def drive(model, phase: int, road_speed, sliding: bool = False) -> DriveState:
         inertia = dynamics.equivalent_inertia(ratio, m.primary_inertia, m.transmission_inertia,
                                               m.wheel_inertia, m.driveshaft_inertia,
                                               m.final_drive_ratio)
-        mass = dynamics.effective_mass(m.mass, inertia, m.tyre_radius)
-        speed, torque, efficiency = m.shift_speed, m.torque_shift, m.efficiency_shifting
-    else:
-        low = phase < SHIFTING
-        cvt_ratio = m.cvt_low_ratio if low else m.cvt_high_ratio
-        ratio = m.low_ratio if low else m.high_ratio
-        inertia = m.inertia_low if low else m.inertia_high
-        mass = m.mass_low if low else m.mass_high
-        efficiency = m.efficiency_fixed
-        if phase == CLUTCHING:
-            speed = cvt.clutching_engine_speed(u, m.idle_speed, m.engagement_speed,
-                                               m.boundaries[0])
-            if sliding:
-                torque = engine.engine_torque(speed, m.torque_polynomial)
-            else:
-                torque = cvt.clutch_torque(speed, m.clutch_coefficients)
-                efficiency = m.efficiency_clutching
-        elif phase == GOVERNED:
-            speed, torque = m.governed_speed, m.torque_governed
-        else:
-            speed = cvt.engine_speed_at(u, ratio, m.tyre_radius)
+        return m.shift_speed, cvt_ratio, ratio, m.torque_shift, m.efficiency_shifting, inertia
+    low = phase < SHIFTING
+    cvt_ratio = m.cvt_low_ratio if low else m.cvt_high_ratio
+    ratio = m.low_ratio if low else m.high_ratio
+    inertia = m.inertia_low if low else m.inertia_high
+    efficiency = m.efficiency_fixed
+    if phase == CLUTCHING:
+        speed = cvt.clutching_engine_speed(u, m.idle_speed, m.engagement_speed,
+                                           m.boundaries[0])
+        if sliding:
             torque = engine.engine_torque(speed, m.torque_polynomial)
+        else:
+            torque = cvt.clutch_torque(speed, m.clutch_coefficients)
+            efficiency = m.efficiency_clutching
+    elif phase == GOVERNED:
+        speed, torque = m.governed_speed, m.torque_governed
+    else:
+        speed = cvt.engine_speed_at(u, ratio, m.tyre_radius)
+        torque = engine.engine_torque(speed, m.torque_polynomial)
+    return speed, cvt_ratio, ratio, torque, efficiency, inertia
+
+
+def drive(model, phase: int, road_speed, sliding: bool = False) -> DriveState:
+    """:func:`transmission` with the tractive force at the tyres (eq 6) and
+    eq 15's mass (rotating inertia included, eq 13)."""
+    m = model
+    speed, cvt_ratio, ratio, torque, efficiency, inertia = transmission(m, phase, road_speed,
+                                                                        sliding)
+    if phase == SHIFTING:
+        mass = dynamics.effective_mass(m.mass, inertia, m.tyre_radius)
+    else:
+        mass = m.mass_low if phase < SHIFTING else m.mass_high
     force = dynamics.tractive_force(torque, ratio, efficiency, m.tyre_radius)
     return DriveState(phase, speed, cvt_ratio, ratio, torque, efficiency, force, inertia, mass)
 
@@ -152,14 +163,15 @@ def slide(model, phase: int, speed, road_speed):
     vehicle's acceleration (eq 28 with mu_k) and the surface's, r times
     eq 29 (before the governor's hold) [m/s^2]."""
     m = model
-    d = drive(m, phase, road_speed, sliding=True)
+    _, _, ratio, torque, efficiency, inertia = transmission(m, phase, road_speed, True)
     _, moment = drag_and_moment(m, speed)
     friction = traction.available_tractive_force(m.kinetic_friction, moment, m.wheelbase,
                                                  m.cg_height)
-    a = traction.traction_limit(m.kinetic_friction, moment, m.wheelbase, m.cg_height,
-                                m.weight)
-    alpha = dynamics.wheel_angular_acceleration(d.torque, d.overall_ratio, d.efficiency,
-                                                friction, m.tyre_radius, d.inertia)
+    # Eq 28 with mu_k: that force over the mass (drag and rolling resistance
+    # left out, as the paper does).
+    a = friction / m.mass
+    alpha = dynamics.wheel_angular_acceleration(torque, ratio, efficiency, friction,
+                                                m.tyre_radius, inertia)
     return a, alpha * m.tyre_radius
 
 
@@ -227,9 +239,8 @@ def road_state(model, speed) -> RoadState:
                                     m.weight)
     sliding = traction.available_tractive_force(m.kinetic_friction, moment, m.wheelbase,
                                                 m.cg_height)
-    sliding_a = traction.traction_limit(m.kinetic_friction, moment, m.wheelbase, m.cg_height,
-                                        m.weight)
-    return RoadState(drag, m.rolling_force, m.other_force, moment, limit, sliding, sliding_a)
+    return RoadState(drag, m.rolling_force, m.other_force, moment, limit, sliding,
+                     sliding / m.mass)
 
 
 def power_limited_acceleration(model, speed, drive=None, road=None):

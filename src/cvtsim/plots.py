@@ -230,44 +230,24 @@ def plot_sweep(sweep, optimum=None, ax=None):
     return ax
 
 
-def plot_traction(vehicle, ratios, labels=None, ax=None):
-    """Why a ratio slips: the power-limited acceleration of eq 15 against
-    vehicle speed for each gearbox ratio (gripping tyres, up to its top speed),
-    with the traction limit of eq 28 that it must stay under. Where a curve
-    crosses the limit the tyres slip (marked); the traction-limited ratio is the
-    one whose curve just touches it. Returns the Axes.
+def plot_traction(curves, ax=None):
+    """Why a ratio slips: a :class:`cvtsim.traction_curves.TractionCurves`,
+    eq 15's power-limited acceleration against vehicle speed for each
+    gearbox ratio (gripping tyres, up to its top speed), with the traction
+    limit of eq 28 that it must stay under. Where a curve crosses the limit
+    the tyres slip (marked); the traction-limited ratio is the one whose curve
+    just touches it. Returns the Axes.
     """
-    from .model import Model  # noqa: PLC0415
-    from .solvers.common import phase_starts, slip_onset, top_speed  # noqa: PLC0415
-
     ax = new_axes() if ax is None else ax
-    ratios = [float(r) for r in np.atleast_1d(ratios)]
-    labels = [None] * len(ratios) if labels is None else list(labels)
-    highest = 0.0
-    for k, (ratio, name) in enumerate(zip(ratios, labels)):
-        model = Model.of(vehicle, ratio)
-        limit, _, _ = top_speed(model)
-        highest = max(highest, limit)
-        speeds, accel = [], []
-        for index, (lo, hi) in enumerate(phase_starts(model)):
-            hi = min(hi, limit)
-            if hi <= lo:
-                break
-            v = np.linspace(lo, hi, 200)
-            a = model.power_limited_acceleration(v, drive=model.drive(v, phase=np.full(200, index)))
-            speeds += [v, [np.nan]]
-            accel += [a, [np.nan]]
-        text = f"gearbox ratio {ratio:.3f}" + (f" ({name})" if name else "")
+    for k, curve in enumerate(curves.curves):
+        text = f"gearbox ratio {curve.gearbox_ratio:.3f}" + (
+            f" ({curve.label})" if curve.label else "")
         color = f"C{k % 10}"
-        ax.plot(np.concatenate(speeds), np.concatenate(accel), color=color, gid="power_limited",
-                label=text)
-        onset = slip_onset(model)
-        if onset is not None:
-            a_onset = model.road(onset).traction_limit
-            ax.scatter([onset], [a_onset], marker="x", color=color, zorder=3, gid="slip_onset",
-                       label=f"slip from {onset:.3g} m/s")
-    v = np.linspace(0.0, highest, 200)
-    ax.plot(v, Model.of(vehicle, ratios[0]).road(v).traction_limit, color="k", linestyle="--",
+        ax.plot(curve.speed, curve.acceleration, color=color, gid="power_limited", label=text)
+        if curve.onset_speed is not None:
+            ax.scatter([curve.onset_speed], [curve.onset_acceleration], marker="x", color=color,
+                       zorder=3, gid="slip_onset", label=f"slip from {curve.onset_speed:.3g} m/s")
+    ax.plot(curves.limit_speed, curves.traction_limit, color="k", linestyle="--",
             gid="traction_limit", label="traction limit (eq 28)")
     ax.set_xlabel("vehicle speed [m/s]")
     ax.set_ylabel("acceleration [m/s^2]")

@@ -34,6 +34,7 @@ from . import __version__, plots
 from .results import RunResult, _clean
 from .simulate import default_solver, simulate
 from .study import OptimumResult, _as_ratios, optimize
+from .traction_curves import traction_curves
 from .vehicle import ParameterError, RunSettings, Vehicle
 
 #: Names of the figures, in the order the page shows them.
@@ -136,8 +137,8 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
 
     axes = plots.plot_figures(runs, labels=labels)
     axes["sweep_traversal_time"] = optimum.plot()
-    axes["traction_margin"] = plots.plot_traction(
-        vehicle, [run.gearbox_ratio for run in runs], labels=labels)
+    axes["traction_margin"] = traction_curves(
+        vehicle, [run.gearbox_ratio for run in runs], labels=labels).plot()
     embedded = {}
     for name in FIGURES:
         fig = axes[name].figure

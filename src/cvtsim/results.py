@@ -73,7 +73,7 @@ class RunResult:
     ``traversal_time`` and ``speed_at_distance`` are ``None`` when the run
     did not cover ``settings.distance`` (``status`` and ``message`` say why);
     ``time_to_top_speed`` and ``distance_to_top_speed`` are ``None`` when the
-    top speed is only approached (drag balances the drive there).
+    top speed is only approached (the resistances balance the drive there).
     """
 
     vehicle: Vehicle
@@ -85,7 +85,10 @@ class RunResult:
     traversal_time: float | None
     speed_at_distance: float | None
     top_speed: float
-    top_speed_limit: str  #: "governor", "drag" or "none" (cannot start)
+    #: "governor", "resistance" (eq 15 falls to zero: drag, rolling, grade and
+    #: hitch balance the drive), "phase_boundary" (held where eq 15 jumps to
+    #: zero or below) or "none" (cannot start)
+    top_speed_limit: str
     time_to_top_speed: float | None
     distance_to_top_speed: float | None
     wheel_slip: bool

@@ -35,7 +35,7 @@ from .estimate import analytic_ratio as _analytic_ratio
 from .model import Model
 from .results import RunResult, _clean
 from .simulate import BatchSummary, default_solver, simulate, simulate_batch
-from .solvers.common import slip_onset
+from .limits import slip_onset
 from .vehicle import ParameterError, RunSettings, Vehicle
 from .vehiclefile import field_unit
 
