@@ -1,0 +1,261 @@
+"""The executors: same results, in order, wherever the chunks run."""
+
+import functools
+import os
+import socket
+import sys
+
+import numpy as np
+import pytest
+
+from cvtsim import executor as ex
+from cvtsim.executor import (
+    DaskExecutor,
+    Executor,
+    ProcessExecutor,
+    SerialExecutor,
+    get_executor,
+    split,
+)
+from cvtsim.simulate import simulate_batch
+from cvtsim.vehicle import ParameterError
+
+# Eq 16's shape with the paper's coefficients: any pure numpy function would do.
+COEFFICIENTS = [-1.4879e-6, 8.3945e-3, 7.8578]
+#: Chunks of unequal lengths, so that results out of order cannot look right.
+SPEEDS = np.linspace(1600.0, 3800.0, 23)
+CHUNKS = [SPEEDS[s] for s in split(len(SPEEDS), 5)]
+TORQUE = functools.partial(np.polyval, COEFFICIENTS)
+
+
+def expected():
+    return [np.polyval(COEFFICIENTS, chunk) for chunk in CHUNKS]
+
+
+def same(results, wanted):
+    """Equal to the last bit: the same arithmetic on the same values, in
+    whichever process it runs."""
+    return len(results) == len(wanted) and all(
+        np.array_equal(a, b) for a, b in zip(results, wanted))
+
+
+def pid_of(_chunk):
+    return os.getpid()
+
+
+def fail_on_third(chunk):
+    if chunk[0] == CHUNKS[2][0]:
+        raise ValueError("third chunk")
+    return chunk
+
+
+needs_fork = pytest.mark.skipif(not ex.can_fork(), reason="worker processes are forked")
+
+
+# -- split --------------------------------------------------------------------
+
+@pytest.mark.parametrize("n_rows, chunk", [(23, 5), (20, 5), (1, 5), (5, 1), (7, 100)])
+def test_split_covers_every_row_once_in_order(n_rows, chunk):
+    slices = split(n_rows, chunk)
+    rows = np.concatenate([np.arange(n_rows)[s] for s in slices])
+    assert np.array_equal(rows, np.arange(n_rows))
+    assert all(s.stop - s.start == chunk for s in slices[:-1])
+    assert 1 <= slices[-1].stop - slices[-1].start <= chunk
+    assert len(slices) == -(-n_rows // chunk)
+
+
+def test_split_of_nothing_and_numpy_integers():
+    assert split(0, 3) == []
+    assert split(np.int64(4), np.int32(3)) == [slice(0, 3), slice(3, 4)]
+
+
+@pytest.mark.parametrize("n_rows, chunk, field", [
+    (10, 0, "chunk"), (10, 2.5, "chunk"), (-1, 3, "n_rows"), (True, 3, "n_rows"),
+    ("10", 3, "n_rows"),
+])
+def test_split_rejects_bad_sizes(n_rows, chunk, field):
+    with pytest.raises(ParameterError, match=f"^{field} = .*: must be a whole number") as error:
+        split(n_rows, chunk)
+    assert error.value.field == field
+
+
+# -- local executors ----------------------------------------------------------
+
+def test_serial_executor():
+    assert same(SerialExecutor().map(TORQUE, CHUNKS), expected())
+    assert SerialExecutor().map(TORQUE, []) == []
+
+
+@pytest.mark.parametrize("workers", [1, 2, 3, 8])
+def test_process_executor_same_results_in_order(workers):
+    assert same(ProcessExecutor(workers).map(TORQUE, CHUNKS), expected())
+
+
+def test_process_executor_takes_iterators():
+    assert same(ProcessExecutor(2).map(TORQUE, iter(CHUNKS)), expected())
+
+
+@needs_fork
+def test_process_executor_uses_other_processes_and_this_one():
+    pids = ProcessExecutor(2).map(pid_of, CHUNKS)
+    # With 2 workers this process takes chunks 0, 2, 4 and one worker 1, 3.
+    assert pids[0::2] == [os.getpid()] * 3
+    assert os.getpid() not in pids[1::2]
+
+
+def test_one_worker_runs_in_this_process():
+    assert ProcessExecutor(1).map(pid_of, CHUNKS) == [os.getpid()] * len(CHUNKS)
+
+
+def test_without_fork_the_chunks_run_here(monkeypatch):
+    monkeypatch.setattr(ex, "can_fork", lambda: False)
+    pool = ProcessExecutor(4)
+    assert pool.map(pid_of, CHUNKS) == [os.getpid()] * len(CHUNKS)
+    assert pool.parallelism == 1
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_an_error_in_a_chunk_reaches_the_caller(workers):
+    with pytest.raises(ValueError, match="third chunk"):
+        ProcessExecutor(workers).map(fail_on_third, CHUNKS)
+
+
+@needs_fork
+def test_a_function_that_cannot_be_pickled_is_named():
+    with pytest.raises(TypeError, match="must be picklable.*functools.partial"):
+        ProcessExecutor(2).map(lambda chunk: chunk, CHUNKS)
+
+
+def test_executors_are_context_managers():
+    with ProcessExecutor(2) as pool:
+        assert same(pool.map(TORQUE, CHUNKS), expected())
+
+
+# -- get_executor ---------------------------------------------------------------
+
+def test_get_executor_defaults_to_local_processes():
+    default = get_executor()
+    assert isinstance(default, ProcessExecutor)
+    assert default.workers == ex.available_cpus()
+    assert get_executor(workers=3).workers == 3
+
+
+def test_get_executor_passes_an_executor_through():
+    serial = SerialExecutor()
+    assert get_executor(serial) is serial
+    assert get_executor(executor=serial) is serial
+
+
+@pytest.mark.parametrize("kwargs, field, words", [
+    ({"executor": 3}, "executor", "must be None (local worker processes), a dask scheduler"),
+    ({"executor": np.polyval}, "executor", "or a cvtsim.executor.Executor"),
+    ({"scheduler": 8786}, "scheduler", "must be a dask scheduler's address"),
+    ({"scheduler": SerialExecutor()}, "scheduler", "must be a dask scheduler's address"),
+    ({"workers": 0}, "workers", "must be a whole number of at least 1"),
+    ({"workers": 2.0}, "workers", "must be a whole number of at least 1"),
+    ({"workers": "2"}, "workers", "must be a whole number of at least 1"),
+    ({"executor": SerialExecutor(), "workers": 2}, "workers",
+     "applies to local worker processes only"),
+    ({"executor": SerialExecutor(), "scheduler": "tcp://127.0.0.1:8786"}, "scheduler",
+     "give either scheduler or executor, not both"),
+])
+def test_get_executor_rejects_bad_arguments(kwargs, field, words):
+    with pytest.raises(ParameterError) as error:
+        get_executor(**kwargs)
+    assert error.value.field == field
+    assert words in str(error.value)
+    assert "\n" not in str(error.value)
+
+
+def test_without_dask_the_message_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import fails as if missing
+    with pytest.raises(ParameterError) as error:
+        get_executor(scheduler="tcp://127.0.0.1:8786")
+    assert str(error.value) == ("scheduler = tcp://127.0.0.1:8786: needs dask.distributed, "
+                                "which is not installed: pip install 'cvtsim[dask]'")
+
+
+# -- dask ---------------------------------------------------------------------
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.parametrize("address, words", [
+    ("nonsense", "must be a dask scheduler's address"),
+    ("foo://127.0.0.1:1", "unknown address scheme"),
+    ("", "must be a dask scheduler's address"),
+])
+def test_an_unreadable_scheduler_address(address, words):
+    pytest.importorskip("distributed")
+    with pytest.raises(ParameterError, match="^scheduler = ") as error:
+        get_executor(scheduler=address)
+    assert words in str(error.value)
+
+
+def test_a_scheduler_that_is_not_there():
+    pytest.importorskip("distributed")
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    with pytest.raises(ParameterError) as error:
+        get_executor(scheduler=address)
+    assert str(error.value).startswith(f"scheduler = {address}: cannot connect to a dask "
+                                       "scheduler there")
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """One worker process with one thread: the chunks cross a process
+    boundary, pickled, as on a real cluster."""
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, processes=True, threads_per_worker=1,
+                                  dashboard_address=None) as local:
+        yield local
+
+
+def test_dask_executor_by_address_same_results_in_order(cluster):
+    with get_executor(scheduler=cluster.scheduler_address) as dask:
+        assert isinstance(dask, DaskExecutor)
+        assert dask.parallelism == 1
+        assert same(dask.map(TORQUE, CHUNKS), expected())
+        assert dask.map(TORQUE, []) == []
+
+
+def test_dask_executor_leaves_a_given_client_open(cluster):
+    distributed = pytest.importorskip("distributed")
+    with distributed.Client(cluster, set_as_default=False) as client:
+        with get_executor(client) as dask:
+            assert dask.client is client
+        assert client.status == "running"
+        assert same(DaskExecutor(client).map(TORQUE, CHUNKS), expected())
+
+
+def test_an_error_on_a_dask_worker_reaches_the_caller(cluster):
+    with DaskExecutor(cluster.scheduler_address) as dask, \
+            pytest.raises(ValueError, match="third chunk"):
+        dask.map(fail_on_third, CHUNKS)
+
+
+def test_a_batch_on_a_local_cluster_gives_the_local_rows(cluster, reference):
+    """A batch of runs (a third of them slip) split into chunks: the rows on
+    the dask worker are the rows of the local worker processes, exactly."""
+    ratios = np.linspace(6.0, 10.0, 37)
+    run = functools.partial(simulate_batch, reference, solver="exact")
+    chunks = [ratios[s] for s in split(len(ratios), 8)]
+    local = ProcessExecutor(2).map(run, chunks)
+    with DaskExecutor(cluster.scheduler_address) as dask:
+        remote = dask.map(run, chunks)
+    assert len(remote) == len(local) == 5
+    slipped = 0
+    for a, b in zip(local, remote):
+        for name, column in a.columns().items():
+            assert np.array_equal(column, b.columns()[name], equal_nan=column.dtype != object)
+        slipped += int(a.wheel_slip.sum())
+    assert 0 < slipped < len(ratios)
+    assert np.array_equal(np.concatenate([a.gearbox_ratio for a in remote]), ratios)
+
+
+def test_executor_interface():
+    with pytest.raises(NotImplementedError):
+        Executor().map(TORQUE, CHUNKS)
