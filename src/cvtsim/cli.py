@@ -620,3 +620,9 @@ def compare_command(vehicles, ratio, solver, csv_path, force, as_json):
         check_new_file(csv_path, force, "--csv")
     result = study.compare(entries, gearbox_ratio=ratio, solver=solver)
     emit(result, as_json, result.table, csv_path, "comparison")
+
+
+# The built-in vehicles' commands (vehicles, init) live in their own module.
+from .cli_vehicles import register as _register_vehicle_commands  # noqa: E402
+
+_register_vehicle_commands(cli)

@@ -46,10 +46,10 @@ import json
 import math
 import re
 import tomllib
-from importlib import resources
 from pathlib import Path
 from typing import NamedTuple
 
+from . import builtins
 from .engine import fit_torque_curve
 from .units import KINDS, UnitError, parse_quantity
 from .vehicle import ParameterError, RunSettings, Vehicle
@@ -198,7 +198,9 @@ def show_value(value, limit: int = 80) -> str:
 # -- reading ------------------------------------------------------------------
 
 def load_vehicle(path=None, *, overrides: dict | None = None) -> LoadedVehicle:
-    """Read a vehicle file (TOML); ``None`` reads the packaged reference vehicle.
+    """Read a vehicle file (TOML); ``None`` reads the packaged reference vehicle,
+    and a built-in's name (:mod:`cvtsim.builtins`: ``"reference"``,
+    ``"baja2025"``) that built-in.
 
     ``overrides`` maps field names to SI values that replace (or supply)
     the file's, e.g. ``{"gearbox_ratio": 7.5}``; they are validated with
@@ -209,9 +211,9 @@ def load_vehicle(path=None, *, overrides: dict | None = None) -> LoadedVehicle:
     >>> round(settings.distance, 2)
     45.72
     """
-    if path is None:
-        source = REFERENCE_SOURCE
-        raw = resources.files("cvtsim").joinpath("data", "reference.toml").read_bytes()
+    if path is None or builtins.is_builtin(path):  # a built-in vehicle's name
+        builtin = builtins.DEFAULT if path is None else path
+        source, raw = builtins.source(builtin), builtins.read_bytes(builtin)
     else:
         source = str(path)
         raw = _read_bytes(Path(path), source)
