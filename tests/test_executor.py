@@ -43,6 +43,10 @@ def pid_of(_chunk):
     return os.getpid()
 
 
+def bad_mass(chunk):
+    raise ParameterError("mass", float(chunk[0]), "must be greater than zero")
+
+
 def fail_on_third(chunk):
     if chunk[0] == CHUNKS[2][0]:
         raise ValueError("third chunk")
@@ -118,6 +122,16 @@ def test_without_fork_the_chunks_run_here(monkeypatch):
 def test_an_error_in_a_chunk_reaches_the_caller(workers):
     with pytest.raises(ValueError, match="third chunk"):
         ProcessExecutor(workers).map(fail_on_third, CHUNKS)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_parameter_error_in_a_worker_arrives_whole(workers):
+    """Not a broken pool: the caller gets cvtsim's one-line error."""
+    chunks = [np.array([-float(k)]) for k in range(1, 4)]
+    with pytest.raises(ParameterError) as error:
+        ProcessExecutor(workers).map(bad_mass, chunks)
+    assert (error.value.field, error.value.allowed) == ("mass", "must be greater than zero")
+    assert str(error.value).startswith("mass = -")
 
 
 @needs_fork
@@ -232,9 +246,11 @@ def test_dask_executor_leaves_a_given_client_open(cluster):
 
 
 def test_an_error_on_a_dask_worker_reaches_the_caller(cluster):
-    with DaskExecutor(cluster.scheduler_address) as dask, \
-            pytest.raises(ValueError, match="third chunk"):
-        dask.map(fail_on_third, CHUNKS)
+    with DaskExecutor(cluster.scheduler_address) as dask:
+        with pytest.raises(ValueError, match="third chunk"):
+            dask.map(fail_on_third, CHUNKS)
+        with pytest.raises(ParameterError, match="^mass = -1: must be greater than zero$"):
+            dask.map(bad_mass, [np.array([-1.0])])
 
 
 def test_a_batch_on_a_local_cluster_gives_the_local_rows(cluster, reference):

@@ -166,7 +166,8 @@ class DaskExecutor(Executor):
             self.client.close()
 
     def __repr__(self):
-        return f"DaskExecutor({self.client.scheduler.address!r})"
+        scheduler = getattr(self.client, "scheduler", None)
+        return f"DaskExecutor({getattr(scheduler, 'address', None)!r})"
 
 
 _SCHEDULER_ALLOWED = ("must be a dask scheduler's address, e.g. 'tcp://127.0.0.1:8786', "

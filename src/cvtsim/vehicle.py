@@ -36,6 +36,9 @@ class ParameterError(ValueError):
         self.allowed = allowed
         super().__init__(f"{field} = {_show(value)}: {allowed}")
 
+    def __reduce__(self):  # so that it crosses to and from worker processes whole
+        return type(self), (self.field, self.value, self.allowed)
+
 
 def _show(value) -> str:
     if isinstance(value, float):
