@@ -282,3 +282,34 @@ def test_init_names_a_vehicle_with_quotes_safely(capsys, tmp_path):
     path = tmp_path / 'my "fast" car.toml'
     assert invoke(capsys, "init", str(path))[0] == 0
     assert load_vehicle(path).name == 'my "fast" car'
+
+
+# -- the README's account of the car ----------------------------------------------
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+
+
+@pytest.mark.skipif(not README.is_file(), reason="the README is beside the tests in a checkout")
+def test_readme_shows_what_optimize_baja2025_prints(capsys, baja):
+    text = README.read_text(encoding="utf-8")
+    section = text[text.index("## The modern Baja car"):]
+    shown = section.split("```sh\ncvtsim optimize baja2025\n```\n\n```\n", 1)[1]
+    shown = shown.split("```", 1)[0]
+    code, out, _ = invoke(capsys, "optimize", "baja2025")
+    assert code == 0
+    assert shown.strip() == out.strip()
+    # The figures of the paragraph below it, to the digits it gives.
+    paragraph = section[section.index("With inertias of a real car"):section.index("## Solvers")]
+    paragraph = " ".join(paragraph.split())
+    least = json.loads(invoke(capsys, "optimize", "baja2025", "--json")[1])
+    at_file_ratio = json.loads(invoke(capsys, "run", "baja2025", "--json")[1])
+    assert (f"least-time ratio, {least['min_time_ratio']:.2f} "
+            f"({least['min_time_traversal_time']:.3f} s over 150 ft, against "
+            f"{at_file_ratio['traversal_time']:.3f} s at the file's starting ratio of "
+            f"{baja.vehicle.gearbox_ratio:g})") in paragraph
+    car = baja.vehicle
+    for ratio in (least["min_time_ratio"], car.gearbox_ratio):
+        reflected = (car.primary_inertia + car.transmission_inertia) \
+            * (car.cvt_low_ratio * ratio) ** 2 / car.tyre_radius ** 2
+        assert f"{reflected:.0f} kg at a gearbox ratio of {ratio:.2f}" in paragraph \
+            or f"{reflected:.0f} kg at {ratio:.2f}" in paragraph
