@@ -109,6 +109,10 @@ class Accuracy:
     #: From this many designs on, a batch is shared out to worker processes
     #: (below it, the handover costs more than the second core gains).
     process_min: int = 2048
+    #: The most designs solved at once in one process: bounds the memory of
+    #: a batch (the scan holds about 4 pairs x 48 samples a design) and keeps
+    #: the time per design flat however large the batch.
+    chunk: int = 16384
 
 
 DEFAULT_ACCURACY = Accuracy()

@@ -207,6 +207,21 @@ class BatchSummary:
     def __len__(self):
         return len(self.gearbox_ratio)
 
+    @classmethod
+    def concatenate(cls, parts) -> "BatchSummary":
+        """The batches ``parts`` one after the other."""
+        parts = list(parts)
+        values = {}
+        for f in dataclasses.fields(cls):
+            if f.name == "inputs":
+                values["inputs"] = {k: np.concatenate([p.inputs[k] for p in parts])
+                                    for k in parts[0].inputs}
+            elif getattr(parts[0], f.name) is None:
+                values[f.name] = None
+            else:
+                values[f.name] = np.concatenate([getattr(p, f.name) for p in parts])
+        return cls(**values)
+
     def columns(self) -> dict:
         """Every per-design column by name: the varied inputs first, then the
         figures."""

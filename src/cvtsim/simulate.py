@@ -1,5 +1,5 @@
-"""The simulation API: one run, or the summary figures of many gearbox ratios,
-with a choice of solver.
+"""The simulation API: one run, or the summary figures of a batch of designs
+(any input may vary from design to design), with a choice of solver.
 
 ``solver="stepping"`` is the paper's method (eqs 9-10, ``settings.time_step``);
 ``solver="exact"`` integrates the same model exactly (see
@@ -8,12 +8,16 @@ with a choice of solver.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
+from .accuracy import DEFAULT_ACCURACY
+from .model import INPUTS, Model
 from .results import BatchSummary, RunResult
-from .solvers.exact import simulate_exact, summarize_exact
+from .solvers.exact import simulate_exact, summarize_model
 from .solvers.stepping import simulate_stepping
-from .vehicle import RunSettings, Vehicle
+from .vehicle import ParameterError, RunSettings, Vehicle
 
 SOLVERS = ("exact", "stepping")
 
@@ -41,25 +45,107 @@ def simulate(vehicle: Vehicle, gearbox_ratio: float | None = None,
     return simulate_exact(vehicle, gearbox_ratio, settings)
 
 
-def simulate_batch(vehicle: Vehicle, gearbox_ratios, settings: RunSettings | None = None,
-                   solver: str | None = None, progress=None) -> BatchSummary:
-    """Summary figures for every ratio in ``gearbox_ratios``.
+def designs_of(vehicle: Vehicle, designs) -> dict:
+    """A batch's designs as ``{input name: 1-d array}``, one entry a design,
+    every row checked as a vehicle would be.
 
-    ``progress``, if given, is called with the number of runs finished so far
-    (the stepping solver runs one ratio at a time; the exact one does them all
-    at once).
+    ``designs`` is None (the vehicle's own gearbox ratio, one design), an
+    array of gearbox ratios, or a mapping from input names (the vehicle file's
+    keys, e.g. ``gearbox_ratio``, ``shift_speed``, ``static_friction``,
+    ``mass``) to arrays that broadcast together (a grid: give them shapes
+    like ``(n, 1)`` and ``(1, m)``). Values are plain numbers in the file's
+    units (SI, rpm). Each distinct combination of the inputs that vary,
+    other than the gearbox ratio, is validated as a :class:`Vehicle`; a bad
+    one raises :class:`ParameterError` naming the input, the value and the
+    design's row.
+    """
+    if designs is None:
+        designs = {"gearbox_ratio": [vehicle.gearbox_ratio]}
+    elif not isinstance(designs, dict):
+        designs = {"gearbox_ratio": designs}
+    names = list(designs)
+    for name in names:
+        if name not in INPUTS or name == "torque_polynomial":
+            allowed = "must be an input of the vehicle (a key of the vehicle file)"
+            raise ParameterError(name, "(in designs)", allowed)
+    try:
+        arrays = [np.asarray(designs[k], dtype=float) for k in names]
+        shape = np.broadcast_shapes(*(a.shape for a in arrays))
+    except (TypeError, ValueError) as exc:
+        raise ParameterError("designs", ", ".join(names),
+                             f"must be arrays of numbers that broadcast together ({exc})")
+    n = int(np.prod(shape)) if shape else 1
+    columns = {k: np.broadcast_to(a, shape).reshape(n) for k, a in zip(names, arrays)}
+    for k, col in columns.items():
+        bad = np.nonzero(~np.isfinite(col))[0]
+        if bad.size:
+            raise ParameterError(k, float(col[bad[0]]),
+                                 f"must be a finite number (design row {bad[0]})")
+    ratio = columns.get("gearbox_ratio")
+    if ratio is not None and (ratio <= 0).any():
+        i = int(np.nonzero(ratio <= 0)[0][0])
+        raise ParameterError("gearbox_ratio", float(ratio[i]),
+                             f"must be greater than zero (design row {i})")
+    others = [k for k in names if k != "gearbox_ratio"]
+    if others:
+        table = np.stack([columns[k] for k in others], axis=1)
+        unique, first = np.unique(table, axis=0, return_index=True)
+        for row, i in zip(unique, first):
+            try:
+                vehicle.replace(**dict(zip(others, (float(x) for x in row))))
+            except ParameterError as exc:
+                raise ParameterError(exc.field, exc.value,
+                                     f"{exc.allowed} (design row {int(i)})") from None
+    return columns
+
+
+def simulate_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None = None,
+                   solver: str | None = None, progress=None, executor=None,
+                   workers: int | None = None) -> BatchSummary:
+    """Summary figures for every design of a batch (see :func:`designs_of`:
+    an array of gearbox ratios, or a mapping of any inputs to arrays).
+
+    Row by row the figures are those of :func:`simulate` with that design's
+    inputs set. A large batch is shared out through ``executor`` (None: local
+    worker processes, ``workers`` of them; a dask scheduler's address or
+    client; see :func:`cvtsim.executor.get_executor`). ``progress``, if
+    given, is called with the number of designs finished so far, as pieces of
+    the batch finish. The stepping solver runs one design at a time and keeps
+    only its summary.
     """
     solver = _check_solver(solver)
     settings = settings or RunSettings()
-    ratios = np.atleast_1d(np.asarray(gearbox_ratios, dtype=float))
-    if solver == "exact":
-        summary = summarize_exact(vehicle, ratios, settings)
+    columns = designs_of(vehicle, designs)
+    n = len(next(iter(columns.values())))
+    if solver == "stepping":
+        return _stepping_batch(vehicle, columns, n, settings, progress)
+    model = Model.of(vehicle, designs=columns)
+    if progress is None or n < 2 * DEFAULT_ACCURACY.process_min:
+        summary = summarize_model(model, settings, workers=workers, executor=executor)
         if progress is not None:
-            progress(len(ratios))
+            progress(n)
         return summary
+    piece = max(2 * DEFAULT_ACCURACY.process_min, -(-n // 20))
+    parts = []
+    for start in range(0, n, piece):
+        parts.append(summarize_model(model.take(slice(start, start + piece)), settings,
+                                     workers=workers, executor=executor))
+        progress(min(n, start + piece))
+    return BatchSummary.concatenate(parts)
+
+
+def _stepping_batch(vehicle, columns, n, settings, progress):
+    """One stepping run a design, its summary kept and its series dropped."""
     runs = []
-    for k, ratio in enumerate(ratios):
-        runs.append(simulate_stepping(vehicle, float(ratio), settings))
+    for i in range(n):
+        changes = {k: float(v[i]) for k, v in columns.items() if k != "gearbox_ratio"}
+        car = vehicle.replace(**changes) if changes else vehicle
+        ratio = float(columns["gearbox_ratio"][i]) if "gearbox_ratio" in columns else None
+        run = simulate_stepping(car, ratio, settings)
+        runs.append(dataclasses.replace(run, series={}, phases=(), slips=()))
         if progress is not None:
-            progress(k + 1)
-    return BatchSummary.from_runs(ratios, runs)
+            progress(i + 1)
+    ratios = columns.get("gearbox_ratio", np.full(n, vehicle.gearbox_ratio))
+    inputs = {"gearbox_ratio": np.asarray(ratios, dtype=float)}
+    inputs.update((k, np.asarray(v, dtype=float)) for k, v in columns.items())
+    return BatchSummary.from_runs(ratios, runs, inputs)

@@ -30,7 +30,7 @@ from ...results import (CANNOT_START, DISTANCE_NOT_COVERED, BatchSummary, PhaseS
                         RunResult)
 from ...vehicle import RunSettings, Vehicle
 from ... import phases
-from .batch import default_workers, solve, solve_summary
+from .batch import solve, solve_summary
 from .series import build_series
 
 __all__ = ["Accuracy", "DEFAULT_ACCURACY", "simulate_exact", "summarize_exact",
@@ -44,13 +44,22 @@ def _limit_names(kind):
 
 
 def summarize_model(model: Model, settings: RunSettings | None = None,
-                    accuracy: Accuracy = DEFAULT_ACCURACY,
-                    workers: int | None = None) -> BatchSummary:
-    """Summary figures of every design of ``model`` (a batch)."""
+                    accuracy: Accuracy = DEFAULT_ACCURACY, workers: int | None = None,
+                    executor=None) -> BatchSummary:
+    """Summary figures of every design of ``model`` (a batch). A large batch
+    is shared out through ``executor`` (see
+    :func:`cvtsim.executor.get_executor`: None for local worker processes,
+    ``workers`` of them, default the CPUs; a dask scheduler's address or
+    client; an :class:`cvtsim.executor.Executor`)."""
     settings = settings or RunSettings()
-    workers = default_workers() if workers is None else workers
+    if len(model) < accuracy.process_min and executor is None:
+        pool = None  # (no worker processes for a small batch)
+    else:
+        from ...executor import get_executor  # noqa: PLC0415
+
+        pool = get_executor(executor, workers=workers)
     (traversal, v_dist, top, top_kind, t_top, s_top, slip_time,
-     status) = solve_summary(model, settings, accuracy, workers)
+     status) = solve_summary(model, settings, accuracy, pool)
     inputs = {"gearbox_ratio": model.column("gearbox_ratio")}
     inputs.update((name, model.column(name)) for name in model.varying())
     return BatchSummary(
@@ -70,13 +79,14 @@ def summarize_model(model: Model, settings: RunSettings | None = None,
 
 def summarize_exact(vehicle: Vehicle, ratios=None, settings: RunSettings | None = None,
                     accuracy: Accuracy = DEFAULT_ACCURACY, workers: int | None = None,
-                    designs: dict | None = None) -> BatchSummary:
+                    designs: dict | None = None, executor=None) -> BatchSummary:
     """Summary figures of many runs at once: one a gearbox ratio of
     ``ratios``, or one a design of ``designs`` (input name -> array; the
     arrays broadcast together), vectorised over the designs.
 
     A batch of ``accuracy.process_min`` designs or more is shared out to
-    ``workers`` processes (default: the CPUs, at most 4; forked, on Linux);
+    ``workers`` processes (default: the CPUs; forked, on Linux) or through
+    ``executor`` (see :func:`summarize_model`);
     in each, the first gripping stretch runs in blocks of ``accuracy.block``
     designs, the designs that slip are then integrated together through the
     sliding and vectorised again once they grip.
@@ -84,7 +94,7 @@ def summarize_exact(vehicle: Vehicle, ratios=None, settings: RunSettings | None 
     if ratios is not None:
         ratios = np.atleast_1d(np.asarray(ratios, dtype=float)).ravel()
     model = Model.of(vehicle, ratios, designs=dict(designs or {}))
-    return summarize_model(model, settings, accuracy, workers)
+    return summarize_model(model, settings, accuracy, workers, executor)
 
 
 def _opt(x):

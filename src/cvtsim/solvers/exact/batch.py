@@ -5,8 +5,8 @@ the split of a large batch over an executor."""
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -35,17 +35,6 @@ class Outcome:
     first: Segment
     #: runs stopped by ``Accuracy.max_slides``
     unresolved: np.ndarray
-
-
-
-def default_workers():
-    """The CPUs this process may use, at most 4."""
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except AttributeError:  # not on every platform
-        cpus = os.cpu_count() or 1
-    return max(1, min(4, cpus))
-
 
 
 def solve(model, settings, acc, record=False) -> Outcome:
@@ -160,42 +149,37 @@ SUMMARY = ("traversal", "speed_at_distance", "top_speed", "top_kind", "time_to_t
 
 
 def solve_share(model, settings, acc):
-    """One share of a batch: the summary arrays of :func:`solve`."""
-    out = solve(model, settings, acc)
-    return tuple(getattr(out, name) for name in SUMMARY)
-
-
-def solve_summary(model, settings, acc, workers):
-    """The summary arrays of :func:`solve` for every design, a large batch
-    (``acc.process_min`` designs or more) shared out to ``workers`` forked
-    processes. Each takes every ``workers``-th design, so that the designs
-    that slip (which cost the most) are shared evenly; every design's
-    arithmetic is the same as in one process. This process takes the first
-    share while the workers take the others."""
+    """One share of a batch: the summary arrays of :func:`solve`, in pieces
+    of at most ``acc.chunk`` designs (so that memory is bounded and the time
+    per design does not grow with the batch)."""
     n = len(model)
-    if workers <= 1 or n < acc.process_min or not _can_fork():
-        return solve_share(model, settings, acc)
-    import multiprocessing as mp  # noqa: PLC0415
-    from concurrent.futures import ProcessPoolExecutor  # noqa: PLC0415
+    if n <= acc.chunk:
+        out = solve(model, settings, acc)
+        return tuple(getattr(out, name) for name in SUMMARY)
+    parts = [solve_share(model.take(slice(i, i + acc.chunk)), settings, acc)
+             for i in range(0, n, acc.chunk)]
+    return tuple(np.concatenate([part[j] for part in parts]) for j in range(len(SUMMARY)))
 
-    shares = [model.take(slice(k, None, workers)) for k in range(workers)]
-    with ProcessPoolExecutor(workers - 1, mp_context=mp.get_context("fork")) as pool:
-        others = [pool.submit(solve_share, share, settings, acc) for share in shares[1:]]
-        parts = [solve_share(shares[0], settings, acc)]
-        parts += [job.result() for job in others]
+
+def solve_summary(model, settings, acc, executor=None):
+    """The summary arrays of :func:`solve` for every design. A large batch
+    (``acc.process_min`` designs or more) is cut into interleaved shares (each
+    takes every k-th design, so that the designs that slip, which cost the
+    most, are shared evenly), run through ``executor`` (a
+    :class:`cvtsim.executor.Executor`; None: in this process). Every design's
+    arithmetic is the same whichever share it is in."""
+    n = len(model)
+    ways = 1 if executor is None else max(1, executor.parallelism)
+    if ways > 1:  # more shares than workers on a cluster, each of ~acc.chunk
+        ways = max(ways, -(-n // acc.chunk)) if ways > 2 else ways
+    if ways <= 1 or n < acc.process_min:
+        return solve_share(model, settings, acc)
+    shares = [model.take(slice(k, None, ways)) for k in range(ways)]
+    parts = executor.map(partial(solve_share, settings=settings, acc=acc), shares)
     merged = []
     for j in range(len(SUMMARY)):
         whole = np.empty(n, dtype=parts[0][j].dtype)
         for k, part in enumerate(parts):
-            whole[k::workers] = part[j]
+            whole[k::ways] = part[j]
         merged.append(whole)
     return tuple(merged)
-
-
-def _can_fork():
-    """Whether worker processes can be forked (Linux): they then start in
-    milliseconds with the model already imported."""
-    import multiprocessing as mp  # noqa: PLC0415
-    import sys  # noqa: PLC0415
-
-    return sys.platform.startswith("linux") and "fork" in mp.get_all_start_methods()
