@@ -27,13 +27,14 @@ import time
 
 import numpy as np
 
-from cvtsim.solvers.exact import Accuracy, _workers, simulate_exact, summarize_exact
+from cvtsim.executor import available_cpus
+from cvtsim.solvers.exact import Accuracy, simulate_exact, summarize_exact
 from cvtsim.solvers.stepping import simulate_stepping
 from cvtsim.vehicle import GRAVITY, RunSettings
 from cvtsim.vehiclefile import reference_vehicle
 
 #: Processes a large exact batch is shared out to on this machine.
-WORKERS = _workers()
+WORKERS = available_cpus()
 
 #: The converged reference: 3x the nodes, ~3x the panels, 5x the samples and
 #: 10x tighter sliding tolerances than the exact solver's defaults.
@@ -384,12 +385,12 @@ def main(argv=None):
         ("exact >= 100x stepping, 1,000-ratio sweep",
          f"{min(x['step_sweep'] / x['exact_sweep'] for x in sweeps):.0f} x",
          all(x["step_sweep"] / x["exact_sweep"] >= 100 for x in sweeps)),
-        ("exact >= 20x stepping, one run (with series)", f"{t_step / t_exact:.1f} x",
-         t_step / t_exact >= 20),
+        ("one exact run, summary only, < 1 ms", f"{t_exact_sum * 1e3:.2f} ms",
+         t_exact_sum < 1e-3),
         ("10,000 ratios < 0.2 s", f"{max(x['exact_10k'] for x in sweeps):.3f} s",
          all(x["exact_10k"] < 0.2 for x in sweeps)),
     ]
-    print("targets (issue 4), on this machine:")
+    print("targets (issues 4 and 8; the one-run 20x target is retired), on this machine:")
     for name, figure, ok in checks:
         print(f"  {name:48s} {figure:>10s}   {'met' if ok else 'NOT met'}")
     return full

@@ -48,6 +48,9 @@ class Model:
         self.vehicle = vehicle  #: the base vehicle (its own values of every input)
         self.n = n  #: designs in the batch, or None for one run of floats
         self.__dict__.update(values)
+        # (Read from the vehicle until the vehicle file carries these choices.)
+        self.traction_check = getattr(vehicle, "traction_check", "paper")
+        self.inertia_model = getattr(vehicle, "inertia_model", "paper")
         g = self.gearbox_ratio
         r = self.tyre_radius
         self.boundaries = tuple(cvt.phase_boundaries(self, g))
@@ -79,7 +82,7 @@ class Model:
         self.torque_shift = engine.engine_torque(self.shift_speed, self.torque_polynomial)
         self.torque_governed = engine.engine_torque(self.governed_speed,
                                                     self.torque_polynomial)
-        self._rows = tuple(k for k, x in self.__dict__.items() if _per_row(x))
+        self.per_design = tuple(k for k, x in self.__dict__.items() if _per_row(x))
 
     # -- building -------------------------------------------------------------
     @classmethod
@@ -120,12 +123,12 @@ class Model:
     def take(self, rows, column: bool = False) -> "Model":
         """The model of the designs ``rows`` (an index array or a slice); with
         ``column``, every per-design array shaped ``(k, 1)``."""
-        if not self._rows and column:
+        if not self.per_design and column:
             return self
         index = (rows, None) if column else rows
         out = object.__new__(Model)
         state = dict(self.__dict__)
-        for key in self._rows:
+        for key in self.per_design:
             x = state[key]
             state[key] = (tuple(c[index] if isinstance(c, np.ndarray) else c for c in x)
                           if isinstance(x, tuple) else x[index])
@@ -140,17 +143,17 @@ class Model:
         """The model of design ``i`` alone, as one run of floats."""
         out = object.__new__(Model)
         state = dict(self.__dict__)
-        for key in self._rows:
+        for key in self.per_design:
             x = state[key]
             state[key] = (tuple(float(c[i]) if isinstance(c, np.ndarray) else c for c in x)
                           if isinstance(x, tuple) else float(x[i]))
         out.__dict__.update(state)
-        out.n, out._rows = None, ()
+        out.n, out.per_design = None, ()
         return out
 
     def varying(self) -> tuple[str, ...]:
         """The inputs that vary from design to design."""
-        return tuple(k for k in INPUTS if k in self._rows and k != "torque_polynomial")
+        return tuple(k for k in INPUTS if k in self.per_design and k != "torque_polynomial")
 
     def column(self, name: str) -> np.ndarray:
         """An input or parameter as one value a design, shape ``(n,)``."""
@@ -165,11 +168,11 @@ class Model:
 
     def vehicle_of(self, i: int = 0) -> Vehicle:
         """The validated :class:`Vehicle` of design ``i``."""
-        if not self._rows:
+        if not self.per_design:
             return self.vehicle.replace(**{k: getattr(self, k) for k in INPUTS
                                            if getattr(self, k) != getattr(self.vehicle, k)})
         changes = {k: float(np.ravel(getattr(self, k))[i]) for k in INPUTS
-                   if k in self._rows}
+                   if k in self.per_design}
         return self.vehicle.replace(**changes)
 
     # -- the model at one instant (forwarding to cvtsim.phases) ----------------

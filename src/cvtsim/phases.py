@@ -140,10 +140,20 @@ def drag_and_moment(model, speed):
     return drag, traction.with_drag_moment(m.moment_at_rest, drag, m.aero_center_height)
 
 
+def checked_resistance(model, drag):
+    """Every force against the car but the tyres' drive, as the traction check
+    counts it [N]: with ``traction_check = "force"`` drag, rolling resistance,
+    grade and hitch (the car's force balance, :func:`traction.traction_limit`);
+    with ``"paper"`` none (eq 28 as printed)."""
+    if model.traction_check == "paper":
+        return 0.0
+    return drag + (model.rolling_force + model.other_force)
+
+
 def grip(model, phase: int, speed, margin: bool = True):
     """Eq 15 with gripping tyres in ``phase`` (an int; zero once governed)
-    at vehicle speed ``speed``, and with ``margin`` also eq 15 - eq 28 (the
-    tyres slip where it is positive) [m/s^2]."""
+    at vehicle speed ``speed``, and with ``margin`` also eq 15 less the
+    traction limit (the tyres slip where it is positive) [m/s^2]."""
     m = model
     d = drive(m, phase, speed)
     drag, moment = drag_and_moment(m, speed)
@@ -154,22 +164,28 @@ def grip(model, phase: int, speed, margin: bool = True):
     if not margin:
         return a
     limit = traction.traction_limit(m.static_friction, moment, m.wheelbase, m.cg_height,
-                                    m.weight)
+                                    m.weight, checked_resistance(m, drag))
     return a, a - limit
 
 
 def slide(model, phase: int, speed, road_speed):
     """Sliding tyres with the surface speed ``road_speed`` in ``phase``: the
-    vehicle's acceleration (eq 28 with mu_k) and the surface's, r times
-    eq 29 (before the governor's hold) [m/s^2]."""
+    vehicle's acceleration and the surface's, r times eq 29 (before the
+    governor's hold) [m/s^2].
+
+    The tyres pass ``mu_k`` times the rear axle load of eq 1 at the car's
+    acceleration; the car moves at the traction limit with ``mu_k``
+    (:func:`traction.traction_limit`: eq 28 with ``mu_k`` as the paper
+    reads IV.D, or with the resistances still acting on the sliding car),
+    and that friction force, times r, brakes the wheels in eq 29.
+    """
     m = model
     _, _, ratio, torque, efficiency, inertia = transmission(m, phase, road_speed, True)
-    _, moment = drag_and_moment(m, speed)
-    friction = traction.available_tractive_force(m.kinetic_friction, moment, m.wheelbase,
-                                                 m.cg_height)
-    # Eq 28 with mu_k: that force over the mass (drag and rolling resistance
-    # left out, as the paper does).
-    a = friction / m.mass
+    drag, moment = drag_and_moment(m, speed)
+    a = traction.traction_limit(m.kinetic_friction, moment, m.wheelbase, m.cg_height,
+                                m.weight, checked_resistance(m, drag))
+    friction = m.kinetic_friction * traction.rear_axle_load_at(moment, m.mass, a, m.cg_height,
+                                                               m.wheelbase)
     alpha = dynamics.wheel_angular_acceleration(torque, ratio, efficiency, friction,
                                                 m.tyre_radius, inertia)
     return a, alpha * m.tyre_radius
@@ -199,7 +215,7 @@ def by_phase(fn, model, phase, *arrays):
     phase = np.asarray(phase)
     shape = phase.shape
     arrays = [np.broadcast_to(np.asarray(a, dtype=float), shape) for a in arrays]
-    rows = model.n is not None and model._rows and phase.ndim == 1
+    rows = model.n is not None and model.per_design and phase.ndim == 1
     out = None
     for p in np.unique(phase):
         k = np.nonzero(phase == p)[0] if phase.ndim == 1 else phase == p
@@ -232,15 +248,18 @@ def drive_state(model, road_speed, slipping=False, phase=None) -> DriveState:
 
 def road_state(model, speed) -> RoadState:
     """Resistances and traction limits at a vehicle speed [m/s]
-    (eqs 1, 5, 11, 12, 27, 28)."""
+    (eqs 1, 11, 12, 27, 28; the sliding car's friction force and
+    acceleration as :func:`slide` has them)."""
     m = model
     drag, moment = drag_and_moment(m, speed)
+    resist = checked_resistance(m, drag)
     limit = traction.traction_limit(m.static_friction, moment, m.wheelbase, m.cg_height,
-                                    m.weight)
-    sliding = traction.available_tractive_force(m.kinetic_friction, moment, m.wheelbase,
-                                                m.cg_height)
-    return RoadState(drag, m.rolling_force, m.other_force, moment, limit, sliding,
-                     sliding / m.mass)
+                                    m.weight, resist)
+    sliding_a = traction.traction_limit(m.kinetic_friction, moment, m.wheelbase, m.cg_height,
+                                        m.weight, resist)
+    sliding = m.kinetic_friction * traction.rear_axle_load_at(moment, m.mass, sliding_a,
+                                                              m.cg_height, m.wheelbase)
+    return RoadState(drag, m.rolling_force, m.other_force, moment, limit, sliding, sliding_a)
 
 
 def power_limited_acceleration(model, speed, drive=None, road=None):
@@ -268,8 +287,8 @@ def sliding_state(model, speed, road_speed):
 #: Time-series columns that :func:`series_columns` derives, in CSV order after
 #: time, distance, speed, wheel speed, acceleration and phase.
 DERIVED_COLUMNS = ("engine_speed", "cvt_ratio", "overall_ratio", "tractive_force",
-                   "drag_force", "rolling_resistance_force", "rear_axle_load",
-                   "traction_limit")
+                   "tyre_force", "drag_force", "rolling_resistance_force", "grade_force",
+                   "hitch_force", "rear_axle_load", "traction_limit")
 
 
 def series_columns(model, t, s, v, vw, phase, slipping, acceleration=None) -> dict:
@@ -296,10 +315,19 @@ def series_columns(model, t, s, v, vw, phase, slipping, acceleration=None) -> di
         a = np.asarray(acceleration, dtype=float)
     else:
         a, = by_phase(accel, model, phase + 10 * slipping, v, vw) if n else (np.empty(0),)
+    # The driven tyres' force on the road: the car's force balance while they
+    # grip (mass times acceleration plus every resistance), mu_k times the
+    # rear load while they slide.
+    grade = resistance.grade_resistance(model.weight, model.grade)
+    tyre = np.where(slipping, rd.sliding_friction_force,
+                    model.mass * a + rd.drag_force + rd.rolling_resistance_force
+                    + rd.other_resistance)
     cols = {
         "engine_speed": d.engine_speed, "cvt_ratio": d.cvt_ratio,
         "overall_ratio": d.overall_ratio, "tractive_force": d.tractive_force,
+        "tyre_force": tyre,
         "drag_force": rd.drag_force, "rolling_resistance_force": rd.rolling_resistance_force,
+        "grade_force": grade, "hitch_force": model.hitch_force_longitudinal,
         "rear_axle_load": traction.rear_axle_load_at(rd.moment, model.mass, a,
                                                      model.cg_height, model.wheelbase),
         "traction_limit": rd.traction_limit,

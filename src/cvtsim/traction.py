@@ -89,14 +89,35 @@ def available_tractive_force(friction, moment, wheelbase, cg_height):
     return friction * traction_limited_rear_axle_load(friction, moment, wheelbase, cg_height)
 
 
-def traction_limit(friction, moment, wheelbase, cg_height, weight):
-    """Traction-limited acceleration, eq 28 [m/s^2]:
-    a_max = (W b + D_A h_a) / (L - mu h) * mu g / W.
+def traction_limit(friction, moment, wheelbase, cg_height, weight, resistance=0.0):
+    """The most acceleration the driven tyres allow [m/s^2].
 
-    Like the paper, it ignores drag and rolling resistance in the
-    acceleration itself (eq 3); only the drag's moment raises the load.
+    With ``resistance`` = 0 it is the paper's eq 28,
+
+        a_max = (W b + D_A h_a) / (L - mu h) * mu g / W,
+
+    that is eq 3, M a = mu W_r, with eq 27's load: the whole tyre force goes
+    into accelerating the car. That holds on level ground with no hitch and
+    no resistance (section II derives it so); on a grade the load's moment
+    rises with W h sin(theta) and nothing takes g sin(theta) away, so the
+    limit rises on a hill, and behind a sled it can exceed mu g.
+
+    With ``resistance`` the sum of every other force against the car (drag,
+    rolling resistance, grade W sin(theta), the hitch's pull R_hx), it is the
+    physical limit: the driven tyres push F = M a + resistance (the car's
+    force balance) against mu W_r, with W_r = (moment + M a h) / L from eq 1
+    at that acceleration. F <= mu W_r is, with L > mu h,
+
+        a <= (mu moment - L resistance) / (M (L - mu h)),
+
+    which is eq 28 less L resistance / (M (L - mu h)); on a bare grade, eq 28
+    less g sin(theta) (its W h sin(theta) term and the grade force combine).
+    ``moment`` is :func:`static_moment` (with the drag's moment).
 
     >>> round(traction_limit(0.9, 2000.0 * 0.9, 1.5, 0.5, 2000.0), 4)
     7.5677
+    >>> round(traction_limit(0.9, 2000.0 * 0.9, 1.5, 0.5, 2000.0, resistance=100.0), 4)
+    6.867
     """
-    return available_tractive_force(friction, moment, wheelbase, cg_height) * (GRAVITY / weight)
+    return ((friction * moment - wheelbase * resistance)
+            * (GRAVITY / (weight * (wheelbase - friction * cg_height))))

@@ -8,7 +8,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ... import phases
 from ...limits import GOVERNOR, HOLD, RESISTANCE
@@ -31,6 +30,8 @@ def decel(model, t0, s0, v0, distance, max_time, acc, top, top_kind):
     ``dv/dt = a(v) < 0`` (eq 15) integrated with solve_ivp (DOP853) phase by
     phase down to the top speed (approached, for a root of eq 15; reached, at
     a phase change that holds it) or to the distance."""
+    from scipy.integrate import solve_ivp  # noqa: PLC0415  (rare; kept off start-up)
+
     bounds = (0.0,) + tuple(float(b) for b in model.boundaries)
     phase = int(phases.phase_at(model, v0))
     y = np.array([v0, s0])
