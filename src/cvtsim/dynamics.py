@@ -28,6 +28,35 @@ def equivalent_inertia(overall_ratio, primary_inertia, transmission_inertia,
             + (driveshaft_inertia * final_drive_ratio * final_drive_ratio + wheel_inertia))
 
 
+def shaft_inertia(gearbox_ratio, transmission_inertia, wheel_inertia, driveshaft_inertia=0.0,
+                  final_drive_ratio=1.0, overall_ratio=0.0, primary_inertia=0.0):
+    """The rotating inertia seen at the wheels shaft by shaft [kg m^2]: each
+    part charged at its own speed (beside the paper's lumped eq 13),
+
+        I_e N_tf^2 + I_t (N_gearbox N_f)^2 + I_d N_f^2 + I_w.
+
+    The kinetic energy of the turning parts is 1/2 sum(I_k omega_k^2) with
+    omega_k = n_k omega_w; while n_k is constant its rate of change is
+    (sum I_k n_k^2) omega_w alpha_w, so sum(I_k n_k^2) / r^2 adds to the
+    mass in eq 15. The secondary pulley and gearbox input turn at
+    N_gearbox N_f times the wheels, the driveshaft at N_f, the wheels at
+    theirs, in every phase. The engine and primary pulley turn at N_tf times
+    the wheels only at the CVT's fixed ratios (low and overdrive): pass
+    ``overall_ratio`` = 0 where they do not (clutching: the engine follows
+    its own speed behind the slipping belt, on its own torque; shifting: the
+    engine holds the shift speed, so its kinetic energy does not change),
+    and no engine inertia is charged to the car there.
+
+    >>> round(shaft_inertia(8.0, 0.005, 1.0, overall_ratio=31.2, primary_inertia=0.01), 4)
+    11.0544
+    >>> round(shaft_inertia(8.0, 0.005, 1.0), 4)
+    1.32
+    """
+    return (overall_ratio * overall_ratio * primary_inertia
+            + (gearbox_ratio * final_drive_ratio) ** 2 * transmission_inertia
+            + (driveshaft_inertia * final_drive_ratio * final_drive_ratio + wheel_inertia))
+
+
 def effective_mass(mass, inertia, tyre_radius):
     """The denominator of eq 15, M + [(I_e + I_t) N_tf^2 + I_w] / r^2 [kg]
     (``inertia`` from :func:`equivalent_inertia`)."""

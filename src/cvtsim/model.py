@@ -72,13 +72,25 @@ class Model:
             self.weight, self.cg_to_front_axle, self.grade, self.cg_height,
             self.hitch_force_longitudinal, self.hitch_height, self.hitch_force_vertical,
             self.hitch_to_rear_axle, self.wheelbase))
-        self.inertia_low, self.inertia_high = (
-            dynamics.equivalent_inertia(ratio, self.primary_inertia,
-                                        self.transmission_inertia, self.wheel_inertia,
-                                        self.driveshaft_inertia, self.final_drive_ratio)
-            for ratio in (self.low_ratio, self.high_ratio))
+        if self.inertia_model == "per_shaft":
+            self.inertia_low, self.inertia_high, self.inertia_unlinked = (
+                dynamics.shaft_inertia(g, self.transmission_inertia, self.wheel_inertia,
+                                       self.driveshaft_inertia, self.final_drive_ratio,
+                                       ratio, self.primary_inertia)
+                for ratio in (self.low_ratio, self.high_ratio, 0.0))
+        else:
+            self.inertia_low, self.inertia_high = (
+                dynamics.equivalent_inertia(ratio, self.primary_inertia,
+                                            self.transmission_inertia, self.wheel_inertia,
+                                            self.driveshaft_inertia, self.final_drive_ratio)
+                for ratio in (self.low_ratio, self.high_ratio))
+            # Eq 13 charges the low ratio's inertia while clutching and the
+            # shifting ratio's (worked out at each speed) while shifting.
+            self.inertia_unlinked = None
         self.mass_low = dynamics.effective_mass(self.mass, self.inertia_low, r)
         self.mass_high = dynamics.effective_mass(self.mass, self.inertia_high, r)
+        self.mass_unlinked = (None if self.inertia_unlinked is None else
+                              dynamics.effective_mass(self.mass, self.inertia_unlinked, r))
         self.torque_shift = engine.engine_torque(self.shift_speed, self.torque_polynomial)
         self.torque_governed = engine.engine_torque(self.governed_speed,
                                                     self.torque_polynomial)

@@ -93,9 +93,12 @@ def transmission(model, phase: int, road_speed, sliding: bool = False):
         cvt_ratio = cvt.shifting_cvt_ratio(_clip(u, vs1, vs2), m.shift_speed, m.gearbox_ratio,
                                            m.tyre_radius, m.final_drive_ratio)
         ratio = cvt.overall_ratio(cvt_ratio, m.gearbox_ratio, m.final_drive_ratio)
-        inertia = dynamics.equivalent_inertia(ratio, m.primary_inertia, m.transmission_inertia,
-                                              m.wheel_inertia, m.driveshaft_inertia,
-                                              m.final_drive_ratio)
+        if m.inertia_unlinked is None:  # eq 13 at the shifting ratio (the paper's)
+            inertia = dynamics.equivalent_inertia(ratio, m.primary_inertia,
+                                                  m.transmission_inertia, m.wheel_inertia,
+                                                  m.driveshaft_inertia, m.final_drive_ratio)
+        else:
+            inertia = m.inertia_unlinked
         return m.shift_speed, cvt_ratio, ratio, m.torque_shift, m.efficiency_shifting, inertia
     low = phase < SHIFTING
     cvt_ratio = m.cvt_low_ratio if low else m.cvt_high_ratio
@@ -105,6 +108,8 @@ def transmission(model, phase: int, road_speed, sliding: bool = False):
     if phase == CLUTCHING:
         speed = cvt.clutching_engine_speed(u, m.idle_speed, m.engagement_speed,
                                            m.boundaries[0])
+        if m.inertia_unlinked is not None:
+            inertia = m.inertia_unlinked
         if sliding:
             torque = engine.engine_torque(speed, m.torque_polynomial)
         else:
@@ -124,8 +129,10 @@ def drive(model, phase: int, road_speed, sliding: bool = False) -> DriveState:
     m = model
     speed, cvt_ratio, ratio, torque, efficiency, inertia = transmission(m, phase, road_speed,
                                                                         sliding)
-    if phase == SHIFTING:
+    if phase == SHIFTING and m.mass_unlinked is None:
         mass = dynamics.effective_mass(m.mass, inertia, m.tyre_radius)
+    elif phase in (CLUTCHING, SHIFTING) and m.mass_unlinked is not None:
+        mass = m.mass_unlinked
     else:
         mass = m.mass_low if phase < SHIFTING else m.mass_high
     force = dynamics.tractive_force(torque, ratio, efficiency, m.tyre_radius)
