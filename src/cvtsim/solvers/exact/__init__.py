@@ -27,7 +27,7 @@ from ...accuracy import DEFAULT_ACCURACY, Accuracy
 from ...limits import LIMIT_NAMES, Stop, cannot_start_message
 from ...model import Model
 from ...results import (CANNOT_START, DISTANCE_NOT_COVERED, BatchSummary, PhaseSpan,
-                        RunResult)
+                        RunResult, SlipSpan)
 from ...vehicle import RunSettings, Vehicle
 from ... import phases
 from .batch import solve, solve_summary
@@ -121,8 +121,20 @@ def simulate_exact(vehicle: Vehicle, gearbox_ratio: float | None = None,
     limit = LIMIT_NAMES[Stop(int(out.top_kind[0]))]
     parts = out.parts[0]
     rows, slips, starts = build_series(model, parts, out, settings, accuracy, samples)
-    series = phases.series_columns(model, *rows)
     end = float(out.end_time[0])
+    within = rows[0] <= end
+    if not within.all() and within.any():
+        rows = [c[within] for c in rows]
+    series = phases.series_columns(model, *rows)
+    # Only what happens up to the end of the run (the distance, or the top
+    # speed if later) is the run's.
+    starts = [st for k, st in enumerate(starts) if k == 0 or st[1] < end]
+    slips = [s for s in slips if s.start_time < end]
+    if slips and slips[-1].end_time > end:
+        last = slips[-1]
+        slips[-1] = SlipSpan(last.start_time, end, last.start_distance,
+                             float(series["distance"][-1]), last.start_speed,
+                             float(series["speed"][-1]))
     spans = []
     for k, (name, t0, s0, v0) in enumerate(starts):
         t1, s1, v1 = starts[k + 1][1:] if k + 1 < len(starts) else (

@@ -52,7 +52,7 @@ def solve(model, settings, acc, record=False) -> Outcome:
     finite = is_one_of(seg.kind, GOVERNOR, HOLD)
     t_top = np.where(finite, seg.t_end, np.nan)
     s_top = np.where(finite, seg.s_end, np.nan)
-    slip_time = np.zeros(n)
+    slides_at = []  # (designs, start, end) of each round of slides
     parts = {i: [("grip", seg, i)] for i in range(n)} if record else {}
     # Ratios that slip: sliding, then gripping again, until none slips on.
     idx = np.nonzero(seg.kind == ONSET)[0]
@@ -73,7 +73,7 @@ def solve(model, settings, acc, record=False) -> Outcome:
             unresolved[idx] = True
             break
         run = slide_batch(model.take(idx), t, s, v, distance, max_time, acc, record)
-        slip_time[idx] += run.t_end - t
+        slides_at.append((idx, t, run.t_end))
         new = np.isnan(traversal[idx]) & ~np.isnan(run.traversal)
         traversal[idx[new]] = run.traversal[new]
         v_dist[idx[new]] = run.speed_at_distance[new]
@@ -128,6 +128,11 @@ def solve(model, settings, acc, record=False) -> Outcome:
     end = np.fmax(traversal, t_top)
     end = np.where(np.isnan(end), np.where(cannot, 0.0, max_time), end)
     end = np.minimum(end, max_time)
+    # The run ends at the distance or the top speed, whichever comes last: a
+    # slide still going on then counts up to there.
+    slip_time = np.zeros(n)
+    for i, t0, t1 in slides_at:
+        slip_time[i] += np.maximum(np.minimum(t1, end[i]) - t0, 0.0)
     return Outcome(traversal, v_dist, top_speed, seg.top_kind, t_top, s_top,
                    slip_time, status, end, parts, seg, unresolved)
 
