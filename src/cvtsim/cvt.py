@@ -12,14 +12,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from .constants import RPM_PER_RAD_S  # noqa: F401 - defined there, used here
 from .engine import engine_torque, engine_torque_slope
 
 #: The phases of a run, in the order they occur (paper fig. 4), and a fifth,
 #: ``governed``, once the engine reaches its governed speed in overdrive.
 PHASES = ("clutching", "low", "shifting", "overdrive", "governed")
 CLUTCHING, LOW, SHIFTING, OVERDRIVE, GOVERNED = range(5)
-
-RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
 
 
 def overall_ratio(cvt_ratio, gearbox_ratio, final_drive_ratio=1.0):

@@ -17,20 +17,31 @@ converted once, on load; everything inside cvtsim is SI.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from dataclasses import dataclass
 
-import pint
-
+from .constants import STANDARD_GRAVITY  # noqa: F401 - re-exported: defined there
 from .vehicle import ParameterError
 
-#: The package's one unit registry.
-ureg = pint.UnitRegistry()
-Quantity = ureg.Quantity
 
-#: Standard gravity [m/s^2] (CGPM 1901), used to read a weight ("500 lbf") as a mass.
-STANDARD_GRAVITY = 9.80665
+@functools.lru_cache(maxsize=1)
+def registry():
+    """The package's one pint unit registry, built on first use (building it
+    takes a good fraction of a second, and a plain number needs none)."""
+    import pint  # noqa: PLC0415 - only a value with a unit needs it
+
+    return pint.UnitRegistry()
+
+
+def __getattr__(name):
+    # ``units.ureg`` and ``units.Quantity``, kept for callers, built lazily.
+    if name == "ureg":
+        return registry()
+    if name == "Quantity":
+        return registry().Quantity
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -68,11 +79,24 @@ KINDS: dict[str, Kind] = {
     )
 }
 
-# A string value must start with its number: "23 in", not "in" (pint would
-# read that as 1 inch) nor an expression of units alone.
-_LEADING_NUMBER = re.compile(
-    r"^\s*[-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|nan|inf|infinity)(?![A-Za-z_])",
+# A string value is exactly one number and, optionally, one unit: "23 in",
+# "1ms", "85 %". The number is read by Python, never by pint, which would
+# multiply what stands side by side ("2 4" = 8) and read "226.8.1" as
+# 226.8 * 0.1. The unit may hold digits only as exponents ("m^2", "m**2").
+_NUMBER = re.compile(
+    r"\s*(?P<number>[-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|nan|inf(?:inity)?))",
     re.IGNORECASE,
+)
+_UNIT = re.compile(
+    r"""(?:
+        [^\W\d]+                          # a unit name: letters (any script) and _
+        | [%°]                            # percent, degree
+        | \s*(?:\^|\*\*)\s*[-+]?\d+(?:\.\d+)?  # an exponent
+        | \s*[*/·]\s*                     # times, per
+        | [()]                            # grouping
+        | \s+                             # a product, "N m"
+    )+""",
+    re.VERBOSE,
 )
 
 
@@ -131,22 +155,45 @@ def parse_quantity(value, kind_name: str, field: str = "value") -> float:
     return number
 
 
+def split_quantity(text: str) -> tuple[str, str] | None:
+    """``(number, unit)`` of a string that is one number and one (possibly
+    empty) unit, else None.
+
+    >>> split_quantity("1ms"), split_quantity(" 2.5e3 kg*m^2 "), split_quantity("0.9")
+    (('1', 'ms'), ('2.5e3', 'kg*m^2'), ('0.9', ''))
+    >>> split_quantity("226.8.1 kg"), split_quantity("2 4"), split_quantity("8.03.1")
+    (None, None, None)
+    """
+    match = _NUMBER.match(text)
+    if not match:
+        return None
+    number = match.group("number")
+    rest = text[match.end():].strip()
+    if rest and not (_UNIT.fullmatch(rest) and re.match(r"[^\W\d]|[%°(]", rest)):
+        return None
+    if number[-1:].isalpha() and rest[:1].isalpha() and not text[match.end():][:1].isspace():
+        return None  # "infm": no number, or a unit glued to a word
+    return number, rest
+
+
 def _parse_string(text: str, k: Kind, field: str, expected: str) -> float:
-    if not _LEADING_NUMBER.match(text):
-        raise UnitError(field, text, f"{expected}; it must start with a number")
+    parts = split_quantity(text)
+    if parts is None:
+        raise UnitError(field, text, f"{expected}; write one number and one unit, as '23 in'")
+    number_text, unit_text = parts
+    number = float(number_text)
+    if not math.isfinite(number):
+        raise UnitError(field, text, f"must be a finite number ({k.description})")
+    if not unit_text:
+        return number  # a bare number in a string, "0.9": the kind's unit
+    ureg = registry()
     try:
-        quantity = ureg.Quantity(text)
+        unit = ureg.parse_units(unit_text)
+        quantity = ureg.Quantity(number, unit)
     except Exception as error:  # noqa: BLE001 - pint raises many kinds on bad text
         reason = " ".join(str(error).split()).split(". ")[0].rstrip(".")
         reason = reason or type(error).__name__
         raise UnitError(field, text, f"{expected} ({reason})") from None
-    if not isinstance(quantity, pint.Quantity):  # pragma: no cover - pint returns numbers as Quantity
-        quantity = ureg.Quantity(quantity)
-    if not isinstance(quantity.magnitude, (int, float)):
-        raise UnitError(field, text, expected)
-
-    if not dict(quantity.unit_items()):
-        return float(quantity.magnitude)  # a bare number in a string, "0.9": the kind's unit
     if k.name == "mass" and quantity.check("[force]"):
         quantity = quantity / ureg.Quantity(STANDARD_GRAVITY, "m/s**2")
     if quantity.dimensionality != ureg.Unit(k.unit).dimensionality:
@@ -154,10 +201,17 @@ def _parse_string(text: str, k: Kind, field: str, expected: str) -> float:
     _, root = ureg.get_root_units(quantity.units)
     if dict(ureg.Quantity(1, root).unit_items()).get("radian", 0) != k.radian_power:
         raise UnitError(field, text, expected)
+    try:
+        converted = float(quantity.to(k.unit).magnitude)
+    except Exception as error:  # noqa: BLE001 - an offset unit, "20 degC"
+        raise UnitError(field, text, f"{expected} ({type(error).__name__})") from None
+    if not math.isfinite(converted):
+        raise UnitError(field, text, f"must be a finite number ({k.description}); "
+                        "this one overflows in SI")
     # Conversion factors in binary floating point leave noise in the 16th
     # digit ("150 ft" -> 45.71999999999999 m); 15 significant digits are far
     # below any measurement, and print as the user would expect.
-    return float(f"{quantity.to(k.unit).magnitude:.15g}")
+    return float(f"{converted:.15g}")
 
 
 def format_quantity(value: float, kind_name: str) -> str:

@@ -9,18 +9,17 @@ value; the source of each is given beside it.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
+import numbers
+import warnings
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
+from .constants import BAJA_DISTANCE, GRAVITY  # noqa: F401 - re-exported: defined there
 from .engine import engine_torque
-
-#: Gravitational acceleration used by the paper (section III.A) [m/s^2].
-GRAVITY = 9.81
-
-#: 150 ft, the SAE Baja acceleration event and the paper's distance [m].
-BAJA_DISTANCE = 45.72
 
 
 class ParameterError(ValueError):
@@ -37,84 +36,129 @@ class ParameterError(ValueError):
         super().__init__(f"{field} = {_show(value)}: {allowed}")
 
 
+class CvtsimWarning(UserWarning):
+    """A value that is valid but looks wrong (a diameter given as the tyre
+    radius, say). The run goes on; the command line shows it as one line,
+    ``cvtsim: warning: ...``."""
+
+
 def _show(value) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"
     if isinstance(value, tuple):
         return "[" + ", ".join(_show(v) for v in value) + "]"
-    return str(value)
+    text = str(value)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
-@dataclass(frozen=True)
+# -- the inputs: each one's unit, symbol, source and place in the file ---------
+
+def _input(kind: str, unit: str, symbol: str, section: str, source: str,
+           default=dataclasses.MISSING):
+    """A dataclass field of an input, with its metadata: ``kind`` (the kind of
+    quantity in :data:`cvtsim.units.KINDS` that reads a value with a unit),
+    ``unit`` (as CSV headers write it, ``-`` for a plain number), ``symbol``
+    (the paper's), ``section`` (of the vehicle file) and ``source`` (the
+    equations that use it, and where a default comes from)."""
+    return dataclasses.field(default=default, metadata={
+        "kind": kind, "unit": unit, "symbol": symbol, "section": section, "source": source,
+    })
+
+
+#: The kind of ``torque_polynomial``: a list of plain numbers.
+COEFFICIENTS = "coefficients"
+
+
+@dataclass(frozen=True, kw_only=True)
 class Vehicle:
     """Every input of the paper's program, in SI (engine speeds in rpm).
 
-    See the nomenclature in the README for each symbol. Only the road and
-    hitch inputs of eq 1, the final drive (absent in the paper's car, so
-    ``I_d = 0``, ``N_f = 1``) and the CVT efficiencies stated by the paper have
-    defaults.
+    Fields are keyword-only, in the order of the vehicle file; each one's
+    unit, symbol, section and source are in its metadata (see
+    :func:`field_info`). A field may be given as a number in its unit or as
+    a string with a unit (``tyre_radius="11 in"``); it is held as a float.
+    Only the road and hitch inputs of eq 1, the final drive (absent in the
+    paper's car, so ``I_d = 0``, ``N_f = 1``), the air density and the CVT
+    efficiencies stated by the paper have defaults.
     """
 
     # chassis
-    mass: float  #: M [kg], vehicle with driver
-    wheelbase: float  #: L [m]
-    cg_to_front_axle: float  #: b [m]
-    cg_height: float  #: h [m]
-    # aerodynamics (eq 11)
-    drag_coefficient: float  #: C_D [-]
-    frontal_area: float  #: A [m^2]
-    aero_center_height: float  #: h_a [m]
+    mass: float = _input("mass", "kg", "M", "chassis",
+                         "eqs 1, 13-15; vehicle with driver")
+    wheelbase: float = _input("length", "m", "L", "chassis", "eqs 1-5, 28")
+    cg_height: float = _input("length", "m", "h", "chassis", "eqs 1-5, 28")
+    cg_to_front_axle: float = _input("length", "m", "b", "chassis",
+                                     "eqs 1-4; horizontal, from the front axle")
+    # aerodynamics
+    drag_coefficient: float = _input("fraction", "-", "C_D", "aero", "eq 11")
+    frontal_area: float = _input("area", "m^2", "A", "aero", "eq 11")
+    air_density: float = _input(
+        "density", "kg/m^3", "rho", "aero",
+        "eq 11; default: air at normal temperature and pressure (20 degC, "
+        "101.325 kPa), as the paper says", 1.204)
+    aero_center_height: float = _input("length", "m", "h_a", "aero",
+                                       "eq 1; height of the aerodynamic force")
     # tyres
-    tyre_radius: float  #: r [m]
-    static_friction: float  #: mu [-]
-    kinetic_friction: float  #: mu_k [-]
-    rolling_resistance_coefficient: float  #: f_r [-] (eq 12)
+    tyre_radius: float = _input("length", "m", "r", "tyres",
+                                "eqs 6, 13-15, 25; rolling radius of the driven wheels")
+    static_friction: float = _input("fraction", "-", "mu", "tyres", "eqs 4, 5, 28")
+    kinetic_friction: float = _input("fraction", "-", "mu_k", "tyres",
+                                     "eqs 28, 29 while the tyres slide (section IV.D)")
+    rolling_resistance_coefficient: float = _input("fraction", "-", "f_r", "tyres", "eq 12")
     # engine (eq 16)
-    torque_polynomial: tuple[float, ...]  #: [N m], rpm; highest power first
-    idle_speed: float  #: N_i [rpm]
-    governed_speed: float  #: N_max [rpm]
+    torque_polynomial: tuple[float, ...] = _input(
+        COEFFICIENTS, "N m vs rpm", "", "engine",
+        "eq 16; coefficients, highest power first (or fitted to [engine.torque_table])")
+    idle_speed: float = _input("engine_speed", "rpm", "N_i", "engine", "eqs 17-24")
+    governed_speed: float = _input("engine_speed", "rpm", "N_max", "engine",
+                                   "section IV.C; the governor")
     # CVT
-    cvt_low_ratio: float  #: [-]
-    cvt_high_ratio: float  #: [-]
-    engagement_speed: float  #: N_e [rpm]
-    shift_speed: float  #: N_s [rpm]
-    idle_clutch_torque: float  #: T_i [N m] (eq 21)
+    cvt_low_ratio: float = _input("ratio", "-", "N_CVT,low", "cvt", "eqs 6, 25")
+    cvt_high_ratio: float = _input("ratio", "-", "N_CVT,high", "cvt", "eqs 6, 25")
+    engagement_speed: float = _input("engine_speed", "rpm", "N_e", "cvt", "eqs 17-24")
+    shift_speed: float = _input("engine_speed", "rpm", "N_s", "cvt", "eq 26")
+    idle_clutch_torque: float = _input("torque", "N m", "T_i", "cvt", "eq 21")
+    cvt_efficiency_fixed: float = _input(
+        "fraction", "-", "eta_CVT", "cvt",
+        "default: the paper's 85 % in the fixed-ratio phases (section IV.B, fig. 5)", 0.85)
+    cvt_efficiency_shifting: float = _input(
+        "fraction", "-", "eta_CVT,s", "cvt",
+        "default: the paper's 90 % while shifting (section IV.C)", 0.90)
     # driveline
-    gearbox_ratio: float  #: N_gearbox [-]
-    gearbox_efficiency: float  #: [-]
-    cv_joint_efficiency: float  #: [-]
-    primary_inertia: float  #: I_e [kg m^2]
-    transmission_inertia: float  #: I_t [kg m^2]
-    wheel_inertia: float  #: I_w [kg m^2]
-    # Paper, section IV.B (fig. 5): 85 % in the fixed-ratio phases.
-    cvt_efficiency_fixed: float = 0.85
-    # Paper, section IV.C: 90 % while shifting.
-    cvt_efficiency_shifting: float = 0.90
-    # Paper, section IV: no final drive, so N_f = 1 and I_d = 0.
-    final_drive_ratio: float = 1.0
-    driveshaft_inertia: float = 0.0
-    # Air at normal temperature and pressure (20 degC, 101.325 kPa), as the
-    # paper says for eq 11 [kg/m^3].
-    air_density: float = 1.204
-    # Eq 1: the paper's run is on level ground with no hitch forces.
-    grade: float = 0.0  #: theta [rad]
-    hitch_force_longitudinal: float = 0.0  #: R_hx [N]
-    hitch_force_vertical: float = 0.0  #: R_hz [N]
-    hitch_height: float = 0.0  #: h_h [m]
-    hitch_to_rear_axle: float = 0.0  #: d_h [m]
+    gearbox_ratio: float = _input("ratio", "-", "N_gearbox", "driveline",
+                                  "eqs 6-8; the ratio being chosen")
+    final_drive_ratio: float = _input(
+        "ratio", "-", "N_f", "driveline",
+        "eq 6; default 1: the paper's car has no final drive (section IV)", 1.0)
+    gearbox_efficiency: float = _input("fraction", "-", "eta_g", "driveline", "eqs 6, 8")
+    cv_joint_efficiency: float = _input("fraction", "-", "eta_cv", "driveline", "eqs 6, 8")
+    primary_inertia: float = _input("inertia", "kg m^2", "I_e", "driveline",
+                                    "eq 13; parts at engine speed (primary pulley)")
+    transmission_inertia: float = _input("inertia", "kg m^2", "I_t", "driveline",
+                                         "eq 13; secondary pulley, gearbox")
+    driveshaft_inertia: float = _input(
+        "inertia", "kg m^2", "I_d", "driveline",
+        "eq 13; default 0: the paper's car has no final drive (section IV)", 0.0)
+    wheel_inertia: float = _input("inertia", "kg m^2", "I_w", "driveline",
+                                  "eqs 13, 29; wheels and axle shafts")
+    # road and hitch (eq 1): the paper's run is on level ground with no hitch.
+    grade: float = _input("angle", "rad", "theta", "road",
+                          "eq 1; positive uphill; default 0 (level ground)", 0.0)
+    hitch_force_longitudinal: float = _input(
+        "force", "N", "R_hx", "road", "eq 1; positive pulling back; default 0 (no hitch)", 0.0)
+    hitch_force_vertical: float = _input(
+        "force", "N", "R_hz", "road", "eq 1; positive pushing down; default 0 (no hitch)", 0.0)
+    hitch_height: float = _input("length", "m", "h_h", "road", "eq 1; default 0", 0.0)
+    hitch_to_rear_axle: float = _input("length", "m", "d_h", "road",
+                                       "eq 1; behind the rear axle; default 0", 0.0)
 
     def __post_init__(self):
         object.__setattr__(
-            self, "torque_polynomial", tuple(float(c) for c in self.torque_polynomial)
+            self, "torque_polynomial", _coefficients(self.torque_polynomial)
         )
-        for f in dataclasses.fields(self):
-            if f.name == "torque_polynomial":
-                continue
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ParameterError(f.name, value, "must be a number")
-            object.__setattr__(self, f.name, float(value))
+        _read_scalars(self)
         _validate_vehicle(self)
+        _warn_implausible(self)
 
     # -- derived quantities -------------------------------------------------
     @property
@@ -153,24 +197,23 @@ ENGINE_SPEED_FIELDS = ("idle_speed", "engagement_speed", "shift_speed", "governe
 MAX_STEPS = 100_000_000
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RunSettings:
-    """How a run is simulated: its length and the paper's time step."""
+    """How a run is simulated: its length and the paper's time step. Fields
+    take numbers in SI or strings with units (``distance="150 ft"``)."""
 
-    # 150 ft, the paper's (and SAE Baja's) acceleration distance [m].
-    distance: float = BAJA_DISTANCE
-    # Paper, section IV: 0.001 s [s].
-    time_step: float = 0.001
-    # A run that has not covered the distance (or reached its top speed) by
-    # then ends there, so that no run can hang [s].
-    max_time: float = 600.0
+    distance: float = _input(
+        "length", "m", "", "run",
+        "default: 150 ft, the paper's (and SAE Baja's) acceleration distance", BAJA_DISTANCE)
+    time_step: float = _input(
+        "time", "s", "dt", "run", "eqs 9-10, the stepping solver; default: the paper's "
+        "0.001 s (section IV)", 0.001)
+    max_time: float = _input(
+        "time", "s", "", "run", "a run that has not covered the distance (or reached its "
+        "top speed) by then ends there, so that no run can hang; default 600 s", 600.0)
 
     def __post_init__(self):
-        for name in ("distance", "time_step", "max_time"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ParameterError(name, value, "must be a number")
-            object.__setattr__(self, name, float(value))
+        _read_scalars(self)
         _positive(self, "distance")
         _positive(self, "time_step")
         _positive(self, "max_time")
@@ -179,6 +222,13 @@ class RunSettings:
                 "time_step", self.time_step, "must be at most 1 s (the paper uses 0.001 s)"
             )
         if self.max_time / self.time_step > MAX_STEPS:
+            # Blame the one that left its default: a long max_time, else a short step.
+            if self.max_time > _default("max_time"):
+                raise ParameterError(
+                    "max_time", self.max_time,
+                    f"must be at most time_step * {MAX_STEPS:.0e} = "
+                    f"{self.time_step * MAX_STEPS:.3g} s (a run of at most {MAX_STEPS:.0e} steps)",
+                )
             raise ParameterError(
                 "time_step", self.time_step,
                 f"must be at least max_time / {MAX_STEPS:.0e} = "
@@ -188,6 +238,168 @@ class RunSettings:
             raise ParameterError(
                 "max_time", self.max_time, "must be at least ten time steps"
             )
+
+
+def _default(name: str) -> float:
+    return _RUN_FIELDS[name].default
+
+
+# -- field metadata -------------------------------------------------------------
+
+class FieldInfo(NamedTuple):
+    """What cvtsim knows of one input (see :func:`field_info`)."""
+
+    name: str  #: the nomenclature name, the vehicle file's key
+    kind: str  #: kind of quantity (:data:`cvtsim.units.KINDS`), or ``"coefficients"``
+    unit: str  #: the unit its numbers are in, as CSV headers write it (``-``: none)
+    symbol: str  #: the paper's symbol ("" if it has none)
+    section: str  #: the vehicle file's section
+    source: str  #: the equations that use it; where a default comes from
+    default: object  #: the default value, or ``None`` if the input is required
+    owner: type  #: :class:`Vehicle` or :class:`RunSettings`
+
+    @property
+    def required(self) -> bool:
+        return self.default is None
+
+    @property
+    def location(self) -> str:
+        """``section.key`` in a vehicle file."""
+        return f"{self.section}.{self.name}"
+
+
+_VEHICLE_FIELDS = {f.name: f for f in dataclasses.fields(Vehicle)}
+_RUN_FIELDS = {f.name: f for f in dataclasses.fields(RunSettings)}
+
+
+def _info(f, owner) -> FieldInfo:
+    m = f.metadata
+    default = None if f.default is dataclasses.MISSING else f.default
+    return FieldInfo(f.name, m["kind"], m["unit"], m["symbol"], m["section"], m["source"],
+                     default, owner)
+
+
+#: Every input, by name, in the order of the vehicle file.
+FIELDS: dict[str, FieldInfo] = {
+    **{name: _info(f, Vehicle) for name, f in _VEHICLE_FIELDS.items()},
+    **{name: _info(f, RunSettings) for name, f in _RUN_FIELDS.items()},
+}
+
+
+def field_info(name: str) -> FieldInfo:
+    """The unit, kind, symbol, section and source of the input ``name`` (a
+    :class:`Vehicle` or :class:`RunSettings` field; an engine speed may be
+    named with the ``_rpm`` suffix of :meth:`Vehicle.to_dict`). Raises
+    :class:`ParameterError` for an unknown name, suggesting the nearest.
+
+    >>> info = field_info("tyre_radius")
+    >>> info.unit, info.symbol, info.location, info.kind
+    ('m', 'r', 'tyres.tyre_radius', 'length')
+    >>> field_info("idle_speed_rpm").unit
+    'rpm'
+    """
+    if name in FIELDS:
+        return FIELDS[name]
+    if isinstance(name, str) and name.endswith("_rpm") and name[:-4] in ENGINE_SPEED_FIELDS:
+        return FIELDS[name[:-4]]
+    raise unknown_input(name)
+
+
+def unknown_input(name, value=dataclasses.MISSING) -> ParameterError:
+    """The error for an input name that is not a field, suggesting the nearest."""
+    close = difflib.get_close_matches(str(name), list(FIELDS), n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]}?" if close else \
+        "; the inputs are the vehicle file's keys, e.g. mass, gearbox_ratio, distance"
+    error = ParameterError(str(name), value, f"unknown input{hint}")
+    if value is dataclasses.MISSING:
+        error.args = (f"{name}: unknown input{hint}",)
+    return error
+
+
+# -- reading values ---------------------------------------------------------------
+
+def _is_number(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def _scalar(name: str, value, kind: str) -> float:
+    """A field's value as a float: a number, or a string with a unit."""
+    if isinstance(value, str):
+        from .units import parse_quantity  # noqa: PLC0415 - units imports this module
+
+        return parse_quantity(value, kind, name)
+    if not _is_number(value):
+        raise ParameterError(name, value, "must be a number, or a string with a unit")
+    try:
+        return float(value)
+    except OverflowError:  # an integer too big for a float
+        return math.inf
+
+
+def _read_scalars(obj) -> None:
+    for f in dataclasses.fields(obj):
+        if f.metadata["kind"] != COEFFICIENTS:
+            object.__setattr__(obj, f.name, _scalar(f.name, getattr(obj, f.name),
+                                                     f.metadata["kind"]))
+
+
+def _coefficients(value) -> tuple[float, ...]:
+    allowed = ("must be a list of numbers, eq 16's coefficients (N m vs rpm, highest "
+               "power first), e.g. [-1.4879e-6, 8.3945e-3, 7.8578]")
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__"):
+        raise ParameterError("torque_polynomial", value, allowed)
+    value = tuple(value)
+    if not all(_is_number(c) for c in value):
+        raise ParameterError("torque_polynomial", value, allowed)
+    out = []
+    for c in value:
+        try:
+            out.append(float(c))
+        except OverflowError:
+            out.append(math.inf)
+    return tuple(out)
+
+
+def check_gearbox_ratio(value, vehicle: "Vehicle | None" = None) -> float:
+    """A run's gearbox ratio, validated as the vehicle file's would be: a
+    positive finite number, or a string such as ``"8.0"``; ``None`` is
+    refused (pass the vehicle's own ratio instead). With ``vehicle``, also
+    refuses a ratio that makes the vehicle's figures overflow.
+
+    >>> check_gearbox_ratio("8.0")
+    8.0
+    >>> check_gearbox_ratio(0)
+    Traceback (most recent call last):
+    ...
+    cvtsim.vehicle.ParameterError: gearbox_ratio = 0: must be greater than zero
+    """
+    ratio = _scalar("gearbox_ratio", value, "ratio")
+    if not math.isfinite(ratio):
+        raise ParameterError("gearbox_ratio", value, "must be a finite number")
+    if not ratio > 0:
+        raise ParameterError("gearbox_ratio", value, "must be greater than zero")
+    if vehicle is not None:
+        _check_magnitudes(check_vehicle(vehicle), ratio)
+    return ratio
+
+
+def check_vehicle(value) -> "Vehicle":
+    """``value`` if it is a :class:`Vehicle`, else :class:`ParameterError` naming ``vehicle``."""
+    if not isinstance(value, Vehicle):
+        raise ParameterError(
+            "vehicle", value, "must be a cvtsim Vehicle (vehiclefile.load_vehicle(path).vehicle "
+            "or vehiclefile.reference_vehicle())")
+    return value
+
+
+def check_settings(value) -> "RunSettings":
+    """``value`` if it is a :class:`RunSettings` (``None``: the defaults), else
+    :class:`ParameterError` naming ``settings``."""
+    if value is None:
+        return RunSettings()
+    if not isinstance(value, RunSettings):
+        raise ParameterError("settings", value, "must be a cvtsim RunSettings, or None")
+    return value
 
 
 # -- validation ---------------------------------------------------------------
@@ -287,7 +499,14 @@ def _validate_vehicle(v: Vehicle) -> None:
     if not all(math.isfinite(c) for c in coefficients):
         raise ParameterError("torque_polynomial", coefficients, "coefficients must be finite")
     speeds = np.linspace(v.idle_speed, v.governed_speed, 513)
-    torque = engine_torque(speeds, coefficients)
+    with np.errstate(all="ignore"):
+        torque = engine_torque(speeds, coefficients)
+    if not np.all(np.isfinite(torque)):
+        worst = speeds[np.argmin(np.isfinite(torque))]
+        raise ParameterError(
+            "torque_polynomial", coefficients,
+            f"gives a torque too large to compute with (it overflows at {worst:.0f} rpm)",
+        )
     if not np.all(torque > 0):
         worst = speeds[np.argmin(torque)]
         raise ParameterError(
@@ -298,12 +517,16 @@ def _validate_vehicle(v: Vehicle) -> None:
 
     from .cvt import clutch_torque, clutch_torque_coefficients  # noqa: PLC0415
 
-    clutch = clutch_torque_coefficients(
-        v.idle_clutch_torque, v.idle_speed, v.engagement_speed, coefficients
-    )
-    clutch_speeds = np.linspace(v.idle_speed, v.engagement_speed, 257)
-    transmitted = clutch_torque(clutch_speeds, clutch)
-    if not np.all(transmitted > 0):
+    peak_torque = float(np.max(torque))
+    _check_range("torque_polynomial", coefficients, peak_torque,
+                 "a peak engine torque (eq 16, from idle_speed to governed_speed)")
+    with np.errstate(all="ignore"):
+        clutch = clutch_torque_coefficients(
+            v.idle_clutch_torque, v.idle_speed, v.engagement_speed, coefficients
+        )
+        clutch_speeds = np.linspace(v.idle_speed, v.engagement_speed, 257)
+        transmitted = clutch_torque(clutch_speeds, clutch)
+    if not np.all(np.isfinite(transmitted) & (transmitted > 0)):
         raise ParameterError(
             "idle_clutch_torque", v.idle_clutch_torque,
             "gives a clutch torque (eq 24) that is not positive everywhere between "
@@ -319,3 +542,153 @@ def _validate_vehicle(v: Vehicle) -> None:
             f"must be at most wheelbase - static_friction * cg_height = {lift_margin:.6g} m, "
             "else the front wheels lift at the traction limit (eq 4)",
         )
+
+    # The rear (driven) wheels must carry a load at rest (eq 1 with a = 0,
+    # V = 0), else the car has no traction at all and tips back on a steep
+    # downhill grade or under a hitch pulling up.
+    _check_rear_load(v)
+    _check_magnitudes(v, v.gearbox_ratio)
+
+
+#: Every figure the model derives from the inputs (ratios, speeds, forces,
+#: masses) must lie within this range, or be zero where zero is allowed:
+#: the model multiplies up to three of them (a force times a ratio over a
+#: mass), and 1e100 cubed still fits a float (1.8e308), so nothing overflows
+#: to inf or NaN in the middle of a run.
+MAGNITUDE_RANGE = (1e-100, 1e100)
+
+
+def _check_range(field, value, quantity, what, zero_ok=False):
+    low, high = MAGNITUDE_RANGE
+    size = abs(quantity)
+    if (zero_ok and quantity == 0) or (math.isfinite(quantity) and low <= size <= high):
+        return
+    raise ParameterError(
+        field, value,
+        f"makes {what} {quantity:.3g}, beyond what cvtsim computes with "
+        f"({low:.0e} to {high:.0e} in SI): a mistyped value?",
+    )
+
+
+def _most_extreme(v: Vehicle, names, ratio=None) -> tuple[str, float]:
+    """Of the inputs ``names``, the one farthest from 1 in orders of magnitude:
+    the likely culprit when a figure derived from them is out of range."""
+    def value(name):
+        return ratio if name == "gearbox_ratio" and ratio is not None else getattr(v, name)
+
+    def orders(name):
+        x = abs(value(name))
+        return math.inf if not math.isfinite(x) else abs(math.log10(x)) if x > 0 else -1.0
+
+    name = max(names, key=orders)
+    return name, value(name)
+
+
+def _check_magnitudes(v: Vehicle, ratio: float) -> None:
+    """Refuse inputs whose derived figures would overflow (``--ratio 1e308``)."""
+    from .cvt import overall_ratio, road_speed_at  # noqa: PLC0415 - cvt imports engine
+    from .dynamics import effective_mass, equivalent_inertia, tractive_force  # noqa: PLC0415
+    from .resistance import aerodynamic_drag  # noqa: PLC0415
+
+    ratios = ("cvt_low_ratio", "cvt_high_ratio", "gearbox_ratio", "final_drive_ratio")
+    with np.errstate(all="ignore"):
+        peak = float(np.max(engine_torque(
+            np.linspace(v.idle_speed, v.governed_speed, 65), v.torque_polynomial)))
+        n_low = float(overall_ratio(v.cvt_low_ratio, ratio, v.final_drive_ratio))
+        n_high = float(overall_ratio(v.cvt_high_ratio, ratio, v.final_drive_ratio))
+        v_engage = float(road_speed_at(v.engagement_speed, n_low, v.tyre_radius))
+        v_top = float(road_speed_at(v.governed_speed, n_high, v.tyre_radius))
+        inertia = float(equivalent_inertia(n_low, v.primary_inertia, v.transmission_inertia,
+                                           v.wheel_inertia, v.driveshaft_inertia,
+                                           v.final_drive_ratio))
+        mass = float(effective_mass(v.mass, inertia, v.tyre_radius))
+        force = float(tractive_force(peak, n_low, 1.0, v.tyre_radius))
+        drag = float(aerodynamic_drag(v_top, v.air_density, v.drag_coefficient,
+                                      v.frontal_area))
+        weight = v.weight
+    checks = (
+        ("the low phase's overall ratio (eq 6)", n_low, ratios, False),
+        ("the overdrive's overall ratio (eq 6)", n_high, ratios, False),
+        ("the speed at engagement (eq 25)", v_engage,
+         ratios + ("engagement_speed", "tyre_radius"), False),
+        ("the speed at the governor (eq 25)", v_top,
+         ratios + ("governed_speed", "tyre_radius"), False),
+        ("the rotating inertia at the wheels (eq 13)", inertia,
+         ratios + ("primary_inertia", "transmission_inertia", "wheel_inertia",
+                   "driveshaft_inertia"), False),
+        ("the effective mass (eq 15)", mass,
+         ratios + ("mass", "primary_inertia", "transmission_inertia", "wheel_inertia",
+                   "tyre_radius"), False),
+        ("the peak tractive force (eq 6)", force, ratios + ("tyre_radius",), False),
+        ("the drag at the governor (eq 11)", drag,
+         ratios + ("air_density", "drag_coefficient", "frontal_area", "tyre_radius"), True),
+        ("the weight", weight, ("mass",), False),
+    )
+    for what, quantity, names, zero_ok in checks:
+        low, high = MAGNITUDE_RANGE
+        if (zero_ok and quantity == 0) or (math.isfinite(quantity)
+                                           and low <= abs(quantity) <= high):
+            continue
+        field, value = _most_extreme(v, names, ratio)
+        _check_range(field, value, quantity, what, zero_ok)
+
+
+def _check_rear_load(v: Vehicle) -> None:
+    from .traction import static_moment  # noqa: PLC0415 - traction imports this module
+
+    with np.errstate(all="ignore"):
+        moment = float(static_moment(
+            v.weight, v.cg_to_front_axle, 0.0, v.aero_center_height, v.grade, v.cg_height,
+            v.hitch_force_longitudinal, v.hitch_height, v.hitch_force_vertical,
+            v.hitch_to_rear_axle, v.wheelbase))
+    if moment > 0 and math.isfinite(moment):
+        return
+    load = moment / v.wheelbase
+    # Blame the term of eq 1 that pulls the load down most.
+    terms = {
+        "grade": v.weight * (v.cg_to_front_axle * math.cos(v.grade)
+                             + v.cg_height * math.sin(v.grade))
+        - v.weight * v.cg_to_front_axle,
+        "hitch_force_longitudinal": v.hitch_force_longitudinal * v.hitch_height,
+        "hitch_force_vertical": v.hitch_force_vertical * (v.hitch_to_rear_axle + v.wheelbase),
+    }
+    field = min(terms, key=lambda k: terms[k] if math.isfinite(terms[k]) else -math.inf)
+    shown = f"{load:.4g} N" if math.isfinite(load) else "not a finite number"
+    raise ParameterError(
+        field, getattr(v, field),
+        f"lifts the rear (driven) wheels at rest: their load (eq 1 at rest, with grade and "
+        f"hitch) is {shown}, and it must be positive",
+    )
+
+
+# -- plausibility -----------------------------------------------------------------
+
+#: Above this the tyre "radius" is likely a diameter: a 23 in Baja tyre has a
+#: rolling radius of about 0.29 m, and a 30 in ATV tyre 0.38 m [m].
+PLAUSIBLE_TYRE_RADIUS = 0.4
+#: An idle clutch torque (eq 21) beyond this many times the engine's peak
+#: torque cannot come from the engine: at idle the clutch only begins to bite.
+PLAUSIBLE_CLUTCH_TORQUE_FACTOR = 3.0
+
+
+def _warn_implausible(v: Vehicle) -> None:
+    """One :class:`CvtsimWarning` for each valid value that looks wrong."""
+    if v.tyre_radius > PLAUSIBLE_TYRE_RADIUS:
+        _warn(f"tyre_radius = {v.tyre_radius:.4g} m looks like a diameter: it is above "
+              f"{PLAUSIBLE_TYRE_RADIUS} m, more than any Baja or ATV tyre's radius "
+              f"(give the rolling radius, half the diameter)")
+    speeds = np.linspace(v.idle_speed, v.governed_speed, 65)
+    peak = float(np.max(engine_torque(speeds, v.torque_polynomial)))
+    if v.idle_clutch_torque > PLAUSIBLE_CLUTCH_TORQUE_FACTOR * peak:
+        _warn(f"idle_clutch_torque = {v.idle_clutch_torque:.4g} N m is "
+              f"{v.idle_clutch_torque / peak:.3g} times the engine's peak torque "
+              f"({peak:.4g} N m, eq 16): the clutch cannot pass more than the engine gives "
+              f"(a value in other units, or the secondary's torque?)")
+    if v.static_friction < v.rolling_resistance_coefficient:
+        _warn(f"static_friction = {v.static_friction:.4g} is below "
+              f"rolling_resistance_coefficient = {v.rolling_resistance_coefficient:.4g}: "
+              f"the tyres would hold less force than it takes to roll them")
+
+
+def _warn(message: str) -> None:
+    warnings.warn(message, CvtsimWarning, stacklevel=4)

@@ -45,79 +45,36 @@ import functools
 import json
 import math
 import re
+import stat
 import tomllib
 from importlib import resources
 from pathlib import Path
 from typing import NamedTuple
 
 from .engine import fit_torque_curve
-from .units import KINDS, UnitError, parse_quantity
-from .vehicle import ParameterError, RunSettings, Vehicle
+from .units import KINDS, UnitError, parse_quantity, split_quantity
+from .vehicle import (
+    COEFFICIENTS, FIELDS, ParameterError, RunSettings, Vehicle, field_info, unknown_input,
+)
 
-#: The value of torque_polynomial: a list of plain numbers.
-COEFFICIENTS = "coefficients"
-#: The value of engine.torque_table: a sub-table.
+#: The value of engine.torque_table: a sub-table, fitted into torque_polynomial.
 TABLE = "table"
 
+
+def _schema() -> dict[str, dict[str, str]]:
+    schema: dict[str, dict[str, str]] = {}
+    for name, info in FIELDS.items():
+        schema.setdefault(info.section, {})[name] = info.kind
+        if name == "torque_polynomial":
+            schema[info.section]["torque_table"] = TABLE
+    return schema
+
+
 #: For each section, its keys and the kind of quantity (see
-#: :data:`cvtsim.units.KINDS`) each one holds, in the order of the reference file.
-SCHEMA: dict[str, dict[str, str]] = {
-    "chassis": {
-        "mass": "mass",
-        "wheelbase": "length",
-        "cg_height": "length",
-        "cg_to_front_axle": "length",
-    },
-    "aero": {
-        "drag_coefficient": "fraction",
-        "frontal_area": "area",
-        "air_density": "density",
-        "aero_center_height": "length",
-    },
-    "tyres": {
-        "tyre_radius": "length",
-        "static_friction": "fraction",
-        "kinetic_friction": "fraction",
-        "rolling_resistance_coefficient": "fraction",
-    },
-    "engine": {
-        "torque_polynomial": COEFFICIENTS,
-        "torque_table": TABLE,
-        "idle_speed": "engine_speed",
-        "governed_speed": "engine_speed",
-    },
-    "cvt": {
-        "cvt_low_ratio": "ratio",
-        "cvt_high_ratio": "ratio",
-        "engagement_speed": "engine_speed",
-        "shift_speed": "engine_speed",
-        "idle_clutch_torque": "torque",
-        "cvt_efficiency_fixed": "fraction",
-        "cvt_efficiency_shifting": "fraction",
-    },
-    "driveline": {
-        "gearbox_ratio": "ratio",
-        "final_drive_ratio": "ratio",
-        "gearbox_efficiency": "fraction",
-        "cv_joint_efficiency": "fraction",
-        "primary_inertia": "inertia",
-        "transmission_inertia": "inertia",
-        "driveshaft_inertia": "inertia",
-        "wheel_inertia": "inertia",
-    },
-    "road": {
-        "grade": "angle",
-        "hitch_force_longitudinal": "force",
-        "hitch_force_vertical": "force",
-        "hitch_height": "length",
-        "hitch_to_rear_axle": "length",
-    },
-    "run": {
-        "distance": "length",
-        "time_step": "time",
-        "max_time": "time",
-    },
-}
+#: :data:`cvtsim.units.KINDS`) each one holds, in the order of the reference
+#: file: derived from the metadata of the :class:`Vehicle` and
+#: :class:`RunSettings` fields (see :func:`cvtsim.vehicle.field_info`).
+SCHEMA: dict[str, dict[str, str]] = _schema()
 
 #: Keys of [engine.torque_table].
 TORQUE_TABLE_KEYS = ("speed", "torque", "degree")
@@ -172,7 +129,7 @@ class VehicleFileError(ValueError):
         super().__init__(": ".join(p for p in parts if p))
 
 
-def show_value(value, limit: int = 80) -> str:
+def show_value(value, limit: int = 80, _depth: int = 0) -> str:
     """A value as it would be written in TOML, shortened to ``limit`` characters.
 
     >>> show_value("23 in"), show_value(0.5), show_value([1, 2.5]), show_value(True)
@@ -185,10 +142,13 @@ def show_value(value, limit: int = 80) -> str:
     elif isinstance(value, float):
         text = "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf") \
             if math.isinf(value) else repr(value)
+    elif isinstance(value, (list, tuple, dict)) and _depth >= 4:
+        text = "[...]" if isinstance(value, (list, tuple)) else "{...}"
     elif isinstance(value, (list, tuple)):
-        text = "[" + ", ".join(show_value(v, limit) for v in value) + "]"
+        text = "[" + ", ".join(show_value(v, limit, _depth + 1) for v in value[:limit]) + "]"
     elif isinstance(value, dict):
-        text = "{" + ", ".join(f"{k} = {show_value(v, limit)}" for k, v in value.items()) + "}"
+        text = "{" + ", ".join(f"{k} = {show_value(v, limit, _depth + 1)}"
+                               for k, v in list(value.items())[:limit]) + "}"
     else:
         text = str(value)
     text = " ".join(text.split())
@@ -216,7 +176,7 @@ def load_vehicle(path=None, *, overrides: dict | None = None) -> LoadedVehicle:
         source = str(path)
         raw = _read_bytes(Path(path), source)
     try:
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")  # a byte-order mark, as some editors write, is fine
     except UnicodeDecodeError as error:
         raise VehicleFileError(
             source, allowed=f"is not UTF-8 text (byte {error.start}); a vehicle file is TOML"
@@ -241,9 +201,24 @@ def reference_vehicle() -> Vehicle:
     return reference().vehicle
 
 
+#: The largest vehicle file read [bytes]: a complete file is a few kB, and a
+#: torque table of ten thousand points fits in a fraction of this.
+MAX_FILE_SIZE = 1 << 20
+
+
 def _read_bytes(path: Path, source: str) -> bytes:
     try:
-        return path.read_bytes()
+        info = path.stat()
+        if stat.S_ISDIR(info.st_mode):
+            raise VehicleFileError(source, allowed="is a directory, not a vehicle file")
+        if not stat.S_ISREG(info.st_mode):
+            raise VehicleFileError(
+                source, allowed="is not a regular file (a device, a pipe or a socket); "
+                "a vehicle file is a TOML text file")
+        if info.st_size > MAX_FILE_SIZE:
+            raise VehicleFileError(source, allowed=_too_big(info.st_size))
+        with path.open("rb") as file:
+            raw = file.read(MAX_FILE_SIZE + 1)
     except FileNotFoundError:
         raise VehicleFileError(source, allowed="no such file") from None
     except IsADirectoryError:
@@ -253,6 +228,14 @@ def _read_bytes(path: Path, source: str) -> bytes:
     except OSError as error:
         raise VehicleFileError(source, allowed=f"cannot be read ({error.strerror or error})") \
             from None
+    if len(raw) > MAX_FILE_SIZE:  # it grew while being read
+        raise VehicleFileError(source, allowed=_too_big(len(raw)))
+    return raw
+
+
+def _too_big(size: int) -> str:
+    return (f"is {size:,} bytes, more than a vehicle file can be "
+            f"({MAX_FILE_SIZE:,} bytes, 1 MiB); is it the right file?")
 
 
 _TOML_POSITION = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
@@ -262,20 +245,46 @@ _TOML_END = re.compile(r"\s*\(at end of document\)\s*$")
 def _parse_toml(text: str, source: str) -> dict:
     try:
         return tomllib.loads(text)
+    except RecursionError:
+        raise VehicleFileError(
+            source, "TOML", allowed="nested too deeply (arrays or tables hundreds of levels "
+            "inside one another); a vehicle file needs at most a list in a table") from None
     except tomllib.TOMLDecodeError as error:
         message = " ".join(str(error).split())
         position = _TOML_POSITION.search(message)
+        hint = ""
         if position:
-            where = f"line {position.group(1)}, column {position.group(2)}"
+            line = int(position.group(1))
+            where = f"line {line}, column {position.group(2)}"
             message = message[: position.start()]
+            hint = _syntax_hint(text.splitlines()[line - 1] if line <= len(text.splitlines())
+                                else "")
         elif _TOML_END.search(message):
             where = f"line {max(1, len(text.splitlines()))} (end of file)"
             message = message[: _TOML_END.search(message).start()]
         else:
             where = "TOML"
         raise VehicleFileError(
-            source, where, allowed=f"TOML syntax error: {message[:1].lower()}{message[1:]}"
+            source, where,
+            allowed=f"TOML syntax error: {message[:1].lower()}{message[1:]}{hint}",
         ) from None
+
+
+# key = 500 lb: a number and a unit, not quoted.
+_UNQUOTED_QUANTITY = re.compile(
+    r"^\s*(?P<key>[A-Za-z0-9_-]+)\s*=\s*(?P<value>[-+]?\.?\d[^\"'#\[\]{}]*?)\s*(?:#.*)?$")
+
+
+def _syntax_hint(line: str) -> str:
+    """A hint for a line that is a classic slip: a value with a unit unquoted."""
+    match = _UNQUOTED_QUANTITY.match(line)
+    if not match:
+        return ""
+    parts = split_quantity(match.group("value"))
+    if parts is None or not parts[1]:
+        return ""
+    key, value = match.group("key"), match.group("value").strip()
+    return f"; put a value with a unit in quotes: {key} = \"{value}\""
 
 
 def parse_vehicle(data: dict, source: str = "<vehicle data>", *,
@@ -373,6 +382,13 @@ def _torque_table(value, source, location) -> tuple[float, ...]:
         )
     for key, item in value.items():
         if key not in TORQUE_TABLE_KEYS:
+            if key in FIELD_SECTION:
+                raise VehicleFileError(
+                    source, f"{location}.{key}", item,
+                    f"{key} belongs in [{FIELD_SECTION[key]}], but it is written below the "
+                    f"[engine.torque_table] header, so it landed in that table; move it "
+                    f"above [engine.torque_table] (a header takes every key below it)",
+                )
             close = difflib.get_close_matches(key, TORQUE_TABLE_KEYS, n=1)
             hint = f"did you mean {close[0]}? " if close else ""
             raise VehicleFileError(
@@ -522,17 +538,13 @@ def _suggest(key: str, prefer: str | None = None) -> str | None:
 
 def field_unit(field: str) -> str:
     """The unit a vehicle or run input is held in, as CSV headers write it
-    (``"-"`` for a plain number; engine speeds in rpm).
+    (``"-"`` for a plain number; engine speeds in rpm). From the field's
+    metadata (:func:`cvtsim.vehicle.field_info`).
 
     >>> field_unit("tyre_radius"), field_unit("idle_speed"), field_unit("mass")
     ('m', 'rpm', 'kg')
     """
-    if field == "torque_polynomial":
-        return "N m vs rpm"
-    if field.endswith("_rpm") and field[:-4] in FIELD_SECTION:  # Vehicle.to_dict()'s keys
-        return "rpm"
-    section = FIELD_SECTION[field]
-    return KINDS[SCHEMA[section][field]].symbol or "-"
+    return field_info(field).unit
 
 
 def field_location(field: str) -> str:
@@ -541,4 +553,27 @@ def field_location(field: str) -> str:
     >>> field_location("tyre_radius")
     'tyres.tyre_radius'
     """
-    return f"{FIELD_SECTION[field]}.{field}"
+    return field_info(field).location
+
+
+def parse_input(key: str, value):
+    """``value`` for the vehicle or run input ``key``, read exactly as the
+    vehicle file reads it: a plain number in the field's unit (SI; engine
+    speeds in rpm) or a string with a unit; a float (a tuple of floats for
+    ``torque_polynomial``). Not yet checked against the other inputs (that
+    happens when the :class:`Vehicle` is built). Raises
+    :class:`ParameterError` naming ``key``.
+
+    >>> parse_input("tyre_radius", "11.5 in"), parse_input("shift_speed", 3600)
+    (0.2921, 3600.0)
+    """
+    try:
+        info = field_info(key)
+    except ParameterError:
+        raise unknown_input(key, value) from None
+    if info.kind == COEFFICIENTS:
+        try:
+            return _coefficients(value, "", key)
+        except VehicleFileError as error:
+            raise ParameterError(key, value, error.allowed) from None
+    return parse_quantity(value, info.kind, key)
