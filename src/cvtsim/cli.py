@@ -15,6 +15,7 @@ import json
 import math
 import os
 import sys
+import warnings
 
 import click
 
@@ -24,7 +25,7 @@ from . import study
 from .estimate import analytic_estimate
 from .simulate import SOLVERS, default_solver, simulate
 from .units import KINDS, UnitError, parse_quantity
-from .vehicle import ENGINE_SPEED_FIELDS, ParameterError, RunSettings
+from .vehicle import ENGINE_SPEED_FIELDS, CvtsimWarning, ParameterError, RunSettings
 from .vehiclefile import SCHEMA, LoadedVehicle, VehicleFileError, load_vehicle
 
 #: Exit status of every user error (as click's usage errors).
@@ -44,6 +45,22 @@ class CliError(click.ClickException):
 def main(argv: list[str] | None = None) -> int:
     """Run the command line with ``argv`` (default ``sys.argv[1:]``) and
     return the exit status: 0 on success, 2 on a user error."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning(warnings.showwarning)
+        return _main(argv)
+
+
+def _show_warning(default):
+    """cvtsim's warnings as one line, ``cvtsim: warning: ...``; others as Python shows them."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, CvtsimWarning):
+            click.echo(f"cvtsim: warning: {' '.join(str(message).split())}", err=True)
+        else:
+            default(message, category, filename, lineno, file, line)
+    return show
+
+
+def _main(argv):
     try:
         result = cli.main(args=argv, prog_name="cvtsim", standalone_mode=False)
     except (VehicleFileError, ParameterError) as error:

@@ -179,7 +179,7 @@ def split_quantity(text: str) -> tuple[str, str] | None:
 def _parse_string(text: str, k: Kind, field: str, expected: str) -> float:
     parts = split_quantity(text)
     if parts is None:
-        raise UnitError(field, text, f"{expected}; write one number and one unit, as '23 in'")
+        raise UnitError(field, text, f"{expected}: one number, then at most one unit")
     number_text, unit_text = parts
     number = float(number_text)
     if not math.isfinite(number):

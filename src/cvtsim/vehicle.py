@@ -157,8 +157,8 @@ class Vehicle:
             self, "torque_polynomial", _coefficients(self.torque_polynomial)
         )
         _read_scalars(self)
-        _validate_vehicle(self)
-        _warn_implausible(self)
+        peak_torque = _validate_vehicle(self)
+        _warn_implausible(self, peak_torque)
 
     # -- derived quantities -------------------------------------------------
     @property
@@ -279,6 +279,12 @@ def _info(f, owner) -> FieldInfo:
                      default, owner)
 
 
+_SCALAR_KINDS = {
+    cls: tuple((f.name, f.metadata["kind"]) for f in dataclasses.fields(cls)
+               if f.metadata["kind"] != COEFFICIENTS)
+    for cls in (Vehicle, RunSettings)
+}
+
 #: Every input, by name, in the order of the vehicle file.
 FIELDS: dict[str, FieldInfo] = {
     **{name: _info(f, Vehicle) for name, f in _VEHICLE_FIELDS.items()},
@@ -324,6 +330,8 @@ def _is_number(value) -> bool:
 
 def _scalar(name: str, value, kind: str) -> float:
     """A field's value as a float: a number, or a string with a unit."""
+    if type(value) is float:  # the common case, first
+        return value
     if isinstance(value, str):
         from .units import parse_quantity  # noqa: PLC0415 - units imports this module
 
@@ -337,10 +345,10 @@ def _scalar(name: str, value, kind: str) -> float:
 
 
 def _read_scalars(obj) -> None:
-    for f in dataclasses.fields(obj):
-        if f.metadata["kind"] != COEFFICIENTS:
-            object.__setattr__(obj, f.name, _scalar(f.name, getattr(obj, f.name),
-                                                     f.metadata["kind"]))
+    for name, kind in _SCALAR_KINDS[type(obj)]:
+        value = getattr(obj, name)
+        if type(value) is not float:
+            object.__setattr__(obj, name, _scalar(name, value, kind))
 
 
 def _coefficients(value) -> tuple[float, ...]:
@@ -432,7 +440,8 @@ def _efficiency(obj, name):
     return value
 
 
-def _validate_vehicle(v: Vehicle) -> None:
+def _validate_vehicle(v: Vehicle) -> float:
+    """Refuse an invalid vehicle; return its peak engine torque [N m]."""
     for name in ("mass", "wheelbase", "cg_height", "tyre_radius", "static_friction",
                  "kinetic_friction", "gearbox_ratio", "final_drive_ratio",
                  "cvt_low_ratio", "cvt_high_ratio", "idle_speed", "engagement_speed",
@@ -547,7 +556,8 @@ def _validate_vehicle(v: Vehicle) -> None:
     # V = 0), else the car has no traction at all and tips back on a steep
     # downhill grade or under a hitch pulling up.
     _check_rear_load(v)
-    _check_magnitudes(v, v.gearbox_ratio)
+    _check_magnitudes(v, v.gearbox_ratio, peak_torque)
+    return peak_torque
 
 
 #: Every figure the model derives from the inputs (ratios, speeds, forces,
@@ -584,28 +594,37 @@ def _most_extreme(v: Vehicle, names, ratio=None) -> tuple[str, float]:
     return name, value(name)
 
 
-def _check_magnitudes(v: Vehicle, ratio: float) -> None:
+def _check_magnitudes(v: Vehicle, ratio: float, peak: float | None = None) -> None:
     """Refuse inputs whose derived figures would overflow (``--ratio 1e308``)."""
     from .cvt import overall_ratio, road_speed_at  # noqa: PLC0415 - cvt imports engine
     from .dynamics import effective_mass, equivalent_inertia, tractive_force  # noqa: PLC0415
     from .resistance import aerodynamic_drag  # noqa: PLC0415
+    from .traction import static_moment  # noqa: PLC0415 - traction imports this module
 
     ratios = ("cvt_low_ratio", "cvt_high_ratio", "gearbox_ratio", "final_drive_ratio")
+    # numpy scalars: a division by an underflowed zero gives inf, not an exception.
+    r, ratio = np.float64(v.tyre_radius), np.float64(ratio)
     with np.errstate(all="ignore"):
-        peak = float(np.max(engine_torque(
-            np.linspace(v.idle_speed, v.governed_speed, 65), v.torque_polynomial)))
+        if peak is None:
+            peak = peak_engine_torque(v)
         n_low = float(overall_ratio(v.cvt_low_ratio, ratio, v.final_drive_ratio))
         n_high = float(overall_ratio(v.cvt_high_ratio, ratio, v.final_drive_ratio))
-        v_engage = float(road_speed_at(v.engagement_speed, n_low, v.tyre_radius))
-        v_top = float(road_speed_at(v.governed_speed, n_high, v.tyre_radius))
+        v_engage = float(road_speed_at(v.engagement_speed, n_low, r))
+        v_top = float(road_speed_at(v.governed_speed, n_high, r))
         inertia = float(equivalent_inertia(n_low, v.primary_inertia, v.transmission_inertia,
                                            v.wheel_inertia, v.driveshaft_inertia,
                                            v.final_drive_ratio))
-        mass = float(effective_mass(v.mass, inertia, v.tyre_radius))
-        force = float(tractive_force(peak, n_low, 1.0, v.tyre_radius))
+        mass = float(effective_mass(v.mass, inertia, r))
+        force = float(tractive_force(peak, n_low, 1.0, r))
         drag = float(aerodynamic_drag(v_top, v.air_density, v.drag_coefficient,
                                       v.frontal_area))
-        weight = v.weight
+        weight = np.float64(v.mass) * GRAVITY
+        rear_load = float(static_moment(
+            weight, v.cg_to_front_axle, 0.0, v.aero_center_height, v.grade, v.cg_height,
+            v.hitch_force_longitudinal, v.hitch_height, v.hitch_force_vertical,
+            v.hitch_to_rear_axle, v.wheelbase)) / v.wheelbase
+    hitch = ("hitch_force_longitudinal", "hitch_force_vertical", "hitch_height",
+             "hitch_to_rear_axle")
     checks = (
         ("the low phase's overall ratio (eq 6)", n_low, ratios, False),
         ("the overdrive's overall ratio (eq 6)", n_high, ratios, False),
@@ -623,13 +642,18 @@ def _check_magnitudes(v: Vehicle, ratio: float) -> None:
         ("the drag at the governor (eq 11)", drag,
          ratios + ("air_density", "drag_coefficient", "frontal_area", "tyre_radius"), True),
         ("the weight", weight, ("mass",), False),
+        ("the rear axle load at rest (eq 1)", rear_load,
+         ("mass", "wheelbase", "cg_to_front_axle", "cg_height") + hitch, False),
+        ("the hitch's pull (eq 1)", v.hitch_force_longitudinal, hitch[:1], True),
+        ("the hitch's vertical force (eq 1)", v.hitch_force_vertical, hitch[1:2], True),
     )
     for what, quantity, names, zero_ok in checks:
+        quantity = float(quantity)
         low, high = MAGNITUDE_RANGE
         if (zero_ok and quantity == 0) or (math.isfinite(quantity)
                                            and low <= abs(quantity) <= high):
             continue
-        field, value = _most_extreme(v, names, ratio)
+        field, value = _most_extreme(v, names, float(ratio))
         _check_range(field, value, quantity, what, zero_ok)
 
 
@@ -671,14 +695,20 @@ PLAUSIBLE_TYRE_RADIUS = 0.4
 PLAUSIBLE_CLUTCH_TORQUE_FACTOR = 3.0
 
 
-def _warn_implausible(v: Vehicle) -> None:
-    """One :class:`CvtsimWarning` for each valid value that looks wrong."""
+def peak_engine_torque(v: Vehicle) -> float:
+    """The largest torque of eq 16 from idle to the governed speed, sampled
+    as the validation samples it (513 points) [N m]."""
+    speeds = np.linspace(v.idle_speed, v.governed_speed, 513)
+    return float(np.max(engine_torque(speeds, v.torque_polynomial)))
+
+
+def _warn_implausible(v: Vehicle, peak: float) -> None:
+    """One :class:`CvtsimWarning` for each valid value that looks wrong
+    (``peak``: the engine's peak torque [N m])."""
     if v.tyre_radius > PLAUSIBLE_TYRE_RADIUS:
         _warn(f"tyre_radius = {v.tyre_radius:.4g} m looks like a diameter: it is above "
               f"{PLAUSIBLE_TYRE_RADIUS} m, more than any Baja or ATV tyre's radius "
               f"(give the rolling radius, half the diameter)")
-    speeds = np.linspace(v.idle_speed, v.governed_speed, 65)
-    peak = float(np.max(engine_torque(speeds, v.torque_polynomial)))
     if v.idle_clutch_torque > PLAUSIBLE_CLUTCH_TORQUE_FACTOR * peak:
         _warn(f"idle_clutch_torque = {v.idle_clutch_torque:.4g} N m is "
               f"{v.idle_clutch_torque / peak:.3g} times the engine's peak torque "

@@ -247,7 +247,7 @@ def _parse_toml(text: str, source: str) -> dict:
         return tomllib.loads(text)
     except RecursionError:
         raise VehicleFileError(
-            source, "TOML", allowed="nested too deeply (arrays or tables hundreds of levels "
+            source, allowed="TOML nested too deeply (arrays or tables hundreds of levels "
             "inside one another); a vehicle file needs at most a list in a table") from None
     except tomllib.TOMLDecodeError as error:
         message = " ".join(str(error).split())
