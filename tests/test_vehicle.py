@@ -209,3 +209,12 @@ def test_too_many_steps_blame_max_time_when_it_is_the_long_one():
         RunSettings(max_time=1e9)
     with pytest.raises(ParameterError, match=r"^time_step = 1e-09: must be at least max_time"):
         RunSettings(time_step=1e-9)
+
+
+def test_a_distance_below_a_nanometre_is_refused():
+    # At 1e-20 m the exact solver divided by zero (a numpy RuntimeWarning).
+    assert RunSettings(distance=1e-9).distance == 1e-9
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ParameterError, match=r"^distance = 1e-20: must be at least 1e-09 m"):
+            RunSettings(distance=1e-20)

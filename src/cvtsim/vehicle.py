@@ -192,6 +192,11 @@ class Vehicle:
 ENGINE_SPEED_FIELDS = ("idle_speed", "engagement_speed", "shift_speed", "governed_speed")
 
 
+#: The shortest run [m]: far below any run worth simulating, and above the
+#: distances (1e-20 m, say) where the exact solver's Newton step for the
+#: distance divided by a speed that rounds to zero.
+MIN_DISTANCE = 1e-9
+
 #: The most steps a stepping run may take (about two minutes of computing):
 #: a finer step for a longer ``max_time`` would look like a hang.
 MAX_STEPS = 100_000_000
@@ -217,6 +222,11 @@ class RunSettings:
         _positive(self, "distance")
         _positive(self, "time_step")
         _positive(self, "max_time")
+        if self.distance < MIN_DISTANCE:
+            raise ParameterError(
+                "distance", self.distance,
+                f"must be at least {MIN_DISTANCE:g} m (1 nm): a shorter run is lost in "
+                "rounding")
         if self.time_step > 1.0:
             raise ParameterError(
                 "time_step", self.time_step, "must be at most 1 s (the paper uses 0.001 s)"
