@@ -186,6 +186,9 @@ def _parse_string(text: str, k: Kind, field: str, expected: str) -> float:
         raise UnitError(field, text, f"must be a finite number ({k.description})")
     if not unit_text:
         return number  # a bare number in a string, "0.9": the kind's unit
+    fast = _convert_common(number, unit_text, k)
+    if fast is not None:
+        return fast
     ureg = registry()
     try:
         unit = ureg.parse_units(unit_text)
@@ -211,6 +214,76 @@ def _parse_string(text: str, k: Kind, field: str, expected: str) -> float:
     # Conversion factors in binary floating point leave noise in the 16th
     # digit ("150 ft" -> 45.71999999999999 m); 15 significant digits are far
     # below any measurement, and print as the user would expect.
+    return float(f"{converted:.15g}")
+
+
+# -- common units without pint ------------------------------------------------------
+#
+# Importing pint and building its registry takes about half a second, more
+# than a whole run. The units vehicle files use most are converted here with
+# their exact SI factors (as pint defines them); anything else, and every
+# error, goes through pint. The results agree with pint's to the 15
+# significant digits both keep (tested unit by unit).
+
+_RAD_PER_REV = 2.0 * math.pi
+# Dimension exponents over (metre, kilogram, second, radian): pint counts the
+# radian as dimensionless, and cvtsim keeps it apart (see Kind.radian_power).
+_L, _M, _T, _A = (1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1)
+_NONE = (0, 0, 0, 0)
+_FORCE = (1, 1, -2, 0)
+_POUND = 0.45359237  # kg, exact (1959)
+#: Each common unit: its factor to SI and its dimension exponents.
+COMMON_UNITS: dict[str, tuple[float, tuple[int, int, int, int]]] = {
+    "m": (1.0, _L), "mm": (1e-3, _L), "cm": (1e-2, _L), "km": (1e3, _L),
+    "in": (0.0254, _L), "ft": (0.3048, _L),
+    "kg": (1.0, _M), "g": (1e-3, _M), "lb": (_POUND, _M),
+    "N": (1.0, _FORCE), "kN": (1e3, _FORCE), "lbf": (_POUND * STANDARD_GRAVITY, _FORCE),
+    "s": (1.0, _T), "ms": (1e-3, _T), "min": (60.0, _T),
+    "rad": (1.0, _A), "deg": (math.pi / 180.0, _A), "°": (math.pi / 180.0, _A),
+    "rpm": (_RAD_PER_REV / 60.0, (0, 0, -1, 1)), "rps": (_RAD_PER_REV, (0, 0, -1, 1)),
+    "%": (0.01, _NONE), "percent": (0.01, _NONE),
+}
+#: Each kind's unit: its factor to SI and its dimension exponents.
+_KIND_SI = {
+    "mass": (1.0, _M), "length": (1.0, _L), "area": (1.0, (2, 0, 0, 0)),
+    "density": (1.0, (-3, 1, 0, 0)), "inertia": (1.0, (2, 1, 0, 0)),
+    "torque": (1.0, (2, 1, -2, 0)), "force": (1.0, _FORCE), "time": (1.0, _T),
+    "engine_speed": COMMON_UNITS["rpm"], "angle": (1.0, _A),
+    "fraction": (1.0, _NONE), "ratio": (1.0, _NONE),
+}
+# unit [^ or ** exponent], then more joined by * or a space, then at most one
+# "/ unit [exponent]".
+_FACTOR = r"([^\W\d]+|[%°])\s*(?:(?:\^|\*\*)\s*([-+]?\d+))?"
+_COMMON = re.compile(
+    rf"{_FACTOR}((?:\s*\*\s*{_FACTOR}|\s+{_FACTOR})*)(?:\s*/\s*{_FACTOR})?")
+_EACH_FACTOR = re.compile(_FACTOR)
+
+
+def _convert_common(number: float, unit_text: str, k: Kind) -> float | None:
+    """``number`` in ``unit_text`` in the unit of ``k``, when every unit in
+    it is common and its dimension is the kind's; else None (pint decides)."""
+    match = _COMMON.fullmatch(unit_text)
+    if not match:
+        return None
+    numerator, _, denominator = unit_text.partition("/")
+    parts = [(m, 1) for m in _EACH_FACTOR.finditer(numerator)]
+    parts += [(m, -1) for m in _EACH_FACTOR.finditer(denominator)]
+    factor, dims = 1.0, [0, 0, 0, 0]
+    for m, sign in parts:
+        if m.group(1) not in COMMON_UNITS:
+            return None
+        unit_factor, unit_dims = COMMON_UNITS[m.group(1)]
+        power = sign * int(m.group(2) or 1)
+        factor *= unit_factor ** power
+        dims = [d + power * e for d, e in zip(dims, unit_dims)]
+    target_factor, target_dims = _KIND_SI[k.name]
+    if k.name == "mass" and tuple(dims) == _FORCE:  # a weight: divided by standard gravity
+        factor, dims = factor / STANDARD_GRAVITY, list(_M)
+    if tuple(dims) != target_dims:
+        return None  # pint words the error
+    converted = number * factor / target_factor
+    if not math.isfinite(converted):
+        return None
     return float(f"{converted:.15g}")
 
 
