@@ -230,6 +230,6 @@ def test_cli_shows_a_warning_as_one_line_and_goes_on(capsys, tmp_path):
     out, err = capsys.readouterr()
     assert code == 0
     assert err.splitlines() == [
-        "cvtsim: warning: tyre_radius = 0.5842 m looks like a diameter: it is above 0.4 m, "
+        f"cvtsim: warning: {path}: tyre_radius = 0.5842 m looks like a diameter: it is above 0.4 m, "
         "more than any Baja or ATV tyre's radius (give the rolling radius, half the diameter)"]
     assert "traversal time" in out

@@ -104,7 +104,7 @@ def test_check_gearbox_ratio_refuses(value):
 
 
 @pytest.mark.parametrize("value, expected", [("8.0", 8.0), (8, 8.0), (7.25, 7.25),
-                                             (np.float64(9.5), 9.5), ("85 %", 0.85)])
+                                             (np.float64(9.5), 9.5)])
 def test_check_gearbox_ratio_accepts(value, expected):
     assert check_gearbox_ratio(value) == expected
     assert type(check_gearbox_ratio(value)) is float

@@ -47,6 +47,7 @@ import math
 import re
 import stat
 import tomllib
+import warnings
 from importlib import resources
 from pathlib import Path
 from typing import NamedTuple
@@ -54,7 +55,7 @@ from typing import NamedTuple
 from .engine import fit_torque_curve
 from .units import KINDS, UnitError, parse_quantity, split_quantity
 from .vehicle import (
-    COEFFICIENTS, FIELDS, ParameterError, RunSettings, Vehicle, field_info, unknown_input,
+    COEFFICIENTS, FIELDS, CvtsimWarning, ParameterError, RunSettings, Vehicle, field_info, unknown_input,
 )
 
 #: The value of engine.torque_table: a sub-table, fitted into torque_polynomial.
@@ -342,12 +343,19 @@ def parse_vehicle(data: dict, source: str = "<vehicle data>", *,
     run_values = {k: v for k, v in values.items() if k in _RUN_FIELDS}
     vehicle_values = {k: v for k, v in values.items() if k in _VEHICLE_FIELDS}
     try:
-        settings = RunSettings(**run_values)
-        vehicle = Vehicle(**vehicle_values)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", CvtsimWarning)
+            settings = RunSettings(**run_values)
+            vehicle = Vehicle(**vehicle_values)
     except ParameterError as error:
         if error.field in overrides:
             raise
         raise _relocate(error, written, source) from None
+    for w in caught:  # said again, with the file they come from
+        if issubclass(w.category, CvtsimWarning):
+            warnings.warn(f"{source}: {w.message}", CvtsimWarning, stacklevel=2)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     return LoadedVehicle(vehicle, settings, name)
 
 
