@@ -1,11 +1,13 @@
-"""Quantities with units: one pint registry for the package, and the parser
-that turns a vehicle-file value (or a command-line option) into a float in
-the SI unit of its field.
+"""Quantities with units: the one parser that turns a vehicle-file value (or
+a command-line option, or a string given to the API) into a float in the SI
+unit of its field, and the package's one pint registry, built on first need.
 
 A plain number means the nomenclature's unit: SI, engine speeds in rpm,
-angles in rad. A string carries its unit, e.g. ``"23 in"``, ``"550 lbf"``,
-``"14 ft*lbf"``, ``"1800 rpm"``, ``"85 %"``, ``"5 deg"``, ``"1 ms"``. Units are
-converted once, on load; everything inside cvtsim is SI.
+angles in rad. A string is one number and at most one unit, e.g. ``"23 in"``,
+``"550 lbf"``, ``"14 ft*lbf"``, ``"1800 rpm"``, ``"85 %"``, ``"5deg"``,
+``"1ms"``; anything else (``"226.8.1 kg"``, ``"2 4"``) is refused. The common
+units are converted with their exact factors (:data:`COMMON_UNITS`), the rest
+by pint. Units are converted once, on load; everything inside cvtsim is SI.
 
 >>> round(parse_quantity("11.5 in", "length"), 6)
 0.2921
