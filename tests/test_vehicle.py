@@ -12,6 +12,7 @@ from cvtsim import constants, cvt, traction, vehicle
 from cvtsim.units import KINDS
 from cvtsim.vehicle import (
     FIELDS, CvtsimWarning, ParameterError, RunSettings, Vehicle, check_gearbox_ratio,
+    check_gearbox_ratios,
     check_settings, check_vehicle, field_info,
 )
 from cvtsim.vehiclefile import reference_vehicle
@@ -218,3 +219,16 @@ def test_a_distance_below_a_nanometre_is_refused():
         warnings.simplefilter("error")
         with pytest.raises(ParameterError, match=r"^distance = 1e-20: must be at least 1e-09 m"):
             RunSettings(distance=1e-20)
+
+
+def test_check_gearbox_ratios_names_the_first_bad_one(reference):
+    assert check_gearbox_ratios(np.array([6.0, 8.0])).tolist() == [6.0, 8.0]
+    assert check_gearbox_ratios(7.5).tolist() == [7.5]
+    with pytest.raises(ParameterError, match=r"^gearbox_ratio = nan: must be a finite number"):
+        check_gearbox_ratios([6.0, math.nan, -1.0])
+    with pytest.raises(ParameterError, match=r"^gearbox_ratio = True: must be a number"):
+        check_gearbox_ratios([6.0, True])
+    with pytest.raises(ParameterError, match=r"^gearbox_ratio = 1e\+308: makes"):
+        check_gearbox_ratios([6.0, 1e308], reference)
+    with pytest.raises(ParameterError, match="needs at least one ratio"):
+        check_gearbox_ratios([])

@@ -401,6 +401,41 @@ def check_gearbox_ratio(value, vehicle: "Vehicle | None" = None) -> float:
     return ratio
 
 
+def check_gearbox_ratios(values, vehicle: "Vehicle | None" = None) -> np.ndarray:
+    """Many gearbox ratios at once (a sweep's), as :func:`check_gearbox_ratio`
+    checks one: a 1-D float array, or :class:`ParameterError` naming the
+    first bad one. Strings are read one by one.
+
+    >>> check_gearbox_ratios([7, "8.0", 9.5])
+    array([7. , 8. , 9.5])
+    """
+    if isinstance(values, (str, bytes)) or _is_number(values):
+        values = [values]
+    try:
+        array = np.asarray(values)
+    except (TypeError, ValueError):  # ragged input
+        raise ParameterError("gearbox_ratio", values, "must be numbers") from None
+    if array.size == 0:
+        raise ParameterError("gearbox_ratio", values, "needs at least one ratio")
+    if not isinstance(values, np.ndarray) and array.dtype.kind in "fiu" and any(
+            isinstance(x, (bool, np.bool_))
+            for x in np.asarray(values, dtype=object).ravel().tolist()):
+        array = np.asarray(values, dtype=object)  # numpy would read True as 1.0
+    if array.dtype.kind in "fiu":  # numbers: checked at once
+        ratios = array.astype(float).ravel()
+        bad = ~(np.isfinite(ratios) & (ratios > 0))
+        if bad.any():
+            check_gearbox_ratio(array.ravel()[np.argmax(bad)].item())  # raises, in words
+    else:
+        ratios = np.array([check_gearbox_ratio(item) for item in array.ravel().tolist()],
+                          dtype=float)
+    if vehicle is not None:
+        # Every figure checked grows or shrinks with the ratio: the extremes decide.
+        for ratio in {float(ratios.min()), float(ratios.max())}:
+            _check_magnitudes(check_vehicle(vehicle), ratio)
+    return ratios
+
+
 def check_vehicle(value) -> "Vehicle":
     """``value`` if it is a :class:`Vehicle`, else :class:`ParameterError` naming ``vehicle``."""
     if not isinstance(value, Vehicle):
