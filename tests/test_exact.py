@@ -592,7 +592,9 @@ def test_a_phase_that_ends_nearly_stalled_is_resolved(reference):
     ratio = 14.148036618289733
     run = simulate_exact(vehicle, ratio)
     fine = simulate_exact(vehicle, ratio, accuracy=FINE)
-    assert not run.wheel_slip and run.phases[3].start_time > 25.0
+    # (held at the end of shifting: the run ends there, no overdrive follows)
+    assert not run.wheel_slip and run.top_speed_limit == "phase_boundary"
+    assert run.phases[-1].name == "shifting" and run.phases[-1].end_time > 25.0
     assert run.traversal_time == pytest.approx(fine.traversal_time, abs=1e-9)
 
 

@@ -16,6 +16,7 @@ from enum import IntEnum
 
 import numpy as np
 
+from .constants import RPM_PER_RAD_S  # noqa: F401 - defined there, used here
 from .engine import engine_torque, engine_torque_slope
 
 #: The phases of a run, in the order they occur (paper fig. 4), and a fifth,
@@ -39,8 +40,6 @@ class Phase(IntEnum):
 
 
 CLUTCHING, LOW, SHIFTING, OVERDRIVE, GOVERNED = Phase
-
-RPM_PER_RAD_S = 60.0 / (2.0 * np.pi)
 
 
 def overall_ratio(cvt_ratio, gearbox_ratio, final_drive_ratio=1.0):
