@@ -28,8 +28,11 @@ from . import cvt, dynamics, engine, phases, resistance, traction
 from .cvt import CLUTCHING, LOW, SHIFTING
 from .vehicle import Vehicle
 
-#: Every input of a design: the fields of :class:`Vehicle`.
+#: Every input of a design: the fields of :class:`Vehicle` (the choices of
+#: reading, ``traction_check`` and ``inertia_model``, are one for a batch).
 INPUTS = tuple(f.name for f in dataclasses.fields(Vehicle))
+CHOICE_INPUTS = tuple(f.name for f in dataclasses.fields(Vehicle)
+                      if f.metadata.get("kind") == "choice")
 
 
 def _plain(x):
@@ -48,9 +51,6 @@ class Model:
         self.vehicle = vehicle  #: the base vehicle (its own values of every input)
         self.n = n  #: designs in the batch, or None for one run of floats
         self.__dict__.update(values)
-        # (Read from the vehicle until the vehicle file carries these choices.)
-        self.traction_check = getattr(vehicle, "traction_check", "paper")
-        self.inertia_model = getattr(vehicle, "inertia_model", "paper")
         g = self.gearbox_ratio
         r = self.tyre_radius
         self.boundaries = tuple(cvt.phase_boundaries(self, g))

@@ -13,7 +13,7 @@ import dataclasses
 import numpy as np
 
 from .accuracy import DEFAULT_ACCURACY
-from .model import INPUTS, Model
+from .model import CHOICE_INPUTS, INPUTS, Model
 from .results import BatchSummary, RunResult
 from .solvers.exact import simulate_exact, summarize_model
 from .solvers.stepping import simulate_stepping
@@ -65,7 +65,7 @@ def designs_of(vehicle: Vehicle, designs) -> dict:
         designs = {"gearbox_ratio": designs}
     names = list(designs)
     for name in names:
-        if name not in INPUTS or name == "torque_polynomial":
+        if name not in INPUTS or name == "torque_polynomial" or name in CHOICE_INPUTS:
             allowed = "must be an input of the vehicle (a key of the vehicle file)"
             raise ParameterError(name, "(in designs)", allowed)
     try:

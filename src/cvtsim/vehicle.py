@@ -71,6 +71,21 @@ def _input(kind: str, unit: str, symbol: str, section: str, source: str,
 #: The kind of ``torque_polynomial``: a list of plain numbers.
 COEFFICIENTS = "coefficients"
 
+#: The kind of an input that names one of a few readings of the model.
+CHOICE = "choice"
+
+#: The readings each choice input allows, the first the default.
+CHOICES = {
+    "traction_check": ("force", "paper"),
+    "inertia_model": ("paper", "per_shaft"),
+}
+
+
+def _choice(section: str, source: str, name: str):
+    return dataclasses.field(default=CHOICES[name][0], metadata={
+        "kind": CHOICE, "unit": "-", "symbol": "", "section": section, "source": source,
+    })
+
 
 @dataclass(frozen=True, kw_only=True)
 class Vehicle:
@@ -108,6 +123,12 @@ class Vehicle:
     kinetic_friction: float = _input("fraction", "-", "mu_k", "tyres",
                                      "eqs 28, 29 while the tyres slide (section IV.D)")
     rolling_resistance_coefficient: float = _input("fraction", "-", "f_r", "tyres", "eq 12")
+    traction_check: str = _choice(
+        "tyres",
+        "how slip is judged: 'force' (default), the driven tyres' force (the car's force "
+        "balance) against mu times eq 1's rear axle load, every resistance and the grade "
+        "counted; 'paper', eq 15 against eq 28 as printed (level ground, no resistance)",
+        "traction_check")
     # engine (eq 16)
     torque_polynomial: tuple[float, ...] = _input(
         COEFFICIENTS, "N m vs rpm", "", "engine",
@@ -144,6 +165,11 @@ class Vehicle:
         "eq 13; default 0: the paper's car has no final drive (section IV)", 0.0)
     wheel_inertia: float = _input("inertia", "kg m^2", "I_w", "driveline",
                                   "eqs 13, 29; wheels and axle shafts")
+    inertia_model: str = _choice(
+        "driveline",
+        "how the rotating parts are charged: 'paper' (default), eq 13's (I_e + I_t) N_tf^2; "
+        "'per_shaft', each part at its own speed (dynamics.shaft_inertia)",
+        "inertia_model")
     # road and hitch (eq 1): the paper's run is on level ground with no hitch.
     grade: float = _input("angle", "rad", "theta", "road",
                           "eq 1; positive uphill; default 0 (level ground)", 0.0)
@@ -160,6 +186,8 @@ class Vehicle:
             self, "torque_polynomial", _coefficients(self.torque_polynomial)
         )
         _read_scalars(self)
+        for name, allowed in CHOICES.items():
+            check_choice(name, getattr(self, name))
         peak_torque = _validate_vehicle(self)
         _warn_implausible(self, peak_torque)
 
@@ -294,7 +322,7 @@ def _info(f, owner) -> FieldInfo:
 
 _SCALAR_KINDS = {
     cls: tuple((f.name, f.metadata["kind"]) for f in dataclasses.fields(cls)
-               if f.metadata["kind"] != COEFFICIENTS)
+               if f.metadata["kind"] not in (COEFFICIENTS, CHOICE))
     for cls in (Vehicle, RunSettings)
 }
 
@@ -336,6 +364,15 @@ def unknown_input(name, value=dataclasses.MISSING) -> ParameterError:
 
 
 # -- reading values ---------------------------------------------------------------
+
+def check_choice(name: str, value) -> str:
+    """A choice input's value, one of :data:`CHOICES` ``[name]``."""
+    allowed = CHOICES[name]
+    if not isinstance(value, str) or value not in allowed:
+        raise ParameterError(name, value, "must be one of " + ", ".join(
+            f'"{a}"' for a in allowed))
+    return value
+
 
 def _is_number(value) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))

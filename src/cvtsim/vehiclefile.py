@@ -55,7 +55,8 @@ from . import builtins
 from .engine import fit_torque_curve
 from .units import KINDS, UnitError, parse_quantity, split_quantity
 from .vehicle import (
-    COEFFICIENTS, FIELDS, CvtsimWarning, ParameterError, RunSettings, Vehicle, field_info, unknown_input,
+    CHOICE, COEFFICIENTS, FIELDS, CvtsimWarning, ParameterError, RunSettings, Vehicle,
+    check_choice, field_info, unknown_input,
 )
 
 #: The value of engine.torque_table: a sub-table, fitted into torque_polynomial.
@@ -325,6 +326,11 @@ def parse_vehicle(data: dict, source: str = "<vehicle data>", *,
             kind = SCHEMA[section][key]
             if kind == COEFFICIENTS:
                 values[key] = _coefficients(value, source, location)
+            elif kind == CHOICE:
+                try:
+                    values[key] = check_choice(key, value)
+                except ParameterError as error:
+                    raise VehicleFileError(source, location, value, error.allowed) from None
             elif kind == TABLE:
                 values[key] = _torque_table(value, source, location)
             else:
@@ -586,4 +592,6 @@ def parse_input(key: str, value):
             return _coefficients(value, "", key)
         except VehicleFileError as error:
             raise ParameterError(key, value, error.allowed) from None
+    if info.kind == CHOICE:
+        return check_choice(key, value)
     return parse_quantity(value, info.kind, key)
