@@ -376,3 +376,45 @@ def test_csv_into_a_missing_directory(tmp_path, capsys):
 
 def test_unknown_command(capsys):
     assert "No such command 'sprint'" in user_error(capsys, "sprint")
+
+
+# -- start-up: each command imports only what it uses --------------------------
+
+HEAVY = ("matplotlib", "scipy.optimize", "scipy.integrate", "pint", "numpy")
+
+
+def _modules_after(*args) -> set[str]:
+    """The heavy modules loaded by ``cvtsim ARGS`` in a fresh process."""
+    code = ("import sys\nfrom cvtsim.cli import main\n"
+            f"status = main({list(args)!r})\n"
+            f"print('loaded:', *(m for m in {HEAVY!r} if m in sys.modules))\n"
+            "raise SystemExit(status)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    last = done.stdout.strip().splitlines()[-1].split()
+    assert last[0] == "loaded:"
+    return set(last[1:])
+
+
+def test_help_imports_nothing_heavy():
+    assert _modules_after("--help") == set()
+    assert _modules_after("run", "--help") == set()
+
+
+def test_run_and_optimize_import_neither_matplotlib_nor_scipy_nor_pint():
+    # the reference file's units ("11.5 in", "150 ft", ...) are read without pint
+    assert _modules_after("run") == {"numpy"}
+    assert _modules_after("optimize") == {"numpy"}
+    assert _modules_after("vehicle") == {"numpy"}
+
+
+def test_report_imports_matplotlib(tmp_path):
+    assert "matplotlib" in _modules_after("report", "--out", str(tmp_path / "r"))
+
+
+def test_solver_names_written_in_the_cli_are_the_solvers():
+    from cvtsim.simulate import SOLVERS, default_solver
+
+    assert cli.SOLVER_NAMES == SOLVERS
+    assert cli.DEFAULT_SOLVER == default_solver()

@@ -112,3 +112,68 @@ def test_format_quantity():
     assert format_quantity(0.2921, "length") == "0.2921 m"
     assert format_quantity(1800.0, "engine_speed") == "1800 rpm"
     assert format_quantity(0.85, "fraction") == "0.85"
+
+
+# -- the units read without pint ---------------------------------------------------
+
+from cvtsim import units  # noqa: E402
+
+
+def _through_pint(text: str, kind_name: str) -> float:
+    """What parse_quantity gives for ``text`` when pint reads it."""
+    k = KINDS[kind_name]
+    quantity = units.registry().Quantity(text)
+    if not dict(quantity.unit_items()):
+        return float(quantity.magnitude)
+    return float(f"{quantity.to(k.unit).magnitude:.15g}")
+
+
+@pytest.mark.parametrize("kind_name, unit", [
+    (kind_name, unit) for kind_name, table in units.SIMPLE_UNITS.items() for unit in table])
+def test_simple_unit_factor_is_pints_own(kind_name, unit):
+    factor = units.SIMPLE_UNITS[kind_name][unit]
+    assert factor == units.registry().Quantity(1, unit).to(KINDS[kind_name].unit).magnitude
+
+
+@pytest.mark.parametrize("kind_name, unit", [
+    (kind_name, unit) for kind_name, table in units.SIMPLE_UNITS.items() for unit in table])
+def test_simple_units_read_exactly_as_pint_reads_them(kind_name, unit):
+    import random
+
+    rng = random.Random(f"{kind_name} {unit}")
+    numbers = [0, 1, 7, 1600, 0.5, 11.5, 1e-4, 123456.789, -3.25]
+    numbers += [rng.uniform(-1e3, 1e3) for _ in range(200)]  # full 17-digit values
+    numbers += [rng.lognormvariate(0, 8) for _ in range(200)]
+    for number in numbers:
+        for text in (f"{number!r} {unit}", f"{number!r}{unit}", f"{number:.6e} {unit}"):
+            assert units._parse_simple(text, KINDS[kind_name]) == _through_pint(text, kind_name)
+        text = f"{number!r} {unit}"
+        assert parse_quantity(text, kind_name) == _through_pint(text, kind_name), text
+
+
+@pytest.mark.parametrize("text", ["0.9", "1600", "-2.5e-3", " 7 "])
+def test_a_bare_number_string_reads_as_pint_reads_it(text):
+    assert units._parse_simple(text, KINDS["length"]) == _through_pint(text, "length")
+
+
+@pytest.mark.parametrize("text, kind_name", [
+    ("500 lbf", "mass"), ("14 ft*lbf", "torque"), ("2 in in", "length"), ("23 kg", "length"),
+    ("1_000 m", "length"), ("5 %", "angle")])
+def test_anything_else_goes_to_pint(text, kind_name):
+    assert units._parse_simple(text, KINDS[kind_name]) is None
+
+
+def test_the_reference_file_never_builds_pints_registry():
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom cvtsim import units\nfrom cvtsim.vehiclefile import reference\n"
+            "reference()\nprint(units.registry.cache_info().currsize, 'pint' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.stdout.split() == ["0", "False"], done.stderr
+
+
+def test_the_registry_is_built_once():
+    assert units.registry() is units.registry()
+    assert units.ureg is units.registry()

@@ -19,16 +19,21 @@ import sys
 import click
 
 from . import __version__
-from . import report as report_module
-from . import study
-from .estimate import analytic_estimate
-from .simulate import SOLVERS, default_solver, simulate
-from .units import KINDS, UnitError, parse_quantity
-from .vehicle import ENGINE_SPEED_FIELDS, ParameterError, RunSettings
-from .vehiclefile import SCHEMA, LoadedVehicle, VehicleFileError, load_vehicle
+
+# The rest of cvtsim (numpy, scipy, matplotlib, pint behind it) is imported
+# inside the commands, each only what it uses, so that ``cvtsim --help``
+# answers at once and ``cvtsim run`` never loads matplotlib
+# (benchmarks/bench_startup.py times it).
 
 #: Exit status of every user error (as click's usage errors).
 EXIT_USER_ERROR = 2
+
+#: The solvers ``--solver`` offers and the default, as
+#: :data:`cvtsim.simulate.SOLVERS` and :func:`cvtsim.simulate.default_solver`
+#: (a test holds them equal); written here so that the options can be built
+#: without importing the solvers.
+SOLVER_NAMES = ("exact", "stepping")
+DEFAULT_SOLVER = "exact"
 
 
 class CliError(click.ClickException):
@@ -46,8 +51,6 @@ def main(argv: list[str] | None = None) -> int:
     return the exit status: 0 on success, 2 on a user error."""
     try:
         result = cli.main(args=argv, prog_name="cvtsim", standalone_mode=False)
-    except (VehicleFileError, ParameterError) as error:
-        return _fail(str(error))
     except _NO_ARGS_IS_HELP as error:  # plain "cvtsim": its help
         click.echo(error.ctx.get_help() if error.ctx else error.format_message())
         return 0
@@ -56,7 +59,20 @@ def main(argv: list[str] | None = None) -> int:
     except click.Abort:
         click.echo("cvtsim: aborted", err=True)
         return 1
+    except ValueError as error:  # ParameterError and VehicleFileError are ValueErrors
+        if _is_user_error(error):
+            return _fail(str(error))
+        raise
     return result if isinstance(result, int) else 0
+
+
+def _is_user_error(error: BaseException) -> bool:
+    """Whether ``error`` is cvtsim's report of bad input (imported here, not at
+    start-up: whoever raised it has loaded these modules already)."""
+    from .vehicle import ParameterError  # noqa: PLC0415
+    from .vehiclefile import VehicleFileError  # noqa: PLC0415
+
+    return isinstance(error, (ParameterError, VehicleFileError))
 
 
 # click >= 8.2 raises this for a group called without a command; 8.1 prints
@@ -83,6 +99,8 @@ class QuantityParam(click.ParamType):
     def convert(self, value, param, ctx):
         if isinstance(value, float):
             return value
+        from .units import KINDS, UnitError, parse_quantity  # noqa: PLC0415
+
         option = option_name(param)
         try:
             number = parse_quantity(value, self.kind, option)
@@ -150,13 +168,16 @@ def csv_options(help_text: str):
 def solver_option(command):
     """``--solver``: one of :data:`cvtsim.simulate.SOLVERS`."""
     return click.option(
-        "--solver", type=click.Choice(SOLVERS), default=None,
-        help=f"How to integrate the run (default: {default_solver()}).",
+        "--solver", type=click.Choice(SOLVER_NAMES), default=None,
+        help=f"How to integrate the run (default: {DEFAULT_SOLVER}).",
     )(command)
 
 
-def load(vehicle_path: str | None, ratio: float | None = None) -> LoadedVehicle:
-    """The vehicle file (None: the reference vehicle), with ``--ratio`` applied."""
+def load(vehicle_path: str | None, ratio: float | None = None):
+    """The vehicle file (None: the reference vehicle), with ``--ratio``
+    applied: a :class:`~cvtsim.vehiclefile.LoadedVehicle`."""
+    from .vehiclefile import load_vehicle  # noqa: PLC0415
+
     overrides = {"gearbox_ratio": ratio} if ratio is not None else None
     return load_vehicle(vehicle_path, overrides=overrides)
 
@@ -165,8 +186,12 @@ def load(vehicle_path: str | None, ratio: float | None = None) -> LoadedVehicle:
 RUN_OPTIONS = {"distance": ("--distance", "length"), "time_step": ("--dt", "time")}
 
 
-def apply_run_options(settings: RunSettings, **options) -> RunSettings:
-    """``settings`` with the options that were given (None: keep the file's)."""
+def apply_run_options(settings, **options):
+    """``settings`` (a :class:`~cvtsim.vehicle.RunSettings`) with the options
+    that were given (None: keep the file's)."""
+    from .units import KINDS  # noqa: PLC0415
+    from .vehicle import ParameterError  # noqa: PLC0415
+
     changes = {k: v for k, v in options.items() if v is not None}
     try:
         return dataclasses.replace(settings, **changes)
@@ -178,7 +203,7 @@ def apply_run_options(settings: RunSettings, **options) -> RunSettings:
 
 def check_solver(solver: str | None) -> str:
     """The solver to use (``--solver`` is a choice, so any given is known)."""
-    return default_solver() if solver is None else solver
+    return DEFAULT_SOLVER if solver is None else solver
 
 
 def _stdin_is_terminal() -> bool:
@@ -305,7 +330,7 @@ def format_estimate(estimate, name: str) -> str:
     ])
 
 
-def vehicle_dict(loaded: LoadedVehicle) -> dict:
+def vehicle_dict(loaded) -> dict:
     """Name, every vehicle input and the run settings, SI (engine speeds ``_rpm``)."""
     return {
         "name": loaded.name,
@@ -314,8 +339,12 @@ def vehicle_dict(loaded: LoadedVehicle) -> dict:
     }
 
 
-def format_vehicle(loaded: LoadedVehicle) -> str:
+def format_vehicle(loaded) -> str:
     """The resolved vehicle, by section of the vehicle file, in SI."""
+    from .units import KINDS  # noqa: PLC0415
+    from .vehicle import ENGINE_SPEED_FIELDS  # noqa: PLC0415
+    from .vehiclefile import SCHEMA  # noqa: PLC0415
+
     values = vehicle_dict(loaded)
     lines = [loaded.name]
     width = max(len(k) for keys in SCHEMA.values() for k in keys) + 5
@@ -376,6 +405,8 @@ def run(vehicle, ratio, distance, time_step, solver, csv_path, force, as_json):
       cvtsim run my_car.toml --ratio 7.5 --distance "150 ft" --dt "0.5 ms"
       cvtsim run --solver stepping --csv run.csv --json
     """
+    from .simulate import simulate  # noqa: PLC0415
+
     solver = check_solver(solver)
     loaded = load(vehicle, ratio)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
@@ -397,6 +428,8 @@ def estimate(vehicle, as_json):
       cvtsim estimate
       cvtsim estimate my_car.toml --json
     """
+    from .estimate import analytic_estimate  # noqa: PLC0415
+
     loaded = load(vehicle)
     result = analytic_estimate(loaded.vehicle)
     if as_json:
@@ -427,6 +460,9 @@ def vehicle_command(vehicle, as_json):
 # -- choosing the ratio (sweep, optimize, report, compare) ----------------------
 
 def _parse_ratios_option(text: str, option: str = "--ratios"):
+    from . import study  # noqa: PLC0415
+    from .vehicle import ParameterError  # noqa: PLC0415
+
     try:
         return study.parse_ratios(text)
     except ParameterError as error:
@@ -484,6 +520,8 @@ def sweep_command(vehicle, ratios, distance, time_step, solver, csv_path, force,
       cvtsim sweep my_car.toml --ratios 7,7.5,8,8.5 --json
       cvtsim sweep --ratios 5:12:0.001 --csv sweep.csv
     """
+    from . import study  # noqa: PLC0415
+
     solver = check_solver(solver)
     values = _parse_ratios_option(ratios)
     loaded = load(vehicle)
@@ -531,6 +569,8 @@ def optimize_command(vehicle, distance, time_step, solver, csv_path, force, as_j
       cvtsim optimize my_car.toml --json
       cvtsim optimize --solver stepping --dt "1 ms"
     """
+    from . import study  # noqa: PLC0415
+
     solver = check_solver(solver)
     loaded = load(vehicle)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
@@ -560,6 +600,8 @@ def report_command(vehicle, ratios, out_dir, distance, time_step, solver, force)
       cvtsim report
       cvtsim report my_car.toml --ratios 7.5,8.5 --out review
     """
+    from . import report as report_module  # noqa: PLC0415 - matplotlib: only here
+
     solver = check_solver(solver)
     extra = None if ratios is None else _parse_ratios_option(ratios)
     loaded = load(vehicle)
@@ -606,6 +648,8 @@ def compare_command(vehicles, ratio, solver, csv_path, force, as_json):
       cvtsim compare reference my_car.toml
       cvtsim compare old.toml new.toml --ratio 8 --json
     """
+    from . import study  # noqa: PLC0415
+
     solver = check_solver(solver)
     entries = []
     for k, path in enumerate(vehicles):

@@ -17,17 +17,31 @@ converted once, on load; everything inside cvtsim is SI.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from dataclasses import dataclass
 
-import pint
-
 from .vehicle import ParameterError
 
-#: The package's one unit registry.
-ureg = pint.UnitRegistry()
-Quantity = ureg.Quantity
+
+@functools.cache
+def registry():
+    """The package's one pint unit registry, built on first use (building it
+    takes about a fifth of a second, so values in the units of
+    :data:`SIMPLE_UNITS` and plain numbers never need it)."""
+    import pint  # noqa: PLC0415 - heavy: only when a value carries a unit pint must read
+
+    return pint.UnitRegistry()
+
+
+def __getattr__(name):
+    # ``units.ureg`` and ``units.Quantity``, built on first access.
+    if name == "ureg":
+        return registry()
+    if name == "Quantity":
+        return registry().Quantity
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 #: Standard gravity [m/s^2] (CGPM 1901), used to read a weight ("500 lbf") as a mass.
 STANDARD_GRAVITY = 9.80665
@@ -131,9 +145,54 @@ def parse_quantity(value, kind_name: str, field: str = "value") -> float:
     return number
 
 
+#: Units read without pint, by kind, each with its factor to the kind's unit
+#: exactly as pint computes it (``registry().Quantity(1, unit).to(kind.unit)
+#: .magnitude``: so 0.30479999999999996 for the foot, not 0.3048; a test holds
+#: every entry to pint's). pint converts by multiplying the number by that
+#: factor, and the result is rounded the same way below, so a value in one of
+#: these units reads exactly as pint would read it (also tested); any other
+#: unit goes to pint.
+SIMPLE_UNITS: dict[str, dict[str, float]] = {
+    "mass": {"kg": 1.0, "g": 0.001, "lb": 0.4535923700000001},
+    "length": {"m": 1.0, "mm": 0.001, "cm": 0.01, "km": 1000.0, "in": 0.0254, "ft": 0.30479999999999996},
+    "area": {"m^2": 1.0, "m**2": 1.0},
+    "density": {"kg/m^3": 1.0, "kg/m**3": 1.0},
+    "inertia": {"kg*m^2": 1.0, "kg*m**2": 1.0},
+    "torque": {"N*m": 1.0, "N m": 1.0},
+    "force": {"N": 1.0, "kN": 1000.0},
+    "time": {"s": 1.0, "ms": 0.001},
+    "engine_speed": {"rpm": 1.0},
+    "angle": {"rad": 1.0, "deg": 0.017453292519943295},
+    "fraction": {"%": 0.01},
+}
+
+# A number alone, or a number and one of SIMPLE_UNITS (the whole string).
+_SIMPLE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(?:(\S.*?)\s*)?$")
+
+
+def _parse_simple(text: str, k: Kind) -> float | None:
+    """``text`` in SI without pint, or None when pint must read it."""
+    match = _SIMPLE.match(text)
+    if match is None:
+        return None
+    number, unit = match.groups()
+    if unit is None:
+        return float(number)  # a bare number in a string, "0.9": the kind's unit
+    factor = SIMPLE_UNITS.get(k.name, {}).get(unit)
+    if factor is None:
+        return None
+    return float(f"{float(number) * factor:.15g}")
+
+
 def _parse_string(text: str, k: Kind, field: str, expected: str) -> float:
     if not _LEADING_NUMBER.match(text):
         raise UnitError(field, text, f"{expected}; it must start with a number")
+    simple = _parse_simple(text, k)
+    if simple is not None:
+        return simple
+    ureg = registry()
+    import pint  # noqa: PLC0415 - loaded by registry() already
+
     try:
         quantity = ureg.Quantity(text)
     except Exception as error:  # noqa: BLE001 - pint raises many kinds on bad text

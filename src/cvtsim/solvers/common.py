@@ -4,9 +4,9 @@ for runs that cannot finish."""
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..model import Model
+from .brent import brentq
 
 # Points per phase at which the power-limited acceleration is sampled to find
 # its first zero; a root is then polished with Brent's method. Eq 15 is smooth

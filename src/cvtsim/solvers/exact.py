@@ -74,8 +74,6 @@ from functools import lru_cache, partial
 
 import numpy as np
 from numpy.polynomial.legendre import leggauss, legvander
-from scipy.integrate import solve_ivp
-from scipy.integrate._ivp import dop853_coefficients as _dop
 
 from ..cvt import GOVERNED, PHASES
 from ..dynamics import wheel_angular_acceleration
@@ -83,6 +81,7 @@ from ..model import Model
 from ..results import (CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, PhaseSpan,
                        RunResult, SlipSpan)
 from ..vehicle import RunSettings, Vehicle
+from . import dop853_tableau as _dop
 from .common import cannot_start_message
 
 # How a grip segment ends.
@@ -750,6 +749,8 @@ def _slip(model, t0, s0, v0, distance, max_time, acc):
         grip.terminal, grip.direction = True, -1
         reach.terminal, reach.direction = False, 1
         events = [grip, reach] + events
+        from scipy.integrate import solve_ivp  # noqa: PLC0415 - heavy; rarely needed
+
         sol = solve_ivp(rhs, (t, max_time), y, method="DOP853", rtol=acc.rtol,
                         atol=acc.atol, events=events, dense_output=True)
         if traversal is None and sol.t_events[1].size:
@@ -1273,6 +1274,8 @@ def _decel(vehicle, ratio, t0, s0, v0, distance, max_time, acc, top, top_kind):
         reach.terminal, reach.direction = top_kind == DRAG, 1
         settle.terminal, settle.direction = True, -1
         events = [reach, down] + ([settle] if top_kind in (HOLD, GOVERNOR) else [])
+        from scipy.integrate import solve_ivp  # noqa: PLC0415 - heavy; rarely needed
+
         sol = solve_ivp(rhs, (t, max_time), y, method="DOP853", rtol=acc.rtol,
                         atol=acc.atol, events=events, dense_output=True)
         t1 = float(sol.t[-1])
