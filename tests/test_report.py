@@ -75,7 +75,7 @@ def test_html_shows_the_optimum_table_and_inputs(written):
 def test_table_one_has_the_analytical_traction_limited_and_named_rows(written):
     rows = list(csv.DictReader(io.StringIO(written.paths["table1.csv"].read_text())))
     assert [r["ratio_name [-]"] for r in rows] == ["analytical (eq 8)", "traction-limited",
-                                                  "named", "named"]
+                                                  "requested", "requested"]
     o = written.optimum
     ratios = [float(r["gearbox_ratio [-]"]) for r in rows]
     assert ratios == pytest.approx([o.analytic_ratio, o.traction_limited_ratio, *NAMED],

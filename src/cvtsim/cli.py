@@ -161,7 +161,7 @@ def csv_options(help_text: str):
         command = click.option("--force", is_flag=True,
                                help="Overwrite the --csv file if it exists.")(command)
         return click.option("--csv", "csv_path", metavar="FILE", default=None,
-                            help=help_text)(command)
+                            help=help_text + " '-' prints it instead of the text.")(command)
     return decorate
 
 
@@ -210,9 +210,17 @@ def _stdin_is_terminal() -> bool:
     return sys.stdin is not None and sys.stdin.isatty()
 
 
+#: ``--csv -``: the CSV goes to standard output instead of a file.
+STDOUT = "-"
+
+
 def check_new_file(path: str, force: bool, option: str) -> None:
     """Refuse to overwrite ``path`` unless ``force`` or the user agrees (asked
-    only when stdin is a terminal)."""
+    only when stdin is a terminal). ``-`` is standard output."""
+    if path == STDOUT:
+        return
+    if path == "":
+        raise CliError(f"{option} = '': give a file name (or - for standard output)")
     if os.path.isdir(path):
         raise CliError(f"{option} = {path}: is a directory; give a file name")
     if force or not os.path.exists(path):
@@ -224,18 +232,34 @@ def check_new_file(path: str, force: bool, option: str) -> None:
     raise CliError(f"{option} = {path}: file exists; use --force to overwrite it")
 
 
+def check_csv(csv_path: str | None, force: bool, as_json: bool) -> None:
+    """``--csv``, before any work: a new file (or ``--force``), or ``-`` for
+    standard output, which ``--json`` cannot share."""
+    if csv_path is None:
+        return
+    if csv_path == STDOUT and as_json:
+        raise CliError("--csv = -: --json prints to standard output too; choose one")
+    check_new_file(csv_path, force, "--csv")
+
+
 def write_text(path: str, text: str, option: str) -> None:
-    """Write ``text`` to ``path``; an OS error becomes a :class:`CliError`."""
+    """Write ``text`` to ``path`` (already checked: replaced if it exists),
+    whole or not at all; an OS error becomes a :class:`CliError`."""
+    from .results import write_new_file  # noqa: PLC0415
+
     try:
-        with open(path, "w", encoding="utf-8", newline="") as handle:
-            handle.write(text)
+        write_new_file(path, text, overwrite=True)
     except OSError as error:
         raise CliError(f"{option} = {path}: cannot write ({error.strerror or error})") from None
 
 
 def emit(result, as_json: bool, text, csv_path: str | None, what: str) -> None:
     """Print a result as JSON or as ``text()``, and write its CSV to
-    ``csv_path`` (already checked with :func:`check_new_file`) if given."""
+    ``csv_path`` (already checked with :func:`check_new_file`) if given;
+    ``--csv -`` prints the CSV alone instead."""
+    if csv_path == STDOUT:
+        click.echo(result.to_csv(), nl=False)
+        return
     if csv_path is not None:
         write_text(csv_path, result.to_csv(), "--csv")
     if as_json:
@@ -410,8 +434,7 @@ def run(vehicle, ratio, distance, time_step, solver, csv_path, force, as_json):
     solver = check_solver(solver)
     loaded = load(vehicle, ratio)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
-    if csv_path is not None:
-        check_new_file(csv_path, force, "--csv")
+    check_csv(csv_path, force, as_json)
     result = simulate(loaded.vehicle, None, settings, solver)
     emit(result, as_json, lambda: format_run(result, loaded.name), csv_path, "time series")
 
@@ -469,19 +492,58 @@ def _parse_ratios_option(text: str, option: str = "--ratios"):
         raise CliError(f"{option} = {text}: {error.allowed}") from None
 
 
+class _Bar:
+    """A click progress bar on stderr, shown only when stderr is a terminal
+    (``is_shown``); otherwise it does nothing."""
+
+    def __init__(self, length: int, label: str, shown: bool):
+        self.is_shown = shown
+        self.pos = 0
+        self._bar = (click.progressbar(length=length, label=label, file=sys.stderr)
+                     if shown else None)
+
+    @property
+    def length(self) -> int:
+        return self._bar.length if self._bar else 0
+
+    @length.setter
+    def length(self, value: int) -> None:
+        if self._bar:
+            self._bar.length = value
+
+    def update(self, steps: int) -> None:
+        self.pos += steps
+        if self._bar and steps:
+            self._bar.update(steps)
+
+    def __enter__(self):
+        if self._bar:
+            self._bar.__enter__()
+        return self
+
+    def finish(self) -> None:
+        """Show the bar full: the work is done (its length was an estimate)."""
+        if self._bar:
+            self._bar.length = max(self.pos, 1)
+            self._bar.update(max(self.pos, 1) - self._bar.pos)
+
+    def __exit__(self, *exc):
+        if self._bar:
+            return self._bar.__exit__(*exc)
+        return None
+
+
+def _bar(length: int, label: str, enabled: bool = True) -> _Bar:
+    return _Bar(length, label, enabled and sys.stderr is not None and sys.stderr.isatty())
+
+
 def _progress(length: int, enabled: bool):
     """A progress bar on stderr for work that takes more than a moment; none
     when stderr is not a terminal, for JSON output or for a few runs."""
     if not enabled or length < 20 or not sys.stderr.isatty():
         return None, None
-    bar = click.progressbar(length=length, label="simulating", file=sys.stderr)
-    done = [0]
-
-    def update(count):
-        bar.update(count - done[0])
-        done[0] = count
-
-    return bar, update
+    bar = _bar(length, "simulating")
+    return bar, lambda count: bar.update(count - bar.pos)
 
 
 def format_sweep(result, name: str) -> str:
@@ -526,8 +588,7 @@ def sweep_command(vehicle, ratios, distance, time_step, solver, csv_path, force,
     values = _parse_ratios_option(ratios)
     loaded = load(vehicle)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
-    if csv_path is not None:
-        check_new_file(csv_path, force, "--csv")
+    check_csv(csv_path, force, as_json)
     bar, update = _progress(len(values), enabled=not as_json)
     if bar is None:
         result = study.sweep(loaded.vehicle, values, settings, solver)
@@ -574,9 +635,20 @@ def optimize_command(vehicle, distance, time_step, solver, csv_path, force, as_j
     solver = check_solver(solver)
     loaded = load(vehicle)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
-    if csv_path is not None:
-        check_new_file(csv_path, force, "--csv")
-    result = study.optimize(loaded.vehicle, settings, solver)
+    check_csv(csv_path, force, as_json)
+    # The stepping solver takes seconds: show the search move (its length is
+    # not known in advance; about one coarse sweep and six levels of zoom).
+    bar = _bar(1 + study.COARSE_POINTS + 6 * study.ZOOM_POINTS, "searching",
+               enabled=solver == "stepping" and not as_json)
+
+    def progress(count):
+        bar.length = max(bar.length, count)
+        bar.update(count - bar.pos)
+
+    with bar:
+        result = study.optimize(loaded.vehicle, settings, solver,
+                                progress=progress if bar.is_shown else None)
+        bar.finish()
     emit(result, as_json, lambda: format_optimum(result, loaded.name), csv_path, "optima")
 
 
@@ -602,14 +674,20 @@ def report_command(vehicle, ratios, out_dir, distance, time_step, solver, force)
     """
     from . import report as report_module  # noqa: PLC0415 - matplotlib: only here
 
+    from .vehicle import ParameterError  # noqa: PLC0415
+
     solver = check_solver(solver)
     extra = None if ratios is None else _parse_ratios_option(ratios)
     loaded = load(vehicle)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
-    existing = [name for name in report_module.planned_files()
-                if os.path.exists(os.path.join(out_dir, name))]
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise CliError(f"--out = {out_dir}: exists and is not a folder")
+    try:
+        report_module.check_out_dir(out_dir)
+    except ParameterError as error:
+        raise CliError(f"--out = {out_dir!r}: {error.allowed}") from None
+    existing = [name for name in report_module.planned_files()
+                if os.path.exists(os.path.join(out_dir, name))]
     if existing and not force:
         first = os.path.join(out_dir, existing[0])
         if not (_stdin_is_terminal() and click.confirm(
@@ -617,9 +695,18 @@ def report_command(vehicle, ratios, out_dir, distance, time_step, solver, force)
                 default=False, err=True)):
             raise CliError(f"--out = {out_dir}: {first} exists; use --force to replace the "
                            "report's files, or choose another folder")
+    source = "the reference vehicle (packaged with cvtsim)" if vehicle is None else vehicle
+    bar = _bar(length=1, label="writing the report")
     try:
-        result = report_module.write_report(loaded.vehicle, settings, extra, out_dir, solver,
-                                            overwrite=True, title=f"cvtsim report: {loaded.name}")
+        with bar:
+            def progress(done, total):
+                bar.length = total
+                bar.update(done - bar.pos)
+
+            result = report_module.write_report(
+                loaded.vehicle, settings, extra, out_dir, solver, overwrite=True,
+                title=f"cvtsim report: {loaded.name}", source=source,
+                progress=progress if bar.is_shown else None)
     except OSError as error:
         raise CliError(f"--out = {out_dir}: cannot write ({error.strerror or error})") from None
     click.echo(f"report written to {result.html}")
@@ -660,7 +747,6 @@ def compare_command(vehicles, ratio, solver, csv_path, force, as_json):
         if any(label == e[0] for e in entries):
             label = path  # two files with the same name = ...: tell them apart by path
         entries.append((label, loaded.vehicle, loaded.settings))
-    if csv_path is not None:
-        check_new_file(csv_path, force, "--csv")
+    check_csv(csv_path, force, as_json)
     result = study.compare(entries, gearbox_ratio=ratio, solver=solver)
     emit(result, as_json, result.table, csv_path, "comparison")

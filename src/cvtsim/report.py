@@ -27,7 +27,11 @@ import html
 import io
 import json
 import math
+import os
+import shutil
+import tempfile
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 from pathlib import Path
 
 from . import __version__, plots
@@ -90,22 +94,46 @@ def planned_files() -> list[str]:
     return names + ["report.html"]
 
 
+def check_out_dir(out_dir) -> Path:
+    """``out_dir`` as a :class:`~pathlib.Path`, refused (:class:`ParameterError`)
+    when empty, the root folder or an existing file."""
+    text = str(out_dir)
+    if not text.strip():
+        raise ParameterError("out_dir", text, "must name a folder (an empty name would "
+                             "write into the current folder; say '.' for that)")
+    out = Path(text)
+    resolved = out.resolve()
+    if resolved == Path(resolved.anchor):
+        raise ParameterError("out_dir", text, "must not be the root folder; name a folder "
+                             "for the report")
+    if out.exists() and not out.is_dir():
+        raise ParameterError("out_dir", text, "exists and is not a directory")
+    return out
+
+
 def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=None,
                  out_dir="cvtsim-report", solver: str | None = None,
-                 overwrite: bool = False, *, title: str | None = None) -> ReportResult:
+                 overwrite: bool = False, *, title: str | None = None,
+                 source: str | None = None, progress=None) -> ReportResult:
     """Write the report for ``vehicle`` into ``out_dir`` (created if missing).
 
     ``ratios`` are gearbox ratios to show beside the analytical and
     traction-limited ones (text as for :func:`cvtsim.study.parse_ratios`, or
     numbers). Raises :class:`FileExistsError` naming the first file that
     already exists unless ``overwrite`` is true, before anything is computed.
+    ``out_dir`` may not be empty or the root folder.
+
+    The files are written into a temporary folder beside ``out_dir`` and
+    renamed into place at the end: a new ``out_dir`` appears whole or not at
+    all, and in an existing one each file is replaced whole (its other files
+    are left alone). ``source`` names the vehicle file on the page;
+    ``progress``, if given, is called with ``(done, total)`` steps as the
+    report is made.
     """
     settings = settings or RunSettings()
     solver = solver or default_solver()
     extra = [] if ratios is None else [float(r) for r in _as_ratios(ratios)]
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ParameterError("out_dir", str(out), "exists and is not a directory")
+    out = check_out_dir(out_dir)
     names = planned_files()
     paths = {name: out / name for name in names}
     if not overwrite:
@@ -113,45 +141,88 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
             if paths[name].exists():
                 raise FileExistsError(
                     f"{paths[name]} already exists; pass overwrite=True (cvtsim report "
-                    "--overwrite) to replace the report's files, or choose another out_dir")
-    out.mkdir(parents=True, exist_ok=True)
-    mode = "w" if overwrite else "x"
+                    "--force) to replace the report's files, or choose another out_dir")
+    total = 2 + len(extra) + len(FIGURES) * len(FIGURE_FORMATS) + 1
+    done = [0]
 
+    def step():
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], total)
+
+    if progress is not None:
+        progress(0, total)
     optimum = optimize(vehicle, settings, solver)
+    step()
     labels = ["analytical (eq 8)"]
     runs = [optimum.analytic_run]
     if optimum.traction.found:
         labels.append("traction-limited")
         runs.append(optimum.traction.run)
     for ratio in extra:
-        labels.append("named")
+        labels.append("requested")  # a ratio the user asked for (--ratios)
         runs.append(simulate(vehicle, ratio, settings, solver))
+        step()
 
     rows = [_table_row(label, run) for label, run in zip(labels, runs)]
     heading = _distance_heading(settings.distance)
-    _write_text(paths["table1.md"], _table_markdown(rows, heading), mode)
-    _write_text(paths["table1.csv"], _table_csv(rows), mode)
-    _write_text(paths["sweep.csv"], optimum.sweep.to_csv(), mode)
-    _write_text(paths["optimum.json"], optimum.to_json() + "\n", mode)
-
     axes = plots.plot_figures(runs, labels=labels)
     axes["sweep_traversal_time"] = optimum.plot()
     axes["traction_margin"] = plots.plot_traction(
         vehicle, [run.gearbox_ratio for run in runs], labels=labels)
-    embedded = {}
-    for name in FIGURES:
-        fig = axes[name].figure
-        for ext in FIGURE_FORMATS:
-            with open(paths[f"{name}.{ext}"], mode + "b") as handle:
-                fig.savefig(handle, format=ext, dpi=PNG_DPI)
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format="png", dpi=PNG_DPI)
-        embedded[name] = base64.b64encode(buffer.getvalue()).decode("ascii")
+    step()
 
-    page = _html_page(title or "cvtsim report: gearbox ratio", vehicle, settings, solver,
-                      optimum, rows, heading, embedded)
-    _write_text(paths["report.html"], page, mode)
+    out.absolute().parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out.absolute().name}.", suffix=".tmp",
+                                    dir=out.absolute().parent))
+    try:
+        staged = {name: staging / name for name in names}
+        _write_text(staged["table1.md"], _table_markdown(rows, heading))
+        _write_text(staged["table1.csv"], _table_csv(rows))
+        _write_text(staged["sweep.csv"], optimum.sweep.to_csv())
+        _write_text(staged["optimum.json"], optimum.to_json() + "\n")
+        embedded = {}
+        for name in FIGURES:
+            fig = axes[name].figure
+            for ext in FIGURE_FORMATS:
+                buffer = io.BytesIO()
+                fig.savefig(buffer, format=ext, dpi=PNG_DPI)
+                staged[f"{name}.{ext}"].write_bytes(buffer.getvalue())
+                if ext == "png":
+                    embedded[name] = base64.b64encode(buffer.getvalue()).decode("ascii")
+                step()
+        page = _html_page(title or "cvtsim report: gearbox ratio", vehicle, settings, solver,
+                          optimum, rows, heading, embedded, source)
+        _write_text(staged["report.html"], page)
+        _move_into_place(staging, out, names, overwrite)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)  # gone already when renamed whole
+    step()
     return ReportResult(out, paths, optimum, tuple(runs), tuple(labels), tuple(rows))
+
+
+def _move_into_place(staging: Path, out: Path, names, overwrite: bool) -> None:
+    """The staged report into ``out``: the whole folder renamed when ``out``
+    does not exist yet, else file by file (each replaced whole)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    staging.chmod(0o777 & ~mask)  # mkdtemp's folder is private; a report folder is not
+    for name in names:
+        (staging / name).chmod(0o666 & ~mask)
+    if not out.exists():
+        try:
+            os.rename(staging, out)
+            return
+        except OSError:
+            if not out.is_dir():  # not made meanwhile by someone else: a real failure
+                raise
+    out.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        target = out / name
+        if not overwrite and target.exists():
+            raise FileExistsError(f"{target} appeared while the report was made; "
+                                  "pass overwrite=True to replace it")
+        os.replace(staging / name, target)
 
 
 # -- Table I -----------------------------------------------------------------------
@@ -236,7 +307,26 @@ def _html_table(headings, rows) -> str:
     return "\n".join(out)
 
 
-def _html_page(title, vehicle, settings, solver, optimum, rows, heading, embedded) -> str:
+def _input_rows(vehicle, settings, solver) -> list[list[str]]:
+    """The inputs table: name, value, unit; the run settings the solver uses."""
+    from .vehiclefile import field_unit  # noqa: PLC0415
+
+    def shown(value):
+        if isinstance(value, (list, tuple)):
+            return ", ".join(f"{v:.6g}" for v in value)
+        return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+    rows = [[name, shown(value), field_unit(name)] for name, value in vehicle.to_dict().items()]
+    run_inputs = ("distance", "time_step", "max_time") if solver == "stepping" else (
+        "distance", "max_time")  # the exact solver takes no time step
+    rows += [[f"run: {name}", shown(getattr(settings, name)), field_unit(name)]
+             for name in run_inputs]
+    rows.append(["solver", solver, ""])
+    return rows
+
+
+def _html_page(title, vehicle, settings, solver, optimum, rows, heading, embedded,
+               source=None) -> str:
     esc = html.escape
     o = optimum
     optimum_rows = [
@@ -249,18 +339,16 @@ def _html_page(title, vehicle, settings, solver, optimum, rows, heading, embedde
     table_headings = [h if h is not None else heading for _, _, h in TABLE_COLUMNS]
     table_rows = [[_cell(r[name], 4 if name == "gearbox_ratio" else 3)
                    for name, _, _ in TABLE_COLUMNS] for r in rows]
-    inputs = [[name, f"{value:.6g}" if isinstance(value, float) else
-               (", ".join(f"{v:.6g}" for v in value) if isinstance(value, list) else str(value))]
-              for name, value in vehicle.to_dict().items()]
-    inputs += [[f"run: {name}", f"{getattr(settings, name):.6g}"]
-               for name in ("distance", "time_step", "max_time")]
-    inputs.append(["solver", solver])
+    inputs = _input_rows(vehicle, settings, solver)
+    made = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    vehicle_file = (f"Vehicle file: <code>{esc(str(source))}</code>." if source
+                    else "Vehicle: given through the Python API (no file).")
     figures = "\n".join(
         f'<figure id="{name}"><img alt="{esc(CAPTIONS[name])}" '
         f'src="data:image/png;base64,{embedded[name]}">'
         f"<figcaption>{esc(CAPTIONS[name])}</figcaption></figure>"
         for name in FIGURES)
-    improvement = _cell(o.improvement_percent, 2)
+    improvement = o.improvement_text()
     return f"""<!DOCTYPE html>
 <html lang="en">
 <head>
@@ -281,12 +369,13 @@ figcaption {{ font-style: italic; }}
 <h1>{esc(title)}</h1>
 <p>Gearbox ratio behind a centrifugal CVT for the quickest straight-line run without
 wheel slip, after Verulkar, Sakat, Patil and Dhaneshwar, IJRASET 6(XI), 2018.
-Made by cvtsim {esc(__version__)} with the {esc(solver)} solver.</p>
+Made by cvtsim {esc(__version__)} with the {esc(solver)} solver on {esc(made)}.
+{vehicle_file}</p>
 
 <h2>Optimum</h2>
 {_html_table(["", "gearbox ratio [-]", heading], optimum_rows)}
 <p>Improvement of the traction-limited ratio over the analytical one:
-<strong>{esc(improvement)} %</strong> (the paper reports 8.54 % for its car).
+<strong>{esc(improvement)}</strong> (the paper reports 8.54 % for its car).
 {esc(o.traction.message[:1].upper() + o.traction.message[1:])}.</p>
 
 <h2>Table I</h2>
@@ -296,13 +385,12 @@ Made by cvtsim {esc(__version__)} with the {esc(solver)} solver.</p>
 {figures}
 
 <h2>Vehicle inputs</h2>
-<p>SI units; engine speeds in rpm.</p>
-{_html_table(["input", "value"], inputs)}
+{_html_table(["input", "value", "unit"], inputs)}
 </body>
 </html>
 """
 
 
-def _write_text(path: Path, text: str, mode: str) -> None:
-    with open(path, mode, encoding="utf-8", newline="") as handle:
+def _write_text(path: Path, text: str) -> None:
+    with open(path, "x", encoding="utf-8", newline="") as handle:
         handle.write(text)

@@ -10,6 +10,8 @@ import csv
 import io
 import json
 import math
+import os
+import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -121,9 +123,10 @@ class RunResult:
     def to_json(self, indent: int | None = 2) -> str:
         return json.dumps(_clean(self.summary()), indent=indent)
 
-    def to_csv(self, path=None) -> str | None:
+    def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
         """The time series, one row a step, header ``name [unit]``.
-        Returns the text when ``path`` is None, else writes the file."""
+        Returns the text when ``path`` is None, else writes the file (whole or
+        not at all; an existing file only with ``overwrite=True``)."""
         buffer = io.StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
         writer.writerow([f"{name} [{unit}]" for name, unit in SERIES_COLUMNS])
@@ -140,18 +143,45 @@ class RunResult:
                 else:
                     out.append(f"{float(value):.10g}")
             writer.writerow(out)
-        text = buffer.getvalue()
-        if path is None:
-            return text
-        with open(path, "w", encoding="utf-8", newline="") as handle:
-            handle.write(text)
-        return None
+        return write_or_return(buffer.getvalue(), path, overwrite)
 
     def plot(self, kind: str = "overview", **kwargs):
         """Forward to :func:`cvtsim.plots.plot_run`."""
         from . import plots  # noqa: PLC0415
 
         return plots.plot_run(self, kind=kind, **kwargs)
+
+
+def write_new_file(path, text: str, overwrite: bool = False) -> None:
+    """Write ``text`` to ``path`` whole or not at all: into a temporary file
+    beside it, then renamed into place. Raises :class:`FileExistsError` if
+    ``path`` exists and ``overwrite`` is false, :class:`IsADirectoryError` if
+    it is a folder."""
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        raise IsADirectoryError(f"{path} is a folder; give a file name")
+    if not overwrite and os.path.lexists(path):
+        raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
+    folder, name = os.path.split(os.path.abspath(path))
+    handle = tempfile.NamedTemporaryFile("w", encoding="utf-8", newline="", dir=folder,
+                                         prefix=f".{name}.", suffix=".tmp", delete=False)
+    try:
+        with handle:
+            handle.write(text)
+        if not overwrite and os.path.lexists(path):  # appeared meanwhile
+            raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
+        os.replace(handle.name, path)
+    except BaseException:
+        os.unlink(handle.name)
+        raise
+
+
+def write_or_return(text: str, path, overwrite: bool = False) -> str | None:
+    """``text`` when ``path`` is None, else :func:`write_new_file` and None."""
+    if path is None:
+        return text
+    write_new_file(path, text, overwrite)
+    return None
 
 
 def _clean(value):

@@ -33,7 +33,7 @@ import numpy as np
 
 from .estimate import analytic_ratio as _analytic_ratio
 from .model import Model
-from .results import RunResult, _clean
+from .results import RunResult, _clean, write_or_return
 from .simulate import BatchSummary, default_solver, simulate, simulate_batch
 from .solvers.common import slip_onset
 from .vehicle import ParameterError, RunSettings, Vehicle
@@ -232,7 +232,7 @@ class SweepResult(BatchSummary):
             "runs": self.rows(),
         }), indent=indent)
 
-    def to_csv(self, path=None) -> str | None:
+    def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
         """One row a ratio, header ``name [unit]``; empty cells where a figure
         does not exist. Returns the text when ``path`` is None."""
         buffer = io.StringIO()
@@ -240,7 +240,7 @@ class SweepResult(BatchSummary):
         writer.writerow([f"{name} [{unit}]" for name, unit in SWEEP_COLUMNS])
         for row in self.rows():
             writer.writerow([_csv_cell(row[name]) for name, _ in SWEEP_COLUMNS])
-        return _write_or_return(buffer.getvalue(), path)
+        return _write_or_return(buffer.getvalue(), path, overwrite)
 
     def best(self) -> int | None:
         """Index of the least traversal time, or None if no run covered the distance."""
@@ -487,7 +487,10 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
 
     ``traction`` is a :class:`TractionLimit` already found for the same
     vehicle (else it is found here); ``progress`` is called with the number of
-    coarse runs finished.
+    runs of the search finished so far, after every run of the stepping solver
+    and after every batch of the exact one (the total is not known in
+    advance: about :data:`COARSE_POINTS` plus :data:`ZOOM_POINTS` per level
+    of the zoom).
     """
     settings = settings or RunSettings()
     solver = solver or default_solver()
@@ -508,14 +511,16 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
             search = replace(settings, max_time=max(cutoff, 10 * settings.time_step))
     evaluations = len(known)
 
-    def batch(ratios, prog=None):
+    def batch(ratios):
         nonlocal evaluations
+        done = evaluations
+        prog = None if progress is None else (lambda count: progress(done + count))
         evaluations += len(ratios)
         return simulate_batch(vehicle, ratios, search, solver, progress=prog)
 
     lo_edge, hi_edge = centre / COARSE_SPAN, centre * COARSE_SPAN
     grid = np.geomspace(lo_edge, hi_edge, COARSE_POINTS)
-    coarse = batch(grid, progress)
+    coarse = batch(grid)
     for _ in range(COARSE_EXTENSIONS):
         times = _times(coarse.traversal_time)
         k = int(np.argmin(times))
@@ -557,11 +562,9 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
         sampled times only, so a jump in the time (the slip ending before or
         after a phase change, say) cannot lead it astray by more than one
         grid cell per level."""
-        nonlocal evaluations
         while True:
             grid = np.linspace(a, b, ZOOM_POINTS)
-            summary = simulate_batch(vehicle, grid, search, solver)
-            evaluations += len(grid)
+            summary = batch(grid)
             times = _times(summary.traversal_time)
             candidates.extend((float(g), float(t), bool(s))
                               for g, t, s in zip(grid, times, summary.wheel_slip))
@@ -653,7 +656,7 @@ class OptimumResult:
     def to_json(self, indent: int | None = 2) -> str:
         return json.dumps(self.summary(), indent=indent)
 
-    def to_csv(self, path=None) -> str | None:
+    def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
         """One row an optimum (analytic, traction_limited, min_time): its
         gearbox ratio and traversal time; empty cells where there is none.
         Returns the text when ``path`` is None, else writes the file."""
@@ -663,7 +666,7 @@ class OptimumResult:
         for name in ("analytic", "traction_limited", "min_time"):
             writer.writerow([name, _csv_cell(getattr(self, f"{name}_ratio")),
                              _csv_cell(getattr(self, f"{name}_traversal_time"))])
-        return _write_or_return(buffer.getvalue(), path)
+        return _write_or_return(buffer.getvalue(), path, overwrite)
 
     def table(self) -> str:
         """The optimum as text for the terminal."""
@@ -677,12 +680,21 @@ class OptimumResult:
             f"{f(self.traction_limited_traversal_time, '.4f'):>20}",
             f"{'least time':<24}{f(self.min_time_ratio, '.4f'):>15}"
             f"{f(self.min_time_traversal_time, '.4f'):>20}",
-            f"improvement of the traction-limited ratio over eq 8: "
-            f"{f(self.improvement_percent, '.2f')} %",
+            f"improvement of the traction-limited ratio over eq 8: {self.improvement_text()}",
         ]
-        if not self.traction.found:
-            lines.append(self.traction.message)
         return "\n".join(lines)
+
+    def improvement_text(self) -> str:
+        """``improvement_percent`` as text ("1.37 %"), or "none" with the reason."""
+        if self.improvement_percent is not None:
+            return f"{self.improvement_percent:.2f} %"
+        if self.analytic_traversal_time is None:
+            why = "the run at eq 8's ratio does not cover the distance"
+        elif not self.traction.found:
+            why = self.traction.message
+        else:
+            why = "the run at the traction-limited ratio does not cover the distance"
+        return f"none ({why})"
 
     def plot(self, **kwargs):
         """Forward to :func:`cvtsim.plots.plot_sweep` with the optima marked."""
@@ -772,7 +784,7 @@ class CompareResult:
     def to_json(self, indent: int | None = 2) -> str:
         return json.dumps(self.summary(), indent=indent)
 
-    def to_csv(self, path=None) -> str | None:
+    def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
         """One row a vehicle and ratio (its traction-limited one, then the
         named one) with the figures of :data:`COMPARE_FIGURES` and the inputs
         that differ. Returns the text when ``path`` is None."""
@@ -789,7 +801,7 @@ class CompareResult:
                 writer.writerow([e.label, kind, _csv_cell(ratio)]
                                 + [_csv_cell(_scalar(figures.get(name))) for name, _ in COMPARE_FIGURES]
                                 + [_csv_cell(_scalar(self.differences[k][e.label])) for k in inputs])
-        return _write_or_return(buffer.getvalue(), path)
+        return _write_or_return(buffer.getvalue(), path, overwrite)
 
     def table(self) -> str:
         """The inputs that differ and the results, one column a vehicle."""
@@ -924,9 +936,5 @@ def _csv_cell(value) -> str:
     return str(value)
 
 
-def _write_or_return(text: str, path):
-    if path is None:
-        return text
-    with open(path, "w", encoding="utf-8", newline="") as handle:
-        handle.write(text)
-    return None
+def _write_or_return(text: str, path, overwrite: bool = False):
+    return write_or_return(text, path, overwrite)
