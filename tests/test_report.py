@@ -8,6 +8,7 @@ import base64
 import csv
 import io
 import json
+import os
 import re
 
 import pytest
@@ -153,3 +154,89 @@ def test_bad_arguments_are_refused_before_anything_is_written(tmp_path):
     blocker.write_text("")
     with pytest.raises(ParameterError, match="out_dir"):
         report.write_report(reference_car(), FAST, out_dir=blocker, solver=SOLVER)
+
+
+# -- written whole or not at all -------------------------------------------------
+
+def test_existing_file_message_names_the_real_option(tmp_path):
+    (tmp_path / "report.html").write_text("an older report")
+    with pytest.raises(FileExistsError) as info:
+        report.write_report(reference_car(), FAST, out_dir=tmp_path, solver=SOLVER)
+    assert "--force" in str(info.value) and "--overwrite" not in str(info.value)
+
+
+@pytest.mark.parametrize("out_dir", ["", "  ", "/", "/.", "/tmp/.."])
+def test_empty_and_root_folders_are_refused(out_dir, monkeypatch):
+    monkeypatch.setattr(report, "optimize", lambda *a, **k: pytest.fail("computed"))
+    with pytest.raises(ParameterError, match="out_dir"):
+        report.write_report(reference_car(), FAST, out_dir=out_dir, solver=SOLVER)
+
+
+def _interrupted(tmp_path, monkeypatch, out):
+    """A report interrupted (Ctrl-C) after its figures were drawn and saved."""
+    monkeypatch.setattr(report, "FIGURE_FORMATS", ("png",))  # fewer files: quicker
+
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(report, "_html_page", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        report.write_report(reference_car(), FAST, out_dir=out, solver=SOLVER, overwrite=True)
+
+
+def test_an_interrupted_report_leaves_nothing(tmp_path, monkeypatch):
+    _interrupted(tmp_path, monkeypatch, tmp_path / "review")
+    assert os.listdir(tmp_path) == []  # no half report, no temporary folder
+
+
+def test_an_interrupted_report_leaves_the_old_one_whole(tmp_path, monkeypatch):
+    out = tmp_path / "review"
+    out.mkdir()
+    (out / "report.html").write_text("the old report")
+    (out / "notes.txt").write_text("the team's own file")
+    _interrupted(tmp_path, monkeypatch, out)
+    assert os.listdir(tmp_path) == ["review"]
+    assert sorted(os.listdir(out)) == ["notes.txt", "report.html"]
+    assert (out / "report.html").read_text() == "the old report"
+
+
+def test_replacing_a_report_keeps_the_folders_other_files(tmp_path, monkeypatch):
+    monkeypatch.setattr(report, "FIGURE_FORMATS", ("png",))
+    out = tmp_path / "review"
+    out.mkdir()
+    (out / "report.html").write_text("the old report")
+    (out / "notes.txt").write_text("the team's own file")
+    steps = []
+    result = report.write_report(reference_car(), FAST, out_dir=out, solver=SOLVER,
+                                 overwrite=True, progress=lambda done, total: steps.append(
+                                     (done, total)))
+    assert (out / "notes.txt").read_text() == "the team's own file"
+    assert (out / "report.html").read_text().startswith("<!DOCTYPE html>")
+    assert sorted(os.listdir(out)) == sorted(report.planned_files() + ["notes.txt"])
+    assert os.listdir(tmp_path) == ["review"]
+    # progress moves step by step with the work, from 0 to its total
+    total = steps[0][1]
+    assert steps[0] == (0, total) and steps[-1] == (total, total)
+    assert [d for d, _ in steps] == list(range(total + 1))
+    assert total >= len(report.FIGURES) + 2
+    assert result.html == out / "report.html"
+
+
+def test_a_new_folder_is_readable_like_any_other(written):
+    # written through a private temporary folder, then renamed into place
+    mask = os.umask(0)
+    os.umask(mask)
+    assert written.out_dir.stat().st_mode & 0o777 == 0o777 & ~mask
+
+
+def test_page_names_the_file_and_date_and_gives_units(tmp_path, monkeypatch):
+    monkeypatch.setattr(report, "FIGURE_FORMATS", ("png",))
+    out = report.write_report(reference_car(), FAST, out_dir=tmp_path / "r", solver="exact",
+                              source="my_car.toml")
+    page = out.html.read_text()
+    assert "Vehicle file: <code>my_car.toml</code>" in page
+    assert re.search(r"on \d{4}-\d\d-\d\d \d\d:\d\d UTC", page)
+    assert "<th>unit</th>" in page
+    assert "<tr><td>tyre_radius</td><td>0.2921</td><td>m</td></tr>" in page
+    assert "<tr><td>idle_speed_rpm</td><td>1600</td><td>rpm</td></tr>" in page
+    assert "time_step" not in page.split("<h2>Vehicle inputs</h2>")[1]  # exact: no step

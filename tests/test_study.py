@@ -406,7 +406,8 @@ def test_compare_shows_what_differs_and_each_result():
     assert data["vehicles"][1]["at_named_ratio"]["traversal_time"] == pytest.approx(
         result.entries[1].at_named_ratio.traversal_time)
     table = result.table()
-    assert "mass" in table and "heavier" in table and "traction_limited_ratio" in table
+    assert "mass [kg]" in table and "heavier" in table
+    assert "at the traction-limited ratio" in table and "at the least-time ratio" in table
 
 
 def test_compare_uses_each_vehicles_own_ratio_by_default_and_sees_settings():

@@ -283,6 +283,14 @@ def _num(value, digits=4) -> str:
     return f"{value:.{digits}g}"
 
 
+def _fixed(value, decimals: int) -> str:
+    """A table cell with a fixed number of decimals, so that a column's digits
+    line up ("-" where there is no value)."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:.{decimals}f}"
+
+
 def _speed(value) -> str:
     if value is None:
         return "-"
@@ -546,20 +554,24 @@ def _progress(length: int, enabled: bool):
     return bar, lambda count: bar.update(count - bar.pos)
 
 
-def format_sweep(result, name: str) -> str:
-    """One row a gearbox ratio."""
+def format_sweep(result, name: str, every_row: bool = True) -> str:
+    """One row a gearbox ratio (``every_row`` false: the least-time row only,
+    when the rows went to a file)."""
     lines = [name, f"{len(result)} gearbox ratios, {result.solver} solver, distance "
              f"{result.settings.distance:.5g} m", "",
              f"{'ratio':>8} {'time [s]':>9} {'v_dist [m/s]':>12} {'v_top [m/s]':>11} "
              f"{'t_top [s]':>9} {'s_top [m]':>9} {'slip':>5} {'slip [s]':>8}"]
     best = result.best()
     for k, row in enumerate(result.rows()):
+        if not every_row and k != best:
+            continue
         mark = "  <- least time" if k == best else ""
         lines.append(
-            f"{row['gearbox_ratio']:>8.4f} {_num(row['traversal_time'], 5):>9} "
-            f"{_num(row['speed_at_distance']):>12} {_num(row['top_speed']):>11} "
-            f"{_num(row['time_to_top_speed']):>9} {_num(row['distance_to_top_speed']):>9} "
-            f"{'yes' if row['wheel_slip'] else 'no':>5} {_num(row['slip_time']):>8}{mark}")
+            f"{row['gearbox_ratio']:>8.4f} {_fixed(row['traversal_time'], 4):>9} "
+            f"{_fixed(row['speed_at_distance'], 3):>12} {_fixed(row['top_speed'], 3):>11} "
+            f"{_fixed(row['time_to_top_speed'], 3):>9} "
+            f"{_fixed(row['distance_to_top_speed'], 2):>9} "
+            f"{'yes' if row['wheel_slip'] else 'no':>5} {_fixed(row['slip_time'], 3):>8}{mark}")
     return "\n".join(lines)
 
 
@@ -595,7 +607,9 @@ def sweep_command(vehicle, ratios, distance, time_step, solver, csv_path, force,
     else:
         with bar:
             result = study.sweep(loaded.vehicle, values, settings, solver, progress=update)
-    emit(result, as_json, lambda: format_sweep(result, loaded.name), csv_path, "sweep")
+    every_row = csv_path is None  # the rows went to a file: show the best only
+    emit(result, as_json, lambda: format_sweep(result, loaded.name, every_row), csv_path,
+         f"{len(result)} rows")
 
 
 def format_optimum(result, name: str) -> str:
@@ -739,9 +753,13 @@ def compare_command(vehicles, ratio, solver, csv_path, force, as_json):
 
     solver = check_solver(solver)
     entries = []
-    for k, path in enumerate(vehicles):
-        if path in vehicles[:k]:
-            raise CliError(f"VEHICLE = {path}: given twice; compare different vehicles")
+    seen = {}  # resolved path (or the reference word) -> as given
+    for path in vehicles:
+        key = path if path == REFERENCE_WORD else os.path.realpath(path)
+        if key in seen:
+            same = "" if seen[key] == path else f" (the same file as {seen[key]})"
+            raise CliError(f"VEHICLE = {path}: given twice{same}; compare different vehicles")
+        seen[key] = path
         loaded = load(None if path == REFERENCE_WORD else path)
         label = loaded.name
         if any(label == e[0] for e in entries):

@@ -749,6 +749,7 @@ class CompareEntry:
     named_ratio: float
     at_traction_limit: RunResult | None = field(repr=False)
     at_named_ratio: RunResult = field(repr=False)
+    minimum: MinimumTime | None = field(default=None, repr=False)  #: the least-time ratio
 
 
 @dataclass(frozen=True)
@@ -777,6 +778,9 @@ class CompareResult:
                 "at_traction_limited_ratio": _figures(e.at_traction_limit),
                 "named_ratio": e.named_ratio,
                 "at_named_ratio": _figures(e.at_named_ratio),
+                "min_time_ratio": e.minimum.ratio if e.minimum else None,
+                "min_time_traversal_time": e.minimum.traversal_time if e.minimum else None,
+                "min_time_wheel_slip": e.minimum.wheel_slip if e.minimum else None,
             })
         return _clean({"gearbox_ratio": self.gearbox_ratio, "solver": self.solver,
                        "differences": self.differences, "vehicles": vehicles})
@@ -804,36 +808,64 @@ class CompareResult:
         return _write_or_return(buffer.getvalue(), path, overwrite)
 
     def table(self) -> str:
-        """The inputs that differ and the results, one column a vehicle."""
+        """The inputs that differ (with their units) and the results, one
+        column a vehicle; a long label is shown as a letter, with a key."""
         labels = self.labels
-        rows = [("input", *labels)]
+        heads = [label if len(label) <= COMPARE_LABEL_WIDTH else chr(ord("A") + k)
+                 if k < 26 else f"#{k + 1}" for k, label in enumerate(labels)]
+        key = [f"{h}: {label}" for h, label in zip(heads, labels) if h != label]
+        rows = [("input", *heads)]
         if self.differences:
             for name, values in self.differences.items():
-                rows.append((name, *(_text(values[label]) for label in labels)))
+                rows.append((f"{name} [{field_unit(name)}]",
+                             *(_text(values[label]) for label in labels)))
         else:
             rows.append(("(all inputs the same)", *("" for _ in labels)))
+
+        def ratio_rows(title, ratios, runs):
+            rows.append(None)
+            rows.append((title, *("" for _ in labels)))
+            rows.append(("  gearbox ratio [-]", *(_fixed(r, 4) for r in ratios)))
+            for name, unit in COMPARE_FIGURES:
+                unit_text = "" if name == "wheel_slip" else f" [{unit}]"
+                rows.append((f"  {name.replace('_', ' ')}{unit_text}",
+                             *(_fixed(_figures(run).get(name), COMPARE_DECIMALS[name])
+                               for run in runs)))
+
         rows.append(None)
-        rows.append(("result", *labels))
-        rows.append(("analytic_ratio (eq 8)", *(_text(e.analytic_ratio) for e in self.entries)))
-        rows.append(("traction_limited_ratio",
-                     *(_text(e.traction.ratio) if e.traction.found else e.traction.status
+        rows.append(("analytic ratio, eq 8 [-]", *(_fixed(e.analytic_ratio, 4)
+                                                   for e in self.entries)))
+        ratio_rows("at the traction-limited ratio",
+                   [e.traction.ratio if e.traction.found else None for e in self.entries],
+                   [e.at_traction_limit for e in self.entries])
+        unfound = [e for e in self.entries if not e.traction.found]
+        if unfound:
+            rows.append(("  (none found)", *(TRACTION_STATUS_TEXT.get(e.traction.status,
+                                                                     e.traction.status)
+                                             if not e.traction.found else ""
+                                             for e in self.entries)))
+        rows.append(None)
+        rows.append(("at the least-time ratio", *("" for _ in labels)))
+        rows.append(("  gearbox ratio [-]", *(_fixed(e.minimum.ratio if e.minimum else None, 4)
+                                              for e in self.entries)))
+        rows.append(("  traversal time [s]",
+                     *(_fixed(e.minimum.traversal_time if e.minimum else None, 4)
                        for e in self.entries)))
-        for name, unit in COMPARE_FIGURES:
-            rows.append((f"  at traction limit: {name} [{unit}]",
-                         *(_text(_figures(e.at_traction_limit).get(name)) for e in self.entries)))
-        rows.append(("named gearbox_ratio", *(_text(e.named_ratio) for e in self.entries)))
-        for name, unit in COMPARE_FIGURES:
-            rows.append((f"  at named ratio: {name} [{unit}]",
-                         *(_text(_figures(e.at_named_ratio).get(name)) for e in self.entries)))
+        rows.append(("  wheel slip", *(_text(e.minimum.wheel_slip) if e.minimum else "-"
+                                       for e in self.entries)))
+        title = ("at --ratio" if self.gearbox_ratio is not None
+                 else "at each vehicle's own gearbox_ratio")
+        ratio_rows(title, [e.named_ratio for e in self.entries],
+                   [e.at_named_ratio for e in self.entries])
         real = [r for r in rows if r is not None]
         widths = [max(len(str(r[i])) for r in real) for i in range(len(labels) + 1)]
-        out = []
+        out = key + [""] if key else []
         for r in rows:
             if r is None:
                 out.append("")
                 continue
             out.append("  ".join([str(r[0]).ljust(widths[0])]
-                                 + [str(c).rjust(w) for c, w in zip(r[1:], widths[1:])]))
+                                 + [str(c).rjust(w) for c, w in zip(r[1:], widths[1:])]).rstrip())
         return "\n".join(out)
 
     def plot(self, **kwargs):
@@ -841,6 +873,16 @@ class CompareResult:
         from . import plots  # noqa: PLC0415
 
         return plots.plot_compare(self, **kwargs)
+
+
+#: A label longer than this is shown as a letter in :meth:`CompareResult.table`.
+COMPARE_LABEL_WIDTH = 14
+#: Decimals of each figure in :meth:`CompareResult.table` (a column's digits line up).
+COMPARE_DECIMALS = {"traversal_time": 4, "speed_at_distance": 3, "top_speed": 3,
+                    "time_to_top_speed": 3, "distance_to_top_speed": 2, "wheel_slip": 0,
+                    "slip_time": 3}
+#: Why there is no traction-limited ratio, in words.
+TRACTION_STATUS_TEXT = {NEVER_SLIPS: "never slips", SLIPS_AT_EVERY_RATIO: "always slips"}
 
 
 def compare(vehicles, gearbox_ratio: float | None = None,
@@ -875,9 +917,10 @@ def compare(vehicles, gearbox_ratio: float | None = None,
         traction = traction_limited_ratio(vehicle, settings, solver)
         named = vehicle.gearbox_ratio if gearbox_ratio is None else gearbox_ratio
         at_named = simulate(vehicle, named, settings, solver)
+        minimum = min_time_ratio(vehicle, settings, solver, traction=traction)
         entries.append(CompareEntry(label, vehicle, settings, _analytic_ratio(vehicle),
                                     traction, named, traction.run if traction.found else None,
-                                    at_named))
+                                    at_named, minimum))
     return CompareResult(tuple(entries), _differences(entries), gearbox_ratio, solver)
 
 
@@ -906,13 +949,21 @@ def _figures(run: RunResult | None) -> dict:
     return {name: getattr(run, name) for name, _ in COMPARE_FIGURES}
 
 
+def _fixed(value, decimals: int) -> str:
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:.{decimals}f}"
+
+
 def _text(value) -> str:
     if value is None:
         return "-"
     if isinstance(value, (bool, np.bool_)):
         return "yes" if value else "no"
     if isinstance(value, float):
-        return f"{value:.4g}" if abs(value) >= 1e4 or (0 < abs(value) < 1e-3) else f"{value:.4f}".rstrip("0").rstrip(".")
+        return f"{value:.6g}"  # an input as given, to six digits (0.00485, 226.8, 1e-05)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_text(v) for v in value) + "]"
     return str(value)

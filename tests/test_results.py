@@ -1,0 +1,56 @@
+"""Results' files: written whole or not at all, never over an existing file
+unless asked."""
+
+import os
+
+import pytest
+
+from cvtsim import study
+from cvtsim.results import write_new_file
+from cvtsim.simulate import simulate
+
+
+@pytest.fixture(scope="module")
+def run(reference):
+    return simulate(reference, 8.0)
+
+
+def test_to_csv_refuses_an_existing_file(run, tmp_path):
+    target = tmp_path / "run.csv"
+    target.write_text("precious")
+    with pytest.raises(FileExistsError, match="overwrite=True"):
+        run.to_csv(target)
+    assert target.read_text() == "precious"
+    run.to_csv(target, overwrite=True)
+    assert target.read_text() == run.to_csv()
+    assert os.listdir(tmp_path) == ["run.csv"]  # no temporary file left beside it
+
+
+def test_every_result_to_csv_refuses_an_existing_file(reference, tmp_path):
+    target = tmp_path / "out.csv"
+    target.write_text("precious")
+    sweep = study.sweep(reference, [7.0, 8.0])
+    with pytest.raises(FileExistsError):
+        sweep.to_csv(target)
+    assert target.read_text() == "precious"
+    sweep.to_csv(target, overwrite=True)
+    assert target.read_text() == sweep.to_csv()
+
+
+def test_a_failed_write_leaves_the_old_file_and_nothing_else(tmp_path, monkeypatch):
+    target = tmp_path / "run.csv"
+    target.write_text("precious")
+
+    def disk_full(*args):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", disk_full)
+    with pytest.raises(OSError):
+        write_new_file(target, "new text", overwrite=True)
+    assert target.read_text() == "precious"
+    assert os.listdir(tmp_path) == ["run.csv"]
+
+
+def test_a_folder_is_not_a_file(tmp_path):
+    with pytest.raises(IsADirectoryError):
+        write_new_file(tmp_path, "text", overwrite=True)
