@@ -418,3 +418,24 @@ def test_solver_names_written_in_the_cli_are_the_solvers():
 
     assert cli.SOLVER_NAMES == SOLVERS
     assert cli.DEFAULT_SOLVER == default_solver()
+
+
+def test_vehicle_toml_loads_back_to_the_same_vehicle(capsys, tmp_path):
+    import tomllib
+
+    source = variant(tmp_path, ("mass", 'mass = "500 lb"'), ("grade", 'grade = "5 deg"'))
+    code, out, err = invoke(capsys, "vehicle", source, "--toml")
+    assert code == 0, err
+    tomllib.loads(out)  # valid TOML
+    written = tmp_path / "resolved.toml"
+    written.write_text(out)
+    again, original = load_vehicle(written), load_vehicle(source)
+    assert again.vehicle == original.vehicle  # every float to the last bit
+    assert again.settings == original.settings and again.name == original.name
+    assert "--json" in user_error(capsys, "vehicle", "--toml", "--json")
+
+
+def test_run_result_repr_is_short(reference):
+    text = repr(simulate(reference, 8.0))
+    assert len(text) < 300 and text.startswith("RunResult(gearbox_ratio=8, solver='exact'")
+    assert "traversal_time=5.06" in text

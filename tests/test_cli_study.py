@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cvtsim import study
-from cvtsim.vehiclefile import reference_vehicle
+from cvtsim.vehiclefile import load_vehicle, reference_vehicle
 from test_cli import invoke, user_error, variant
 
 OPTIMUM_KEYS = ("analytic_ratio", "traction_limited_ratio", "min_time_ratio",
@@ -148,3 +148,109 @@ def test_optimize_and_compare_write_csv_without_overwriting(capsys, tmp_path):
     code, _, err = invoke(capsys, "compare", "reference", heavy, "--csv", str(other))
     assert code == 0, err
     assert len(other.read_text().splitlines()) == 5  # header + 2 vehicles x 2 ratios
+
+
+# -- files, progress and what is printed -------------------------------------------
+
+@pytest.mark.parametrize("out_dir, words", [("", "empty"), ("/", "root folder")])
+def test_report_refuses_empty_and_root_folders(capsys, out_dir, words, monkeypatch):
+    from cvtsim import report
+
+    monkeypatch.setattr(report, "optimize", lambda *a, **k: pytest.fail("computed"))
+    line = user_error(capsys, "report", "--out", out_dir)
+    assert line.startswith(f"cvtsim: error: --out = {out_dir!r}: ") and words in line
+
+
+def test_sweep_csv_to_a_file_prints_the_best_row_only(capsys, tmp_path):
+    path = tmp_path / "sweep.csv"
+    code, out, err = invoke(capsys, "sweep", "--ratios", "7:9:0.25", "--csv", str(path))
+    assert code == 0, err
+    rows = [line for line in out.splitlines() if re.match(r"^\s+\d+\.\d{4}\s", line)]
+    assert len(rows) == 1 and rows[0].endswith("<- least time")
+    assert f"9 rows written to {path}" in out
+    assert len(path.read_text().splitlines()) == 10
+
+
+def test_csv_dash_writes_to_standard_output(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = invoke(capsys, "sweep", "--ratios", "7,8", "--csv", "-")
+    assert code == 0, err
+    assert out == study.sweep(reference_vehicle(), [7.0, 8.0]).to_csv()
+    assert os.listdir(tmp_path) == []  # no file called "-"
+    line = user_error(capsys, "sweep", "--ratios", "7,8", "--csv", "-", "--json")
+    assert "--csv = -" in line and "--json" in line
+
+
+def test_sweep_columns_have_fixed_decimals(capsys):
+    code, out, _ = invoke(capsys, "sweep", "--ratios", "7:9:0.5")
+    rows = [line.split() for line in out.splitlines() if re.match(r"^\s+\d+\.\d{4}\s", line)]
+    assert len(rows) == 5
+    for column in (1, 2, 3, 4, 5, 7):
+        decimals = {len(row[column].split(".")[1]) for row in rows}
+        assert len(decimals) == 1, (column, decimals)  # one number of decimals a column
+
+
+def test_compare_refuses_a_file_with_itself(capsys, tmp_path, monkeypatch):
+    car = variant(tmp_path, ("mass", 'mass = "260 kg"'))
+    monkeypatch.chdir(tmp_path)
+    name = os.path.basename(car)
+    line = user_error(capsys, "compare", name, "./" + name)
+    assert "twice" in line and name in line
+    (tmp_path / "link.toml").symlink_to(car)
+    assert "twice" in user_error(capsys, "compare", car, "link.toml")
+
+
+def test_compare_output_is_readable(capsys, tmp_path):
+    measured = variant(tmp_path, ("primary_inertia", 'primary_inertia = "0.0116 kg*m^2"'),
+                       ("transmission_inertia", 'transmission_inertia = "0.00485 kg*m^2"'),
+                       ("name", 'name = "measured inertias"'))
+    code, out, err = invoke(capsys, "compare", "reference", measured)
+    assert code == 0, err
+    assert "transmission_inertia [kg m^2]" in out and "0.00485" in out  # not 0.0049
+    assert "never_slips" not in out and "never slips" in out
+    assert "at the least-time ratio" in out
+    loaded = study.optimize(load_vehicle(measured).vehicle)
+    assert f"{loaded.min_time_ratio:.4f}" in out
+    assert max(len(line) for line in out.splitlines()) <= 100
+    assert "A: Verulkar et al. 2018 SAE Baja car (reference)" in out
+
+
+def test_optimize_says_why_there_is_no_improvement(capsys, tmp_path):
+    measured = variant(tmp_path, ("primary_inertia", 'primary_inertia = "0.0116 kg*m^2"'),
+                       ("transmission_inertia", 'transmission_inertia = "0.00485 kg*m^2"'))
+    code, out, err = invoke(capsys, "optimize", measured)
+    assert code == 0, err
+    line, = [line for line in out.splitlines() if line.startswith("improvement")]
+    assert "- %" not in line
+    assert re.search(r": none \(the tyres do not slip at any gearbox ratio up to [\d.]+: "
+                     r"traction does not limit the ratio\)$", line), line
+
+
+def _on_a_terminal(monkeypatch):
+    import sys
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+
+
+def test_stepping_optimize_shows_progress_on_a_terminal(capsys, monkeypatch):
+    _on_a_terminal(monkeypatch)
+    code, out, err = invoke(capsys, "optimize", "--solver", "stepping", "--dt", "5 ms")
+    assert code == 0
+    shown = [int(p) for p in re.findall(r"(\d+)%", err)]
+    assert shown[-1] == 100 and len(set(shown)) > 10  # it moves, to the end
+    assert shown == sorted(shown)
+    assert "searching" in err and "searching" not in out
+
+
+def test_report_shows_progress_on_a_terminal(capsys, monkeypatch, tmp_path):
+    _on_a_terminal(monkeypatch)
+    code, out, err = invoke(capsys, "report", "--out", str(tmp_path / "r"), "--solver",
+                            "stepping", "--dt", "5 ms")
+    assert code == 0
+    shown = [int(p) for p in re.findall(r"(\d+)%", err)]
+    assert shown[-1] == 100 and len(set(shown)) > 10 and shown == sorted(shown)
+
+
+def test_no_progress_bar_off_a_terminal(capsys, tmp_path):
+    code, _, err = invoke(capsys, "optimize", "--solver", "stepping", "--dt", "5 ms")
+    assert code == 0 and err == ""

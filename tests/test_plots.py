@@ -124,7 +124,9 @@ def test_drawing_on_a_given_axes_returns_it():
 
 def test_run_plot_forwards_and_overview_has_four_axes():
     run = runs()[0]
-    ax = run.plot("speed_diagram")
+    fig = run.plot("speed_diagram")
+    assert isinstance(fig, Figure) and len(fig.axes) == 1
+    ax = fig.axes[0]
     assert ax.get_ylabel() == "engine speed [rpm]" and len(run_lines(ax)) == 1
     fig = run.plot()
     assert isinstance(fig, Figure)
@@ -207,7 +209,9 @@ def test_missing_optima_are_left_out():
 
 def test_result_plots_forward_to_the_plotting_module():
     sweep = study.sweep(reference_car(), "6:10:1", FAST, SOLVER)
-    ax = sweep.plot()
+    fig = sweep.plot()
+    assert isinstance(fig, Figure)  # as run.plot(): every result's plot() gives a Figure
+    ax, = fig.axes
     assert len(by_gid(ax, "sweep")) == 1
     assert len(by_gid(ax, "slip")) == int(sweep.wheel_slip.any())
 
@@ -216,10 +220,10 @@ def test_compare_plot_draws_each_vehicle_twice():
     car = reference_car()
     result = study.compare([("a", car, FAST), ("b", car.replace(mass=car.mass + 30), FAST)],
                            gearbox_ratio=8.0, solver=SOLVER)
-    ax = result.plot()
+    ax, = result.plot().axes
     assert len(run_lines(ax)) == 4
     assert ax.get_ylabel() == "velocity [m/s]"
-    ax = result.plot(kind="displacement")
+    ax, = result.plot(kind="displacement").axes
     assert len(by_gid(ax, "distance")) == 1
 
 

@@ -54,3 +54,40 @@ def test_a_failed_write_leaves_the_old_file_and_nothing_else(tmp_path, monkeypat
 def test_a_folder_is_not_a_file(tmp_path):
     with pytest.raises(IsADirectoryError):
         write_new_file(tmp_path, "text", overwrite=True)
+
+
+def test_run_to_pandas(run):
+    pandas = pytest.importorskip("pandas")
+    frame = run.to_pandas()
+    assert isinstance(frame, pandas.DataFrame)
+    assert list(frame.columns) == [name for name, _ in __import__(
+        "cvtsim.results", fromlist=["SERIES_COLUMNS"]).SERIES_COLUMNS]
+    assert len(frame) == len(run.series["time"])
+    assert (frame["time"].to_numpy() == run.series["time"]).all()
+    assert frame["phase"].iloc[0] == "clutching" and frame["phase"].iloc[-1] in (
+        "shifting", "overdrive", "governed")
+    assert frame.attrs["units"]["speed"] == "m/s"
+
+
+def test_sweep_to_pandas(reference):
+    pytest.importorskip("pandas")
+    sweep = study.sweep(reference, [7.0, 8.0, 9.0])
+    frame = sweep.to_pandas()
+    assert list(frame["gearbox_ratio"]) == [7.0, 8.0, 9.0]
+    assert (frame["traversal_time"].to_numpy() == sweep.traversal_time).all()
+    assert frame.attrs["units"]["traversal_time"] == "s"
+
+
+def test_to_pandas_without_pandas_says_so(run, monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_pandas(name, *args, **kwargs):
+        if name == "pandas":
+            raise ImportError("No module named 'pandas'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_pandas)
+    with pytest.raises(ImportError, match=r"RunResult\.to_pandas\(\) needs pandas.*pip install"):
+        run.to_pandas()

@@ -277,12 +277,6 @@ def echo_json(data) -> None:
 
 # -- formatting ---------------------------------------------------------------
 
-def _num(value, digits=4) -> str:
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "-"
-    return f"{value:.{digits}g}"
-
-
 def _fixed(value, decimals: int) -> str:
     """A table cell with a fixed number of decimals, so that a column's digits
     line up ("-" where there is no value)."""
@@ -396,6 +390,33 @@ def format_vehicle(loaded) -> str:
     return "\n".join(lines)
 
 
+def format_vehicle_toml(loaded) -> str:
+    """The resolved vehicle as a vehicle file (TOML) that loads back to the
+    same vehicle and run settings: plain numbers in SI (engine speeds in rpm,
+    angles in rad), each with its unit in a comment."""
+    from .vehicle import ENGINE_SPEED_FIELDS  # noqa: PLC0415
+    from .vehiclefile import SCHEMA, field_unit  # noqa: PLC0415
+
+    values = vehicle_dict(loaded)
+    lines = ["# The resolved vehicle (cvtsim vehicle --toml): every input as a plain number",
+             "# in SI (engine speeds in rpm, angles in rad); a vehicle file as it stands.",
+             "", f"name = {json.dumps(loaded.name)}"]
+    for section, keys in SCHEMA.items():
+        lines += ["", f"[{section}]"]
+        for key in keys:
+            field = key + "_rpm" if key in ENGINE_SPEED_FIELDS else key
+            if field not in values:
+                continue  # torque_table: the file's, already fitted into torque_polynomial
+            value = values[field]
+            if isinstance(value, list):
+                shown = "[" + ", ".join(repr(float(c)) for c in value) + "]"
+            else:
+                shown = repr(float(value))  # repr: the exact float, valid TOML
+            unit = field_unit(key)
+            lines.append(f"{key} = {shown}" + ("" if unit == "-" else f"  # {unit}"))
+    return "\n".join(lines)
+
+
 # -- commands -----------------------------------------------------------------
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -472,7 +493,9 @@ def estimate(vehicle, as_json):
 @cli.command("vehicle")
 @vehicle_argument
 @json_option
-def vehicle_command(vehicle, as_json):
+@click.option("--toml", "as_toml", is_flag=True,
+              help="Print a vehicle file (TOML) that loads back to the same vehicle.")
+def vehicle_command(vehicle, as_json, as_toml):
     """Print the resolved vehicle: every input by its nomenclature name, in SI
     (engine speeds in rpm; in JSON their keys end in _rpm), and the run settings.
 
@@ -480,10 +503,15 @@ def vehicle_command(vehicle, as_json):
     Examples:
       cvtsim vehicle
       cvtsim vehicle my_car.toml --json
+      cvtsim vehicle my_car.toml --toml > resolved.toml
     """
+    if as_json and as_toml:
+        raise CliError("--toml: --json prints the vehicle too; choose one")
     loaded = load(vehicle)
     if as_json:
         echo_json(vehicle_dict(loaded))
+    elif as_toml:
+        click.echo(format_vehicle_toml(loaded))
     else:
         click.echo(format_vehicle(loaded))
 

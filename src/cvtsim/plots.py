@@ -56,6 +56,12 @@ def new_axes(figsize=FIGSIZE):
     return fig.add_subplot()
 
 
+def figure_of(drawn) -> Figure:
+    """The Figure of what a plotting function returned (an Axes or a Figure):
+    every result's ``plot()`` returns a Figure."""
+    return drawn if isinstance(drawn, Figure) else drawn.figure
+
+
 def _runs(runs) -> list:
     if hasattr(runs, "series"):
         return [runs]

@@ -167,7 +167,7 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
     rows = [_table_row(label, run) for label, run in zip(labels, runs)]
     heading = _distance_heading(settings.distance)
     axes = plots.plot_figures(runs, labels=labels)
-    axes["sweep_traversal_time"] = optimum.plot()
+    axes["sweep_traversal_time"] = plots.plot_sweep(optimum.sweep, optimum=optimum)
     axes["traction_margin"] = plots.plot_traction(
         vehicle, [run.gearbox_ratio for run in runs], labels=labels)
     step()

@@ -99,6 +99,30 @@ class RunResult:
     def completed(self) -> bool:
         return self.status == COMPLETED
 
+    def __repr__(self) -> str:
+        def s(value, unit):
+            return "None" if value is None else f"{value:.6g} {unit}"
+
+        return (f"RunResult(gearbox_ratio={self.gearbox_ratio:.6g}, solver={self.solver!r}, "
+                f"status={self.status!r}, traversal_time={s(self.traversal_time, 's')}, "
+                f"top_speed={s(self.top_speed, 'm/s')} ({self.top_speed_limit}), "
+                f"wheel_slip={self.wheel_slip}, phases={len(self.phases)}, "
+                f"series={len(self.series.get('time', ()))} rows)")
+
+    def to_pandas(self):
+        """The time series as a :class:`pandas.DataFrame`, one row a step, the
+        columns named as in the CSV without their units (those are in
+        ``frame.attrs["units"]``), phases by name. Needs pandas (optional)."""
+        pandas = require_pandas("RunResult.to_pandas")
+        from .cvt import PHASES  # noqa: PLC0415
+
+        data = {name: np.asarray(self.series[name]) for name, _ in SERIES_COLUMNS}
+        data["phase"] = [PHASES[int(p)] for p in data["phase"]]
+        data["wheel_slip"] = data["wheel_slip"].astype(bool)
+        frame = pandas.DataFrame(data)
+        frame.attrs["units"] = dict(SERIES_COLUMNS)
+        return frame
+
     def summary(self) -> dict:
         """The run's figures as plain JSON-ready values."""
         return {
@@ -146,10 +170,23 @@ class RunResult:
         return write_or_return(buffer.getvalue(), path, overwrite)
 
     def plot(self, kind: str = "overview", **kwargs):
-        """Forward to :func:`cvtsim.plots.plot_run`."""
+        """Draw the run with :func:`cvtsim.plots.plot_run` and return the
+        matplotlib Figure (as every result's ``plot`` does): the four paper
+        figures for ``"overview"``, else the one ``kind``."""
         from . import plots  # noqa: PLC0415
 
-        return plots.plot_run(self, kind=kind, **kwargs)
+        return plots.figure_of(plots.plot_run(self, kind=kind, **kwargs))
+
+
+def require_pandas(what: str):
+    """The pandas module, or an :class:`ImportError` saying that ``what``
+    needs it (pandas is optional: ``pip install pandas``)."""
+    try:
+        import pandas  # noqa: PLC0415
+    except ImportError:
+        raise ImportError(f"{what}() needs pandas, which is optional and not installed: "
+                          "pip install pandas (or pip install 'cvtsim[pandas]')") from None
+    return pandas
 
 
 def write_new_file(path, text: str, overwrite: bool = False) -> None:

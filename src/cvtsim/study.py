@@ -33,7 +33,7 @@ import numpy as np
 
 from .estimate import analytic_ratio as _analytic_ratio
 from .model import Model
-from .results import RunResult, _clean, write_or_return
+from .results import RunResult, _clean, require_pandas, write_or_return
 from .simulate import BatchSummary, default_solver, simulate, simulate_batch
 from .solvers.common import slip_onset
 from .vehicle import ParameterError, RunSettings, Vehicle
@@ -242,6 +242,16 @@ class SweepResult(BatchSummary):
             writer.writerow([_csv_cell(row[name]) for name, _ in SWEEP_COLUMNS])
         return _write_or_return(buffer.getvalue(), path, overwrite)
 
+    def to_pandas(self):
+        """One row a ratio as a :class:`pandas.DataFrame`, the columns of the
+        CSV without their units (those are in ``frame.attrs["units"]``); NaN
+        where a figure does not exist. Needs pandas (optional)."""
+        pandas = require_pandas("SweepResult.to_pandas")
+        frame = pandas.DataFrame({name: np.asarray(getattr(self, name))
+                                  for name, _ in SWEEP_COLUMNS})
+        frame.attrs["units"] = dict(SWEEP_COLUMNS)
+        return frame
+
     def best(self) -> int | None:
         """Index of the least traversal time, or None if no run covered the distance."""
         times = np.where(np.isfinite(self.traversal_time), self.traversal_time, np.inf)
@@ -250,10 +260,10 @@ class SweepResult(BatchSummary):
         return int(np.argmin(times))
 
     def plot(self, **kwargs):
-        """Forward to :func:`cvtsim.plots.plot_sweep`."""
+        """Draw with :func:`cvtsim.plots.plot_sweep`; returns the Figure."""
         from . import plots  # noqa: PLC0415
 
-        return plots.plot_sweep(self, **kwargs)
+        return plots.figure_of(plots.plot_sweep(self, **kwargs))
 
 
 def sweep(vehicle: Vehicle, ratios, settings: RunSettings | None = None,
@@ -697,10 +707,11 @@ class OptimumResult:
         return f"none ({why})"
 
     def plot(self, **kwargs):
-        """Forward to :func:`cvtsim.plots.plot_sweep` with the optima marked."""
+        """Draw with :func:`cvtsim.plots.plot_sweep`, the optima marked;
+        returns the Figure."""
         from . import plots  # noqa: PLC0415
 
-        return plots.plot_sweep(self.sweep, optimum=self, **kwargs)
+        return plots.figure_of(plots.plot_sweep(self.sweep, optimum=self, **kwargs))
 
 
 def optimize(vehicle: Vehicle, settings: RunSettings | None = None,
@@ -869,10 +880,10 @@ class CompareResult:
         return "\n".join(out)
 
     def plot(self, **kwargs):
-        """Forward to :func:`cvtsim.plots.plot_compare`."""
+        """Draw with :func:`cvtsim.plots.plot_compare`; returns the Figure."""
         from . import plots  # noqa: PLC0415
 
-        return plots.plot_compare(self, **kwargs)
+        return plots.figure_of(plots.plot_compare(self, **kwargs))
 
 
 #: A label longer than this is shown as a letter in :meth:`CompareResult.table`.
