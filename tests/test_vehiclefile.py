@@ -350,3 +350,44 @@ def test_section_must_be_a_table(tmp_path):
     path = tmp_path / "car.toml"
     path.write_text('road = 5\n' + REFERENCE_TEXT.replace("[road]", "[unused_road]"))
     assert "road = 5: must be a section" in str(error_of(path))
+
+
+# -- the sign conventions of the road inputs, as written and as modelled ---------------
+
+def test_road_sign_conventions_are_written_where_users_read(tmp_path):
+    from pathlib import Path
+
+    import cvtsim.vehiclefile as module
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    for text in (readme, REFERENCE_TEXT, module.__doc__):
+        flat = " ".join(text.replace("#", " ").split())  # comments across lines
+        assert "grade > 0 uphill" in flat or "theta: > 0 uphill" in flat
+        assert "pulls the car backwards" in flat
+        assert "pushes the hitch down" in flat
+        assert "behind the rear axle" in flat
+
+
+def test_road_sign_conventions_are_the_models(reference):
+    # what the words above promise: uphill and a backward pull slow the car;
+    # uphill, a backward pull above the ground and a downward push on the
+    # hitch put load on the driven rear axle
+    from cvtsim.simulate import simulate
+    from cvtsim.traction import rear_axle_load
+
+    base = simulate(reference, 8.0).traversal_time
+    assert simulate(reference.replace(grade=0.05), 8.0).traversal_time > base
+    assert simulate(reference.replace(grade=-0.05), 8.0).traversal_time < base
+    assert simulate(reference.replace(hitch_force_longitudinal=100.0), 8.0).traversal_time > base
+    car = reference
+    w = car.mass * 9.81
+
+    def load(**road):
+        return float(rear_axle_load(0.0, w, car.cg_to_front_axle, car.wheelbase, car.cg_height,
+                                    **road))
+
+    level = load()
+    assert load(grade=0.05) > level
+    assert load(hitch_force_longitudinal=100.0, hitch_height=0.4) > level
+    assert load(hitch_force_vertical=100.0, hitch_to_rear_axle=0.3) > level
+    assert load(hitch_force_vertical=-100.0, hitch_to_rear_axle=0.3) < level

@@ -25,6 +25,10 @@ example)::
                 driveshaft_inertia, wheel_inertia
     [road]      grade, hitch_force_longitudinal, hitch_force_vertical,
                 hitch_height, hitch_to_rear_axle
+                (grade > 0 uphill; hitch_force_longitudinal > 0 pulls the
+                car backwards, hitch_force_vertical > 0 pushes the hitch
+                down; the hitch is hitch_height above the ground and
+                hitch_to_rear_axle behind the rear axle)
     [run]       distance, time_step, max_time
 
 Keys are the nomenclature's names. A plain number is in the nomenclature's
