@@ -116,8 +116,8 @@ def test_run_summary_shows_the_figures(capsys):
     assert code == 0
     assert name in out
     assert f"{result.traversal_time:.4f} s" in out
-    assert f"{result.speed_at_distance:.4g} m/s" in out
-    assert f"{result.top_speed:.4g} m/s" in out
+    assert f"{result.speed_at_distance:.3f} m/s" in out
+    assert f"{result.top_speed:.3f} m/s" in out
     assert "wheel slip" in out
     for phase in result.phases:
         assert re.search(rf"^{phase.name}\s+{phase.start_time:.4f}\s+{phase.end_time:.4f}",

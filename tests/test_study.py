@@ -423,6 +423,7 @@ def test_compare_uses_each_vehicles_own_ratio_by_default_and_sees_settings():
     ([], None),
     ([("a", "not a vehicle", FAST)], None),
     ([("a", None, FAST, 1)], None),
+    ("ratio as settings", None),
     ("same", None),
     ("ok", -1.0),
     ("ok", float("nan")),
@@ -431,6 +432,8 @@ def test_compare_refuses_bad_input(vehicles, ratio):
     car = reference_car()
     if vehicles == "same":
         vehicles = [("a", car, FAST), ("a", car, FAST)]
+    elif vehicles == "ratio as settings":
+        vehicles = [("a", car, 8.0)]  # the third item is a RunSettings, not a ratio
     elif vehicles == "ok":
         vehicles = [("a", car, FAST)]
     with pytest.raises(ParameterError):

@@ -288,7 +288,7 @@ def _fixed(value, decimals: int) -> str:
 def _speed(value) -> str:
     if value is None:
         return "-"
-    return f"{value:.4g} m/s ({value * 3.6:.4g} km/h, {value / 0.44704:.4g} mph)"
+    return f"{value:.3f} m/s ({value * 3.6:.2f} km/h, {value / 0.44704:.2f} mph)"
 
 
 def format_run(result, name: str) -> str:
@@ -298,7 +298,7 @@ def format_run(result, name: str) -> str:
     lines = [
         f"{name}",
         f"gearbox ratio {result.gearbox_ratio:g}, {result.solver} solver{step}, "
-        f"distance {settings.distance:.5g} m ({settings.distance / 0.3048:.4g} ft)",
+        f"distance {settings.distance:.2f} m ({settings.distance / 0.3048:.1f} ft)",
         "",
     ]
     if not result.completed:
@@ -316,12 +316,12 @@ def format_run(result, name: str) -> str:
         lines.append(f"top speed           {_speed(result.top_speed)}, {limit}")
         if result.time_to_top_speed is not None:
             lines.append(f"  reached after     {result.time_to_top_speed:.4f} s and "
-                         f"{result.distance_to_top_speed:.4g} m")
+                         f"{result.distance_to_top_speed:.3f} m")
         else:
             lines.append("  reached after     - (only approached)")
     if result.wheel_slip:
         first = result.slips[0] if result.slips else None
-        where = (f", first at {first.start_time:.4f} s ({first.start_distance:.4g} m)"
+        where = (f", first at {first.start_time:.4f} s ({first.start_distance:.3f} m)"
                  if first else "")
         lines.append(f"wheel slip          yes: {result.slip_time:.4f} s in "
                      f"{len(result.slips)} interval(s){where}")

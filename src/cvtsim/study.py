@@ -920,6 +920,9 @@ def compare(vehicles, gearbox_ratio: float | None = None,
                                  "each entry must be (label, Vehicle, RunSettings)") from None
         if not isinstance(vehicle, Vehicle):
             raise ParameterError("vehicles", label, "the second item must be a Vehicle")
+        if settings is not None and not isinstance(settings, RunSettings):
+            raise ParameterError("vehicles", label, "the third item must be a RunSettings or "
+                                 "None (a ratio for all goes in gearbox_ratio=)")
         settings = settings or RunSettings()
         label = str(label)
         if label in seen:
