@@ -102,9 +102,10 @@ def test_optimum_json_is_what_optimize_prints(written):
 
 
 def test_figures_hold_one_curve_per_ratio(written):
-    axes = written.plot()
-    assert list(axes) == list(report.FIGURES[:4])
-    for ax in axes.values():
+    figures = written.plot()
+    assert list(figures) == list(report.FIGURES[:4])
+    for fig in figures.values():
+        ax, = fig.axes
         assert sum(1 for line in ax.lines if line.get_gid() == "run") == len(written.runs)
 
 

@@ -83,8 +83,10 @@ class ReportResult:
                            "table": _clean(list(self.table))}, indent=indent)
 
     def plot(self, **kwargs):
-        """Forward to :func:`cvtsim.plots.plot_figures` for the report's runs."""
-        return plots.plot_figures(list(self.runs), labels=list(self.labels), **kwargs)
+        """The paper's figures 6-9 of the report's runs
+        (:func:`cvtsim.plots.plot_figures`): a dict of Figures by name."""
+        axes = plots.plot_figures(list(self.runs), labels=list(self.labels), **kwargs)
+        return {name: plots.figure_of(ax) for name, ax in axes.items()}
 
 
 def planned_files() -> list[str]:
