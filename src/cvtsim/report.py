@@ -125,10 +125,10 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
     already exists unless ``overwrite`` is true, before anything is computed.
     ``out_dir`` may not be empty or the root folder.
 
-    The files are written into a temporary folder beside ``out_dir`` and
-    renamed into place at the end: a new ``out_dir`` appears whole or not at
-    all, and in an existing one each file is replaced whole (its other files
-    are left alone). ``source`` names the vehicle file on the page;
+    The files are written into a temporary folder (beside a new ``out_dir``,
+    inside an existing one) and renamed into place at the end: a new
+    ``out_dir`` appears whole or not at all, and in an existing one each file
+    is replaced whole (its other files are left alone). ``source`` names the vehicle file on the page;
     ``progress``, if given, is called with ``(done, total)`` steps as the
     report is made.
     """
@@ -174,9 +174,12 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
         vehicle, [run.gearbox_ratio for run in runs], labels=labels)
     step()
 
-    out.absolute().parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.absolute().name}.", suffix=".tmp",
-                                    dir=out.absolute().parent))
+    # Stage inside an existing folder (the same file system, and writable if
+    # the report can be written at all), else beside the folder to be made.
+    home = out if out.is_dir() else out.absolute().parent
+    home.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out.absolute().name or 'report'}.",
+                                    suffix=".tmp", dir=home))
     try:
         staged = {name: staging / name for name in names}
         _write_text(staged["table1.md"], _table_markdown(rows, heading))
