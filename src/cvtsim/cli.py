@@ -767,10 +767,10 @@ REFERENCE_WORD = "reference"
 @csv_options("Write one row a vehicle and ratio to FILE.")
 @json_option
 def compare_command(vehicles, ratio, solver, csv_path, force, as_json):
-    """Run each vehicle at its own traction-limited ratio and at --ratio (each
-    file's own gearbox_ratio without it), and print them side by side: the
-    inputs that differ and what they did to the results. The word
-    'reference' stands for the packaged vehicle.
+    """Run each vehicle at its own traction-limited ratio, at its least-time
+    ratio and at --ratio (each file's own gearbox_ratio without it), and print
+    them side by side: the inputs that differ, with their units, and what they
+    did to the results. The word 'reference' stands for the packaged vehicle.
 
     \b
     Examples:
