@@ -299,17 +299,28 @@ def test_readme_shows_what_optimize_baja2025_prints(capsys, baja):
     assert code == 0
     assert shown.strip() == out.strip()
     # The figures of the paragraph below it, to the digits it gives.
-    paragraph = section[section.index("With inertias of a real car"):section.index("## Solvers")]
+    from cvtsim import study
+    from cvtsim.simulate import simulate
+
+    paragraph = section[section.index("The file charges each rotating part"):
+                        section.index("## Solvers")]
     paragraph = " ".join(paragraph.split())
-    least = json.loads(invoke(capsys, "optimize", "baja2025", "--json")[1])
-    at_file_ratio = json.loads(invoke(capsys, "run", "baja2025", "--json")[1])
-    assert (f"least-time ratio, {least['min_time_ratio']:.2f} "
-            f"({least['min_time_traversal_time']:.3f} s over 150 ft, against "
-            f"{at_file_ratio['traversal_time']:.3f} s at the file's starting ratio of "
-            f"{baja.vehicle.gearbox_ratio:g})") in paragraph
     car = baja.vehicle
-    for ratio in (least["min_time_ratio"], car.gearbox_ratio):
-        reflected = (car.primary_inertia + car.transmission_inertia) \
-            * (car.cvt_low_ratio * ratio) ** 2 / car.tyre_radius ** 2
-        assert f"{reflected:.0f} kg at a gearbox ratio of {ratio:.2f}" in paragraph \
-            or f"{reflected:.0f} kg at {ratio:.2f}" in paragraph
+    best = study.optimize(car)
+    assert (f"the traction-limited ratio is {best.traction_limited_ratio:.2f} "
+            f"({best.traction_limited_run.traversal_time:.3f} s over 150 ft)") in paragraph
+    assert (f"least-time ratio, {best.min_time_ratio:.2f} "
+            f"({best.summary()['min_time_traversal_time']:.3f} s over 150 ft, against "
+            f"{simulate(car).traversal_time:.3f} s at the file's starting ratio of "
+            f"{car.gearbox_ratio:g})") in paragraph
+    lumped = study.optimize(car.replace(inertia_model="paper"))
+    assert lumped.summary()["traction_limit_status"] == "never_slips"
+    assert (f"least time would come at {lumped.min_time_ratio:.2f}, "
+            f"{lumped.summary()['min_time_traversal_time']:.3f} s") in paragraph
+    r2 = car.tyre_radius ** 2
+    reflected = ((car.primary_inertia + car.transmission_inertia)
+                 * (car.cvt_low_ratio * car.gearbox_ratio) ** 2 / r2)
+    per_shaft = (car.transmission_inertia * car.gearbox_ratio ** 2 + car.wheel_inertia) / r2
+    assert f"add {reflected:.0f} kg at {car.gearbox_ratio:.2f}" in paragraph
+    assert f"wheels ({per_shaft:.0f} kg at the file's ratio of {car.gearbox_ratio:.2f})" \
+        in paragraph

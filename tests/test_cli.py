@@ -116,8 +116,8 @@ def test_run_summary_shows_the_figures(capsys):
     assert code == 0
     assert name in out
     assert f"{result.traversal_time:.4f} s" in out
-    assert f"{result.speed_at_distance:.4g} m/s" in out
-    assert f"{result.top_speed:.4g} m/s" in out
+    assert f"{result.speed_at_distance:.3f} m/s" in out
+    assert f"{result.top_speed:.3f} m/s" in out
     assert "wheel slip" in out
     for phase in result.phases:
         assert re.search(rf"^{phase.name}\s+{phase.start_time:.4f}\s+{phase.end_time:.4f}",
@@ -376,3 +376,66 @@ def test_csv_into_a_missing_directory(tmp_path, capsys):
 
 def test_unknown_command(capsys):
     assert "No such command 'sprint'" in user_error(capsys, "sprint")
+
+
+# -- start-up: each command imports only what it uses --------------------------
+
+HEAVY = ("matplotlib", "scipy.optimize", "scipy.integrate", "pint", "numpy")
+
+
+def _modules_after(*args) -> set[str]:
+    """The heavy modules loaded by ``cvtsim ARGS`` in a fresh process."""
+    code = ("import sys\nfrom cvtsim.cli import main\n"
+            f"status = main({list(args)!r})\n"
+            f"print('loaded:', *(m for m in {HEAVY!r} if m in sys.modules))\n"
+            "raise SystemExit(status)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    last = done.stdout.strip().splitlines()[-1].split()
+    assert last[0] == "loaded:"
+    return set(last[1:])
+
+
+def test_help_imports_nothing_heavy():
+    assert _modules_after("--help") == set()
+    assert _modules_after("run", "--help") == set()
+
+
+def test_run_and_optimize_import_neither_matplotlib_nor_scipy_nor_pint():
+    # the reference file's units ("11.5 in", "150 ft", ...) are read without pint
+    assert _modules_after("run") == {"numpy"}
+    assert _modules_after("optimize") == {"numpy"}
+    assert _modules_after("vehicle") == {"numpy"}
+
+
+def test_report_imports_matplotlib(tmp_path):
+    assert "matplotlib" in _modules_after("report", "--out", str(tmp_path / "r"))
+
+
+def test_solver_names_written_in_the_cli_are_the_solvers():
+    from cvtsim.simulate import SOLVERS, default_solver
+
+    assert cli.SOLVER_NAMES == SOLVERS
+    assert cli.DEFAULT_SOLVER == default_solver()
+
+
+def test_vehicle_toml_loads_back_to_the_same_vehicle(capsys, tmp_path):
+    import tomllib
+
+    source = variant(tmp_path, ("mass", 'mass = "500 lb"'), ("grade", 'grade = "5 deg"'))
+    code, out, err = invoke(capsys, "vehicle", source, "--toml")
+    assert code == 0, err
+    tomllib.loads(out)  # valid TOML
+    written = tmp_path / "resolved.toml"
+    written.write_text(out)
+    again, original = load_vehicle(written), load_vehicle(source)
+    assert again.vehicle == original.vehicle  # every float to the last bit
+    assert again.settings == original.settings and again.name == original.name
+    assert "--json" in user_error(capsys, "vehicle", "--toml", "--json")
+
+
+def test_run_result_repr_is_short(reference):
+    text = repr(simulate(reference, 8.0))
+    assert len(text) < 300 and text.startswith("RunResult(gearbox_ratio=8, solver='exact'")
+    assert "traversal_time=5.06" in text

@@ -406,7 +406,8 @@ def test_compare_shows_what_differs_and_each_result():
     assert data["vehicles"][1]["at_named_ratio"]["traversal_time"] == pytest.approx(
         result.entries[1].at_named_ratio.traversal_time)
     table = result.table()
-    assert "mass" in table and "heavier" in table and "traction_limited_ratio" in table
+    assert "mass [kg]" in table and "heavier" in table
+    assert "at the traction-limited ratio" in table and "at the least-time ratio" in table
 
 
 def test_compare_uses_each_vehicles_own_ratio_by_default_and_sees_settings():
@@ -422,6 +423,7 @@ def test_compare_uses_each_vehicles_own_ratio_by_default_and_sees_settings():
     ([], None),
     ([("a", "not a vehicle", FAST)], None),
     ([("a", None, FAST, 1)], None),
+    ("ratio as settings", None),
     ("same", None),
     ("ok", -1.0),
     ("ok", float("nan")),
@@ -430,6 +432,8 @@ def test_compare_refuses_bad_input(vehicles, ratio):
     car = reference_car()
     if vehicles == "same":
         vehicles = [("a", car, FAST), ("a", car, FAST)]
+    elif vehicles == "ratio as settings":
+        vehicles = [("a", car, 8.0)]  # the third item is a RunSettings, not a ratio
     elif vehicles == "ok":
         vehicles = [("a", car, FAST)]
     with pytest.raises(ParameterError):

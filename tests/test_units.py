@@ -112,3 +112,24 @@ def test_format_quantity():
     assert format_quantity(0.2921, "length") == "0.2921 m"
     assert format_quantity(1800.0, "engine_speed") == "1800 rpm"
     assert format_quantity(0.85, "fraction") == "0.85"
+
+
+# -- the units read without pint ---------------------------------------------------
+
+from cvtsim import units  # noqa: E402
+
+
+def test_the_reference_file_never_builds_pints_registry():
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom cvtsim import units\nfrom cvtsim.vehiclefile import reference\n"
+            "reference()\nprint(units.registry.cache_info().currsize, 'pint' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.stdout.split() == ["0", "False"], done.stderr
+
+
+def test_the_registry_is_built_once():
+    assert units.registry() is units.registry()
+    assert units.ureg is units.registry()

@@ -20,16 +20,21 @@ import warnings
 import click
 
 from . import __version__
-from . import report as report_module
-from . import study
-from .estimate import analytic_estimate
-from .simulate import SOLVERS, default_solver, simulate
-from .units import KINDS, UnitError, parse_quantity
-from .vehicle import ENGINE_SPEED_FIELDS, CvtsimWarning, ParameterError, RunSettings
-from .vehiclefile import SCHEMA, LoadedVehicle, VehicleFileError, load_vehicle
+
+# The rest of cvtsim (numpy, scipy, matplotlib, pint behind it) is imported
+# inside the commands, each only what it uses, so that ``cvtsim --help``
+# answers at once and ``cvtsim run`` never loads matplotlib
+# (benchmarks/bench_startup.py times it).
 
 #: Exit status of every user error (as click's usage errors).
 EXIT_USER_ERROR = 2
+
+#: The solvers ``--solver`` offers and the default, as
+#: :data:`cvtsim.simulate.SOLVERS` and :func:`cvtsim.simulate.default_solver`
+#: (a test holds them equal); written here so that the options can be built
+#: without importing the solvers.
+SOLVER_NAMES = ("exact", "stepping")
+DEFAULT_SOLVER = "exact"
 
 
 class CliError(click.ClickException):
@@ -53,6 +58,8 @@ def main(argv: list[str] | None = None) -> int:
 def _show_warning(default):
     """cvtsim's warnings as one line, ``cvtsim: warning: ...``; others as Python shows them."""
     def show(message, category, filename, lineno, file=None, line=None):
+        from .vehicle import CvtsimWarning  # noqa: PLC0415  (only when warning)
+
         if issubclass(category, CvtsimWarning):
             click.echo(f"cvtsim: warning: {' '.join(str(message).split())}", err=True)
         else:
@@ -63,8 +70,6 @@ def _show_warning(default):
 def _main(argv):
     try:
         result = cli.main(args=argv, prog_name="cvtsim", standalone_mode=False)
-    except (VehicleFileError, ParameterError) as error:
-        return _fail(str(error))
     except _NO_ARGS_IS_HELP as error:  # plain "cvtsim": its help
         click.echo(error.ctx.get_help() if error.ctx else error.format_message())
         return 0
@@ -73,7 +78,20 @@ def _main(argv):
     except click.Abort:
         click.echo("cvtsim: aborted", err=True)
         return 1
+    except ValueError as error:  # ParameterError and VehicleFileError are ValueErrors
+        if _is_user_error(error):
+            return _fail(str(error))
+        raise
     return result if isinstance(result, int) else 0
+
+
+def _is_user_error(error: BaseException) -> bool:
+    """Whether ``error`` is cvtsim's report of bad input (imported here, not at
+    start-up: whoever raised it has loaded these modules already)."""
+    from .vehicle import ParameterError  # noqa: PLC0415
+    from .vehiclefile import VehicleFileError  # noqa: PLC0415
+
+    return isinstance(error, (ParameterError, VehicleFileError))
 
 
 # click >= 8.2 raises this for a group called without a command; 8.1 prints
@@ -100,6 +118,8 @@ class QuantityParam(click.ParamType):
     def convert(self, value, param, ctx):
         if isinstance(value, float):
             return value
+        from .units import KINDS, UnitError, parse_quantity  # noqa: PLC0415
+
         option = option_name(param)
         try:
             number = parse_quantity(value, self.kind, option)
@@ -160,20 +180,23 @@ def csv_options(help_text: str):
         command = click.option("--force", is_flag=True,
                                help="Overwrite the --csv file if it exists.")(command)
         return click.option("--csv", "csv_path", metavar="FILE", default=None,
-                            help=help_text)(command)
+                            help=help_text + " '-' prints it instead of the text.")(command)
     return decorate
 
 
 def solver_option(command):
     """``--solver``: one of :data:`cvtsim.simulate.SOLVERS`."""
     return click.option(
-        "--solver", type=click.Choice(SOLVERS), default=None,
-        help=f"How to integrate the run (default: {default_solver()}).",
+        "--solver", type=click.Choice(SOLVER_NAMES), default=None,
+        help=f"How to integrate the run (default: {DEFAULT_SOLVER}).",
     )(command)
 
 
-def load(vehicle_path: str | None, ratio: float | None = None) -> LoadedVehicle:
-    """The vehicle file (None: the reference vehicle), with ``--ratio`` applied."""
+def load(vehicle_path: str | None, ratio: float | None = None):
+    """The vehicle file (None: the reference vehicle), with ``--ratio``
+    applied: a :class:`~cvtsim.vehiclefile.LoadedVehicle`."""
+    from .vehiclefile import load_vehicle  # noqa: PLC0415
+
     overrides = {"gearbox_ratio": ratio} if ratio is not None else None
     return load_vehicle(vehicle_path, overrides=overrides)
 
@@ -182,8 +205,12 @@ def load(vehicle_path: str | None, ratio: float | None = None) -> LoadedVehicle:
 RUN_OPTIONS = {"distance": ("--distance", "length"), "time_step": ("--dt", "time")}
 
 
-def apply_run_options(settings: RunSettings, **options) -> RunSettings:
-    """``settings`` with the options that were given (None: keep the file's)."""
+def apply_run_options(settings, **options):
+    """``settings`` (a :class:`~cvtsim.vehicle.RunSettings`) with the options
+    that were given (None: keep the file's)."""
+    from .units import KINDS  # noqa: PLC0415
+    from .vehicle import ParameterError  # noqa: PLC0415
+
     changes = {k: v for k, v in options.items() if v is not None}
     try:
         return dataclasses.replace(settings, **changes)
@@ -195,16 +222,24 @@ def apply_run_options(settings: RunSettings, **options) -> RunSettings:
 
 def check_solver(solver: str | None) -> str:
     """The solver to use (``--solver`` is a choice, so any given is known)."""
-    return default_solver() if solver is None else solver
+    return DEFAULT_SOLVER if solver is None else solver
 
 
 def _stdin_is_terminal() -> bool:
     return sys.stdin is not None and sys.stdin.isatty()
 
 
+#: ``--csv -``: the CSV goes to standard output instead of a file.
+STDOUT = "-"
+
+
 def check_new_file(path: str, force: bool, option: str) -> None:
     """Refuse to overwrite ``path`` unless ``force`` or the user agrees (asked
-    only when stdin is a terminal)."""
+    only when stdin is a terminal). ``-`` is standard output."""
+    if path == STDOUT:
+        return
+    if path == "":
+        raise CliError(f"{option} = '': give a file name (or - for standard output)")
     if os.path.isdir(path):
         raise CliError(f"{option} = {path}: is a directory; give a file name")
     if force or not os.path.exists(path):
@@ -216,18 +251,34 @@ def check_new_file(path: str, force: bool, option: str) -> None:
     raise CliError(f"{option} = {path}: file exists; use --force to overwrite it")
 
 
+def check_csv(csv_path: str | None, force: bool, as_json: bool) -> None:
+    """``--csv``, before any work: a new file (or ``--force``), or ``-`` for
+    standard output, which ``--json`` cannot share."""
+    if csv_path is None:
+        return
+    if csv_path == STDOUT and as_json:
+        raise CliError("--csv = -: --json prints to standard output too; choose one")
+    check_new_file(csv_path, force, "--csv")
+
+
 def write_text(path: str, text: str, option: str) -> None:
-    """Write ``text`` to ``path``; an OS error becomes a :class:`CliError`."""
+    """Write ``text`` to ``path`` (already checked: replaced if it exists),
+    whole or not at all; an OS error becomes a :class:`CliError`."""
+    from .results import write_new_file  # noqa: PLC0415
+
     try:
-        with open(path, "w", encoding="utf-8", newline="") as handle:
-            handle.write(text)
+        write_new_file(path, text, overwrite=True)
     except OSError as error:
         raise CliError(f"{option} = {path}: cannot write ({error.strerror or error})") from None
 
 
 def emit(result, as_json: bool, text, csv_path: str | None, what: str) -> None:
     """Print a result as JSON or as ``text()``, and write its CSV to
-    ``csv_path`` (already checked with :func:`check_new_file`) if given."""
+    ``csv_path`` (already checked with :func:`check_new_file`) if given;
+    ``--csv -`` prints the CSV alone instead."""
+    if csv_path == STDOUT:
+        click.echo(result.to_csv(), nl=False)
+        return
     if csv_path is not None:
         write_text(csv_path, result.to_csv(), "--csv")
     if as_json:
@@ -245,16 +296,18 @@ def echo_json(data) -> None:
 
 # -- formatting ---------------------------------------------------------------
 
-def _num(value, digits=4) -> str:
+def _fixed(value, decimals: int) -> str:
+    """A table cell with a fixed number of decimals, so that a column's digits
+    line up ("-" where there is no value)."""
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "-"
-    return f"{value:.{digits}g}"
+    return f"{value:.{decimals}f}"
 
 
 def _speed(value) -> str:
     if value is None:
         return "-"
-    return f"{value:.4g} m/s ({value * 3.6:.4g} km/h, {value / 0.44704:.4g} mph)"
+    return f"{value:.3f} m/s ({value * 3.6:.2f} km/h, {value / 0.44704:.2f} mph)"
 
 
 def format_run(result, name: str) -> str:
@@ -264,7 +317,7 @@ def format_run(result, name: str) -> str:
     lines = [
         f"{name}",
         f"gearbox ratio {result.gearbox_ratio:g}, {result.solver} solver{step}, "
-        f"distance {settings.distance:.5g} m ({settings.distance / 0.3048:.4g} ft)",
+        f"distance {settings.distance:.2f} m ({settings.distance / 0.3048:.1f} ft)",
         "",
     ]
     if not result.completed:
@@ -283,12 +336,12 @@ def format_run(result, name: str) -> str:
         lines.append(f"top speed           {_speed(result.top_speed)}, {limit}")
         if result.time_to_top_speed is not None:
             lines.append(f"  reached after     {result.time_to_top_speed:.4f} s and "
-                         f"{result.distance_to_top_speed:.4g} m")
+                         f"{result.distance_to_top_speed:.3f} m")
         else:
             lines.append("  reached after     - (only approached)")
     if result.wheel_slip:
         first = result.slips[0] if result.slips else None
-        where = (f", first at {first.start_time:.4f} s ({first.start_distance:.4g} m)"
+        where = (f", first at {first.start_time:.4f} s ({first.start_distance:.3f} m)"
                  if first else "")
         lines.append(f"wheel slip          yes: {result.slip_time:.4f} s in "
                      f"{len(result.slips)} interval(s){where}")
@@ -323,7 +376,7 @@ def format_estimate(estimate, name: str) -> str:
     ])
 
 
-def vehicle_dict(loaded: LoadedVehicle) -> dict:
+def vehicle_dict(loaded) -> dict:
     """Name, every vehicle input and the run settings, SI (engine speeds ``_rpm``)."""
     return {
         "name": loaded.name,
@@ -332,8 +385,12 @@ def vehicle_dict(loaded: LoadedVehicle) -> dict:
     }
 
 
-def format_vehicle(loaded: LoadedVehicle) -> str:
+def format_vehicle(loaded) -> str:
     """The resolved vehicle, by section of the vehicle file, in SI."""
+    from .units import KINDS  # noqa: PLC0415
+    from .vehicle import ENGINE_SPEED_FIELDS  # noqa: PLC0415
+    from .vehiclefile import SCHEMA  # noqa: PLC0415
+
     values = vehicle_dict(loaded)
     lines = [loaded.name]
     width = max(len(k) for keys in SCHEMA.values() for k in keys) + 5
@@ -346,10 +403,41 @@ def format_vehicle(loaded: LoadedVehicle) -> str:
             value = values[field]
             if isinstance(value, list):
                 shown = "[" + ", ".join(f"{c:.6g}" for c in value) + "]  (N m vs rpm)"
+            elif isinstance(value, str):  # a choice of reading
+                shown = value
             else:
                 symbol = KINDS[kind].symbol
                 shown = f"{value:.6g} {symbol}".rstrip()
             lines.append(f"{key:<{width}}{shown}")
+    return "\n".join(lines)
+
+
+def format_vehicle_toml(loaded) -> str:
+    """The resolved vehicle as a vehicle file (TOML) that loads back to the
+    same vehicle and run settings: plain numbers in SI (engine speeds in rpm,
+    angles in rad), each with its unit in a comment."""
+    from .vehicle import ENGINE_SPEED_FIELDS  # noqa: PLC0415
+    from .vehiclefile import SCHEMA, field_unit  # noqa: PLC0415
+
+    values = vehicle_dict(loaded)
+    lines = ["# The resolved vehicle (cvtsim vehicle --toml): every input as a plain number",
+             "# in SI (engine speeds in rpm, angles in rad); a vehicle file as it stands.",
+             "", f"name = {json.dumps(loaded.name)}"]
+    for section, keys in SCHEMA.items():
+        lines += ["", f"[{section}]"]
+        for key in keys:
+            field = key + "_rpm" if key in ENGINE_SPEED_FIELDS else key
+            if field not in values:
+                continue  # torque_table: the file's, already fitted into torque_polynomial
+            value = values[field]
+            if isinstance(value, list):
+                shown = "[" + ", ".join(repr(float(c)) for c in value) + "]"
+            elif isinstance(value, str):  # a choice of reading
+                shown = json.dumps(value)
+            else:
+                shown = repr(float(value))  # repr: the exact float, valid TOML
+            unit = field_unit(key)
+            lines.append(f"{key} = {shown}" + ("" if unit == "-" else f"  # {unit}"))
     return "\n".join(lines)
 
 
@@ -394,11 +482,12 @@ def run(vehicle, ratio, distance, time_step, solver, csv_path, force, as_json):
       cvtsim run my_car.toml --ratio 7.5 --distance "150 ft" --dt "0.5 ms"
       cvtsim run --solver stepping --csv run.csv --json
     """
+    from .simulate import simulate  # noqa: PLC0415
+
     solver = check_solver(solver)
     loaded = load(vehicle, ratio)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
-    if csv_path is not None:
-        check_new_file(csv_path, force, "--csv")
+    check_csv(csv_path, force, as_json)
     result = simulate(loaded.vehicle, None, settings, solver)
     emit(result, as_json, lambda: format_run(result, loaded.name), csv_path, "time series")
 
@@ -415,6 +504,8 @@ def estimate(vehicle, as_json):
       cvtsim estimate
       cvtsim estimate my_car.toml --json
     """
+    from .estimate import analytic_estimate  # noqa: PLC0415
+
     loaded = load(vehicle)
     result = analytic_estimate(loaded.vehicle)
     if as_json:
@@ -426,7 +517,9 @@ def estimate(vehicle, as_json):
 @cli.command("vehicle")
 @vehicle_argument
 @json_option
-def vehicle_command(vehicle, as_json):
+@click.option("--toml", "as_toml", is_flag=True,
+              help="Print a vehicle file (TOML) that loads back to the same vehicle.")
+def vehicle_command(vehicle, as_json, as_toml):
     """Print the resolved vehicle: every input by its nomenclature name, in SI
     (engine speeds in rpm; in JSON their keys end in _rpm), and the run settings.
 
@@ -434,10 +527,15 @@ def vehicle_command(vehicle, as_json):
     Examples:
       cvtsim vehicle
       cvtsim vehicle my_car.toml --json
+      cvtsim vehicle my_car.toml --toml > resolved.toml
     """
+    if as_json and as_toml:
+        raise CliError("--toml: --json prints the vehicle too; choose one")
     loaded = load(vehicle)
     if as_json:
         echo_json(vehicle_dict(loaded))
+    elif as_toml:
+        click.echo(format_vehicle_toml(loaded))
     else:
         click.echo(format_vehicle(loaded))
 
@@ -445,10 +543,58 @@ def vehicle_command(vehicle, as_json):
 # -- choosing the ratio (sweep, optimize, report, compare) ----------------------
 
 def _parse_ratios_option(text: str, option: str = "--ratios"):
+    from . import study  # noqa: PLC0415
+    from .vehicle import ParameterError  # noqa: PLC0415
+
     try:
         return study.parse_ratios(text)
     except ParameterError as error:
         raise CliError(f"{option} = {text}: {error.allowed}") from None
+
+
+class _Bar:
+    """A click progress bar on stderr, shown only when stderr is a terminal
+    (``is_shown``); otherwise it does nothing."""
+
+    def __init__(self, length: int, label: str, shown: bool):
+        self.is_shown = shown
+        self.pos = 0
+        self._bar = (click.progressbar(length=length, label=label, file=sys.stderr)
+                     if shown else None)
+
+    @property
+    def length(self) -> int:
+        return self._bar.length if self._bar else 0
+
+    @length.setter
+    def length(self, value: int) -> None:
+        if self._bar:
+            self._bar.length = value
+
+    def update(self, steps: int) -> None:
+        self.pos += steps
+        if self._bar and steps:
+            self._bar.update(steps)
+
+    def __enter__(self):
+        if self._bar:
+            self._bar.__enter__()
+        return self
+
+    def finish(self) -> None:
+        """Show the bar full: the work is done (its length was an estimate)."""
+        if self._bar:
+            self._bar.length = max(self.pos, 1)
+            self._bar.update(max(self.pos, 1) - self._bar.pos)
+
+    def __exit__(self, *exc):
+        if self._bar:
+            return self._bar.__exit__(*exc)
+        return None
+
+
+def _bar(length: int, label: str, enabled: bool = True) -> _Bar:
+    return _Bar(length, label, enabled and sys.stderr is not None and sys.stderr.isatty())
 
 
 def _progress(length: int, enabled: bool):
@@ -456,30 +602,28 @@ def _progress(length: int, enabled: bool):
     when stderr is not a terminal, for JSON output or for a few runs."""
     if not enabled or length < 20 or not sys.stderr.isatty():
         return None, None
-    bar = click.progressbar(length=length, label="simulating", file=sys.stderr)
-    done = [0]
-
-    def update(count):
-        bar.update(count - done[0])
-        done[0] = count
-
-    return bar, update
+    bar = _bar(length, "simulating")
+    return bar, lambda count: bar.update(count - bar.pos)
 
 
-def format_sweep(result, name: str) -> str:
-    """One row a gearbox ratio."""
+def format_sweep(result, name: str, every_row: bool = True) -> str:
+    """One row a gearbox ratio (``every_row`` false: the least-time row only,
+    when the rows went to a file)."""
     lines = [name, f"{len(result)} gearbox ratios, {result.solver} solver, distance "
              f"{result.settings.distance:.5g} m", "",
              f"{'ratio':>8} {'time [s]':>9} {'v_dist [m/s]':>12} {'v_top [m/s]':>11} "
              f"{'t_top [s]':>9} {'s_top [m]':>9} {'slip':>5} {'slip [s]':>8}"]
     best = result.best()
     for k, row in enumerate(result.rows()):
+        if not every_row and k != best:
+            continue
         mark = "  <- least time" if k == best else ""
         lines.append(
-            f"{row['gearbox_ratio']:>8.4f} {_num(row['traversal_time'], 5):>9} "
-            f"{_num(row['speed_at_distance']):>12} {_num(row['top_speed']):>11} "
-            f"{_num(row['time_to_top_speed']):>9} {_num(row['distance_to_top_speed']):>9} "
-            f"{'yes' if row['wheel_slip'] else 'no':>5} {_num(row['slip_time']):>8}{mark}")
+            f"{row['gearbox_ratio']:>8.4f} {_fixed(row['traversal_time'], 4):>9} "
+            f"{_fixed(row['speed_at_distance'], 3):>12} {_fixed(row['top_speed'], 3):>11} "
+            f"{_fixed(row['time_to_top_speed'], 3):>9} "
+            f"{_fixed(row['distance_to_top_speed'], 2):>9} "
+            f"{'yes' if row['wheel_slip'] else 'no':>5} {_fixed(row['slip_time'], 3):>8}{mark}")
     return "\n".join(lines)
 
 
@@ -502,19 +646,22 @@ def sweep_command(vehicle, ratios, distance, time_step, solver, csv_path, force,
       cvtsim sweep my_car.toml --ratios 7,7.5,8,8.5 --json
       cvtsim sweep --ratios 5:12:0.001 --csv sweep.csv
     """
+    from . import study  # noqa: PLC0415
+
     solver = check_solver(solver)
     values = _parse_ratios_option(ratios)
     loaded = load(vehicle)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
-    if csv_path is not None:
-        check_new_file(csv_path, force, "--csv")
+    check_csv(csv_path, force, as_json)
     bar, update = _progress(len(values), enabled=not as_json)
     if bar is None:
         result = study.sweep(loaded.vehicle, values, settings, solver)
     else:
         with bar:
             result = study.sweep(loaded.vehicle, values, settings, solver, progress=update)
-    emit(result, as_json, lambda: format_sweep(result, loaded.name), csv_path, "sweep")
+    every_row = csv_path is None  # the rows went to a file: show the best only
+    emit(result, as_json, lambda: format_sweep(result, loaded.name, every_row), csv_path,
+         f"{len(result)} rows")
 
 
 def format_optimum(result, name: str) -> str:
@@ -549,12 +696,25 @@ def optimize_command(vehicle, distance, time_step, solver, csv_path, force, as_j
       cvtsim optimize my_car.toml --json
       cvtsim optimize --solver stepping --dt "1 ms"
     """
+    from . import study  # noqa: PLC0415
+
     solver = check_solver(solver)
     loaded = load(vehicle)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
-    if csv_path is not None:
-        check_new_file(csv_path, force, "--csv")
-    result = study.optimize(loaded.vehicle, settings, solver)
+    check_csv(csv_path, force, as_json)
+    # The stepping solver takes seconds: show the search move (its length is
+    # not known in advance; about one coarse sweep and six levels of zoom).
+    bar = _bar(1 + study.COARSE_POINTS + 6 * study.ZOOM_POINTS, "searching",
+               enabled=solver == "stepping" and not as_json)
+
+    def progress(count):
+        bar.length = max(bar.length, count)
+        bar.update(count - bar.pos)
+
+    with bar:
+        result = study.optimize(loaded.vehicle, settings, solver,
+                                progress=progress if bar.is_shown else None)
+        bar.finish()
     emit(result, as_json, lambda: format_optimum(result, loaded.name), csv_path, "optima")
 
 
@@ -578,14 +738,22 @@ def report_command(vehicle, ratios, out_dir, distance, time_step, solver, force)
       cvtsim report
       cvtsim report my_car.toml --ratios 7.5,8.5 --out review
     """
+    from . import report as report_module  # noqa: PLC0415 - matplotlib: only here
+
+    from .vehicle import ParameterError  # noqa: PLC0415
+
     solver = check_solver(solver)
     extra = None if ratios is None else _parse_ratios_option(ratios)
     loaded = load(vehicle)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
-    existing = [name for name in report_module.planned_files()
-                if os.path.exists(os.path.join(out_dir, name))]
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise CliError(f"--out = {out_dir}: exists and is not a folder")
+    try:
+        report_module.check_out_dir(out_dir)
+    except ParameterError as error:
+        raise CliError(f"--out = {out_dir!r}: {error.allowed}") from None
+    existing = [name for name in report_module.planned_files()
+                if os.path.exists(os.path.join(out_dir, name))]
     if existing and not force:
         first = os.path.join(out_dir, existing[0])
         if not (_stdin_is_terminal() and click.confirm(
@@ -593,9 +761,18 @@ def report_command(vehicle, ratios, out_dir, distance, time_step, solver, force)
                 default=False, err=True)):
             raise CliError(f"--out = {out_dir}: {first} exists; use --force to replace the "
                            "report's files, or choose another folder")
+    source = "the reference vehicle (packaged with cvtsim)" if vehicle is None else vehicle
+    bar = _bar(length=1, label="writing the report")
     try:
-        result = report_module.write_report(loaded.vehicle, settings, extra, out_dir, solver,
-                                            overwrite=True, title=f"cvtsim report: {loaded.name}")
+        with bar:
+            def progress(done, total):
+                bar.length = total
+                bar.update(done - bar.pos)
+
+            result = report_module.write_report(
+                loaded.vehicle, settings, extra, out_dir, solver, overwrite=True,
+                title=f"cvtsim report: {loaded.name}", source=source,
+                progress=progress if bar.is_shown else None)
     except OSError as error:
         raise CliError(f"--out = {out_dir}: cannot write ({error.strerror or error})") from None
     click.echo(f"report written to {result.html}")
@@ -614,28 +791,33 @@ REFERENCE_WORD = "reference"
 @csv_options("Write one row a vehicle and ratio to FILE.")
 @json_option
 def compare_command(vehicles, ratio, solver, csv_path, force, as_json):
-    """Run each vehicle at its own traction-limited ratio and at --ratio (each
-    file's own gearbox_ratio without it), and print them side by side: the
-    inputs that differ and what they did to the results. The word
-    'reference' stands for the packaged vehicle.
+    """Run each vehicle at its own traction-limited ratio, at its least-time
+    ratio and at --ratio (each file's own gearbox_ratio without it), and print
+    them side by side: the inputs that differ, with their units, and what they
+    did to the results. The word 'reference' stands for the packaged vehicle.
 
     \b
     Examples:
       cvtsim compare reference my_car.toml
       cvtsim compare old.toml new.toml --ratio 8 --json
     """
+    from . import study  # noqa: PLC0415
+
     solver = check_solver(solver)
     entries = []
-    for k, path in enumerate(vehicles):
-        if path in vehicles[:k]:
-            raise CliError(f"VEHICLE = {path}: given twice; compare different vehicles")
+    seen = {}  # resolved path (or the reference word) -> as given
+    for path in vehicles:
+        key = path if path == REFERENCE_WORD else os.path.realpath(path)
+        if key in seen:
+            same = "" if seen[key] == path else f" (the same file as {seen[key]})"
+            raise CliError(f"VEHICLE = {path}: given twice{same}; compare different vehicles")
+        seen[key] = path
         loaded = load(None if path == REFERENCE_WORD else path)
         label = loaded.name
         if any(label == e[0] for e in entries):
             label = path  # two files with the same name = ...: tell them apart by path
         entries.append((label, loaded.vehicle, loaded.settings))
-    if csv_path is not None:
-        check_new_file(csv_path, force, "--csv")
+    check_csv(csv_path, force, as_json)
     result = study.compare(entries, gearbox_ratio=ratio, solver=solver)
     emit(result, as_json, result.table, csv_path, "comparison")
 

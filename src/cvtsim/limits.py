@@ -248,6 +248,16 @@ def scan_at(model, bounds, v_from, acc, samples, check=False):
         i = row[j]
         below = r_on < np.where(phase[j] == top_phase[i], top[i], np.inf)
         onset[i[below]] = r_on[below]
+        # Tyres that slip at rest on grip that cannot move the car (their
+        # sliding grip, mu_k, does not overcome grade and hitch): the wheels
+        # spin and the car stays where it is. It cannot start.
+        stuck = np.nonzero(below & (r_on == 0.0) & (v_from[i] == 0.0))[0]
+        if stuck.size:
+            k = i[stuck]
+            sub = model.take(k)
+            a_slide = phases.slide(sub, 0, np.zeros(k.size), np.zeros(k.size))[0]
+            k = k[a_slide <= 0.0]
+            onset[k], top[k], kind[k] = np.nan, 0.0, NONE
     if check:
         # Only the pairs up to the one holding the top speed, and for the
         # onset up to the one where the margin first exceeds zero, matter.
@@ -306,6 +316,13 @@ def cannot_start_message(model) -> str:
     """Why a design cannot start, in one line."""
     d = phases.drive(model, 0, 0.0)
     resist = model.rolling_force + model.other_force
+    if phases.grip(model, 0, 0.0)[0] > 0.0:  # the drive moves it, the tyres do not
+        a_slide = float(phases.slide(model, 0, 0.0, 0.0)[0])
+        return (f"the car cannot start: at rest its tyres slip (the drive exceeds their grip), "
+                f"and sliding (kinetic_friction = {float(model.kinetic_friction):.3g}) they "
+                f"give {a_slide:.3g} m/s^2, not enough against {float(resist):.1f} N of "
+                f"rolling, grade and hitch resistance (gearbox_ratio = "
+                f"{float(model.gearbox_ratio):.4g})")
     return (f"the car cannot start: at rest the drive gives {float(d.tractive_force):.1f} N "
             f"(clutch torque {float(d.torque):.2f} N m through an overall ratio of "
             f"{float(d.overall_ratio):.3g}) against {float(resist):.1f} N "

@@ -11,6 +11,8 @@ import dataclasses
 import io
 import json
 import math
+import os
+import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -104,6 +106,30 @@ class RunResult:
     def completed(self) -> bool:
         return self.status == COMPLETED
 
+    def __repr__(self) -> str:
+        def s(value, unit):
+            return "None" if value is None else f"{value:.6g} {unit}"
+
+        return (f"RunResult(gearbox_ratio={self.gearbox_ratio:.6g}, solver={self.solver!r}, "
+                f"status={self.status!r}, traversal_time={s(self.traversal_time, 's')}, "
+                f"top_speed={s(self.top_speed, 'm/s')} ({self.top_speed_limit}), "
+                f"wheel_slip={self.wheel_slip}, phases={len(self.phases)}, "
+                f"series={len(self.series.get('time', ()))} rows)")
+
+    def to_pandas(self):
+        """The time series as a :class:`pandas.DataFrame`, one row a step, the
+        columns named as in the CSV without their units (those are in
+        ``frame.attrs["units"]``), phases by name. Needs pandas (optional)."""
+        pandas = require_pandas("RunResult.to_pandas")
+        from .cvt import PHASES  # noqa: PLC0415
+
+        data = {name: np.asarray(self.series[name]) for name, _ in SERIES_COLUMNS}
+        data["phase"] = [PHASES[int(p)] for p in data["phase"]]
+        data["wheel_slip"] = data["wheel_slip"].astype(bool)
+        frame = pandas.DataFrame(data)
+        frame.attrs["units"] = dict(SERIES_COLUMNS)
+        return frame
+
     def summary(self) -> dict:
         """The run's figures as plain JSON-ready values."""
         return {
@@ -128,9 +154,10 @@ class RunResult:
     def to_json(self, indent: int | None = 2) -> str:
         return json.dumps(_clean(self.summary()), indent=indent)
 
-    def to_csv(self, path=None) -> str | None:
+    def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
         """The time series, one row a step, header ``name [unit]``.
-        Returns the text when ``path`` is None, else writes the file."""
+        Returns the text when ``path`` is None, else writes the file (whole or
+        not at all; an existing file only with ``overwrite=True``)."""
         buffer = io.StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
         writer.writerow([f"{name} [{unit}]" for name, unit in SERIES_COLUMNS])
@@ -147,18 +174,58 @@ class RunResult:
                 else:
                     out.append(f"{float(value):.10g}")
             writer.writerow(out)
-        text = buffer.getvalue()
-        if path is None:
-            return text
-        with open(path, "w", encoding="utf-8", newline="") as handle:
-            handle.write(text)
-        return None
+        return write_or_return(buffer.getvalue(), path, overwrite)
 
     def plot(self, kind: str = "overview", **kwargs):
-        """Forward to :func:`cvtsim.plots.plot_run`."""
+        """Draw the run with :func:`cvtsim.plots.plot_run` and return the
+        matplotlib Figure (as every result's ``plot`` does): the four paper
+        figures for ``"overview"``, else the one ``kind``."""
         from . import plots  # noqa: PLC0415
 
-        return plots.plot_run(self, kind=kind, **kwargs)
+        return plots.figure_of(plots.plot_run(self, kind=kind, **kwargs))
+
+
+def require_pandas(what: str):
+    """The pandas module, or an :class:`ImportError` saying that ``what``
+    needs it (pandas is optional: ``pip install pandas``)."""
+    try:
+        import pandas  # noqa: PLC0415
+    except ImportError:
+        raise ImportError(f"{what}() needs pandas, which is optional and not installed: "
+                          "pip install pandas (or pip install 'cvtsim[pandas]')") from None
+    return pandas
+
+
+def write_new_file(path, text: str, overwrite: bool = False) -> None:
+    """Write ``text`` to ``path`` whole or not at all: into a temporary file
+    beside it, then renamed into place. Raises :class:`FileExistsError` if
+    ``path`` exists and ``overwrite`` is false, :class:`IsADirectoryError` if
+    it is a folder."""
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        raise IsADirectoryError(f"{path} is a folder; give a file name")
+    if not overwrite and os.path.lexists(path):
+        raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
+    folder, name = os.path.split(os.path.abspath(path))
+    handle = tempfile.NamedTemporaryFile("w", encoding="utf-8", newline="", dir=folder,
+                                         prefix=f".{name}.", suffix=".tmp", delete=False)
+    try:
+        with handle:
+            handle.write(text)
+        if not overwrite and os.path.lexists(path):  # appeared meanwhile
+            raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
+        os.replace(handle.name, path)
+    except BaseException:
+        os.unlink(handle.name)
+        raise
+
+
+def write_or_return(text: str, path, overwrite: bool = False) -> str | None:
+    """``text`` when ``path`` is None, else :func:`write_new_file` and None."""
+    if path is None:
+        return text
+    write_new_file(path, text, overwrite)
+    return None
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,7 @@ import numpy as np
 
 from .estimate import analytic_ratio as _analytic_ratio
 from .model import Model
-from .results import RunResult, _clean
+from .results import RunResult, _clean, require_pandas, write_or_return
 from .simulate import BatchSummary, default_solver, simulate, simulate_batch
 from .limits import slip_onset
 from .vehicle import ParameterError, RunSettings, Vehicle
@@ -232,7 +232,7 @@ class SweepResult(BatchSummary):
             "runs": self.rows(),
         }), indent=indent)
 
-    def to_csv(self, path=None) -> str | None:
+    def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
         """One row a ratio, header ``name [unit]``; empty cells where a figure
         does not exist. Returns the text when ``path`` is None."""
         buffer = io.StringIO()
@@ -240,7 +240,17 @@ class SweepResult(BatchSummary):
         writer.writerow([f"{name} [{unit}]" for name, unit in SWEEP_COLUMNS])
         for row in self.rows():
             writer.writerow([_csv_cell(row[name]) for name, _ in SWEEP_COLUMNS])
-        return _write_or_return(buffer.getvalue(), path)
+        return _write_or_return(buffer.getvalue(), path, overwrite)
+
+    def to_pandas(self):
+        """One row a ratio as a :class:`pandas.DataFrame`, the columns of the
+        CSV without their units (those are in ``frame.attrs["units"]``); NaN
+        where a figure does not exist. Needs pandas (optional)."""
+        pandas = require_pandas("SweepResult.to_pandas")
+        frame = pandas.DataFrame({name: np.asarray(getattr(self, name))
+                                  for name, _ in SWEEP_COLUMNS})
+        frame.attrs["units"] = dict(SWEEP_COLUMNS)
+        return frame
 
     def best(self) -> int | None:
         """Index of the least traversal time, or None if no run covered the distance."""
@@ -250,10 +260,10 @@ class SweepResult(BatchSummary):
         return int(np.argmin(times))
 
     def plot(self, **kwargs):
-        """Forward to :func:`cvtsim.plots.plot_sweep`."""
+        """Draw with :func:`cvtsim.plots.plot_sweep`; returns the Figure."""
         from . import plots  # noqa: PLC0415
 
-        return plots.plot_sweep(self, **kwargs)
+        return plots.figure_of(plots.plot_sweep(self, **kwargs))
 
 
 def sweep(vehicle: Vehicle, ratios, settings: RunSettings | None = None,
@@ -487,7 +497,10 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
 
     ``traction`` is a :class:`TractionLimit` already found for the same
     vehicle (else it is found here); ``progress`` is called with the number of
-    coarse runs finished.
+    runs of the search finished so far, after every run of the stepping solver
+    and after every batch of the exact one (the total is not known in
+    advance: about :data:`COARSE_POINTS` plus :data:`ZOOM_POINTS` per level
+    of the zoom).
     """
     settings = settings or RunSettings()
     solver = solver or default_solver()
@@ -508,14 +521,16 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
             search = replace(settings, max_time=max(cutoff, 10 * settings.time_step))
     evaluations = len(known)
 
-    def batch(ratios, prog=None):
+    def batch(ratios):
         nonlocal evaluations
+        done = evaluations
+        prog = None if progress is None else (lambda count: progress(done + count))
         evaluations += len(ratios)
         return simulate_batch(vehicle, ratios, search, solver, progress=prog)
 
     lo_edge, hi_edge = centre / COARSE_SPAN, centre * COARSE_SPAN
     grid = np.geomspace(lo_edge, hi_edge, COARSE_POINTS)
-    coarse = batch(grid, progress)
+    coarse = batch(grid)
     for _ in range(COARSE_EXTENSIONS):
         times = _times(coarse.traversal_time)
         k = int(np.argmin(times))
@@ -557,11 +572,9 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
         sampled times only, so a jump in the time (the slip ending before or
         after a phase change, say) cannot lead it astray by more than one
         grid cell per level."""
-        nonlocal evaluations
         while True:
             grid = np.linspace(a, b, ZOOM_POINTS)
-            summary = simulate_batch(vehicle, grid, search, solver)
-            evaluations += len(grid)
+            summary = batch(grid)
             times = _times(summary.traversal_time)
             candidates.extend((float(g), float(t), bool(s))
                               for g, t, s in zip(grid, times, summary.wheel_slip))
@@ -653,7 +666,7 @@ class OptimumResult:
     def to_json(self, indent: int | None = 2) -> str:
         return json.dumps(self.summary(), indent=indent)
 
-    def to_csv(self, path=None) -> str | None:
+    def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
         """One row an optimum (analytic, traction_limited, min_time): its
         gearbox ratio and traversal time; empty cells where there is none.
         Returns the text when ``path`` is None, else writes the file."""
@@ -663,7 +676,7 @@ class OptimumResult:
         for name in ("analytic", "traction_limited", "min_time"):
             writer.writerow([name, _csv_cell(getattr(self, f"{name}_ratio")),
                              _csv_cell(getattr(self, f"{name}_traversal_time"))])
-        return _write_or_return(buffer.getvalue(), path)
+        return _write_or_return(buffer.getvalue(), path, overwrite)
 
     def table(self) -> str:
         """The optimum as text for the terminal."""
@@ -677,18 +690,28 @@ class OptimumResult:
             f"{f(self.traction_limited_traversal_time, '.4f'):>20}",
             f"{'least time':<24}{f(self.min_time_ratio, '.4f'):>15}"
             f"{f(self.min_time_traversal_time, '.4f'):>20}",
-            f"improvement of the traction-limited ratio over eq 8: "
-            f"{f(self.improvement_percent, '.2f')} %",
+            f"improvement of the traction-limited ratio over eq 8: {self.improvement_text()}",
         ]
-        if not self.traction.found:
-            lines.append(self.traction.message)
         return "\n".join(lines)
 
+    def improvement_text(self) -> str:
+        """``improvement_percent`` as text ("1.37 %"), or "none" with the reason."""
+        if self.improvement_percent is not None:
+            return f"{self.improvement_percent:.2f} %"
+        if self.analytic_traversal_time is None:
+            why = "the run at eq 8's ratio does not cover the distance"
+        elif not self.traction.found:
+            why = self.traction.message
+        else:
+            why = "the run at the traction-limited ratio does not cover the distance"
+        return f"none ({why})"
+
     def plot(self, **kwargs):
-        """Forward to :func:`cvtsim.plots.plot_sweep` with the optima marked."""
+        """Draw with :func:`cvtsim.plots.plot_sweep`, the optima marked;
+        returns the Figure."""
         from . import plots  # noqa: PLC0415
 
-        return plots.plot_sweep(self.sweep, optimum=self, **kwargs)
+        return plots.figure_of(plots.plot_sweep(self.sweep, optimum=self, **kwargs))
 
 
 def optimize(vehicle: Vehicle, settings: RunSettings | None = None,
@@ -737,6 +760,7 @@ class CompareEntry:
     named_ratio: float
     at_traction_limit: RunResult | None = field(repr=False)
     at_named_ratio: RunResult = field(repr=False)
+    minimum: MinimumTime | None = field(default=None, repr=False)  #: the least-time ratio
 
 
 @dataclass(frozen=True)
@@ -765,6 +789,9 @@ class CompareResult:
                 "at_traction_limited_ratio": _figures(e.at_traction_limit),
                 "named_ratio": e.named_ratio,
                 "at_named_ratio": _figures(e.at_named_ratio),
+                "min_time_ratio": e.minimum.ratio if e.minimum else None,
+                "min_time_traversal_time": e.minimum.traversal_time if e.minimum else None,
+                "min_time_wheel_slip": e.minimum.wheel_slip if e.minimum else None,
             })
         return _clean({"gearbox_ratio": self.gearbox_ratio, "solver": self.solver,
                        "differences": self.differences, "vehicles": vehicles})
@@ -772,7 +799,7 @@ class CompareResult:
     def to_json(self, indent: int | None = 2) -> str:
         return json.dumps(self.summary(), indent=indent)
 
-    def to_csv(self, path=None) -> str | None:
+    def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
         """One row a vehicle and ratio (its traction-limited one, then the
         named one) with the figures of :data:`COMPARE_FIGURES` and the inputs
         that differ. Returns the text when ``path`` is None."""
@@ -789,46 +816,84 @@ class CompareResult:
                 writer.writerow([e.label, kind, _csv_cell(ratio)]
                                 + [_csv_cell(_scalar(figures.get(name))) for name, _ in COMPARE_FIGURES]
                                 + [_csv_cell(_scalar(self.differences[k][e.label])) for k in inputs])
-        return _write_or_return(buffer.getvalue(), path)
+        return _write_or_return(buffer.getvalue(), path, overwrite)
 
     def table(self) -> str:
-        """The inputs that differ and the results, one column a vehicle."""
+        """The inputs that differ (with their units) and the results, one
+        column a vehicle; a long label is shown as a letter, with a key."""
         labels = self.labels
-        rows = [("input", *labels)]
+        heads = [label if len(label) <= COMPARE_LABEL_WIDTH else chr(ord("A") + k)
+                 if k < 26 else f"#{k + 1}" for k, label in enumerate(labels)]
+        key = [f"{h}: {label}" for h, label in zip(heads, labels) if h != label]
+        rows = [("input", *heads)]
         if self.differences:
             for name, values in self.differences.items():
-                rows.append((name, *(_text(values[label]) for label in labels)))
+                rows.append((f"{name} [{field_unit(name)}]",
+                             *(_text(values[label]) for label in labels)))
         else:
             rows.append(("(all inputs the same)", *("" for _ in labels)))
+
+        def ratio_rows(title, ratios, runs):
+            rows.append(None)
+            rows.append((title, *("" for _ in labels)))
+            rows.append(("  gearbox ratio [-]", *(_fixed(r, 4) for r in ratios)))
+            for name, unit in COMPARE_FIGURES:
+                unit_text = "" if name == "wheel_slip" else f" [{unit}]"
+                rows.append((f"  {name.replace('_', ' ')}{unit_text}",
+                             *(_fixed(_figures(run).get(name), COMPARE_DECIMALS[name])
+                               for run in runs)))
+
         rows.append(None)
-        rows.append(("result", *labels))
-        rows.append(("analytic_ratio (eq 8)", *(_text(e.analytic_ratio) for e in self.entries)))
-        rows.append(("traction_limited_ratio",
-                     *(_text(e.traction.ratio) if e.traction.found else e.traction.status
+        rows.append(("analytic ratio, eq 8 [-]", *(_fixed(e.analytic_ratio, 4)
+                                                   for e in self.entries)))
+        ratio_rows("at the traction-limited ratio",
+                   [e.traction.ratio if e.traction.found else None for e in self.entries],
+                   [e.at_traction_limit for e in self.entries])
+        unfound = [e for e in self.entries if not e.traction.found]
+        if unfound:
+            rows.append(("  (none found)", *(TRACTION_STATUS_TEXT.get(e.traction.status,
+                                                                     e.traction.status)
+                                             if not e.traction.found else ""
+                                             for e in self.entries)))
+        rows.append(None)
+        rows.append(("at the least-time ratio", *("" for _ in labels)))
+        rows.append(("  gearbox ratio [-]", *(_fixed(e.minimum.ratio if e.minimum else None, 4)
+                                              for e in self.entries)))
+        rows.append(("  traversal time [s]",
+                     *(_fixed(e.minimum.traversal_time if e.minimum else None, 4)
                        for e in self.entries)))
-        for name, unit in COMPARE_FIGURES:
-            rows.append((f"  at traction limit: {name} [{unit}]",
-                         *(_text(_figures(e.at_traction_limit).get(name)) for e in self.entries)))
-        rows.append(("named gearbox_ratio", *(_text(e.named_ratio) for e in self.entries)))
-        for name, unit in COMPARE_FIGURES:
-            rows.append((f"  at named ratio: {name} [{unit}]",
-                         *(_text(_figures(e.at_named_ratio).get(name)) for e in self.entries)))
+        rows.append(("  wheel slip", *(_text(e.minimum.wheel_slip) if e.minimum else "-"
+                                       for e in self.entries)))
+        title = ("at --ratio" if self.gearbox_ratio is not None
+                 else "at each vehicle's own gearbox_ratio")
+        ratio_rows(title, [e.named_ratio for e in self.entries],
+                   [e.at_named_ratio for e in self.entries])
         real = [r for r in rows if r is not None]
         widths = [max(len(str(r[i])) for r in real) for i in range(len(labels) + 1)]
-        out = []
+        out = key + [""] if key else []
         for r in rows:
             if r is None:
                 out.append("")
                 continue
             out.append("  ".join([str(r[0]).ljust(widths[0])]
-                                 + [str(c).rjust(w) for c, w in zip(r[1:], widths[1:])]))
+                                 + [str(c).rjust(w) for c, w in zip(r[1:], widths[1:])]).rstrip())
         return "\n".join(out)
 
     def plot(self, **kwargs):
-        """Forward to :func:`cvtsim.plots.plot_compare`."""
+        """Draw with :func:`cvtsim.plots.plot_compare`; returns the Figure."""
         from . import plots  # noqa: PLC0415
 
-        return plots.plot_compare(self, **kwargs)
+        return plots.figure_of(plots.plot_compare(self, **kwargs))
+
+
+#: A label longer than this is shown as a letter in :meth:`CompareResult.table`.
+COMPARE_LABEL_WIDTH = 14
+#: Decimals of each figure in :meth:`CompareResult.table` (a column's digits line up).
+COMPARE_DECIMALS = {"traversal_time": 4, "speed_at_distance": 3, "top_speed": 3,
+                    "time_to_top_speed": 3, "distance_to_top_speed": 2, "wheel_slip": 0,
+                    "slip_time": 3}
+#: Why there is no traction-limited ratio, in words.
+TRACTION_STATUS_TEXT = {NEVER_SLIPS: "never slips", SLIPS_AT_EVERY_RATIO: "always slips"}
 
 
 def compare(vehicles, gearbox_ratio: float | None = None,
@@ -855,6 +920,9 @@ def compare(vehicles, gearbox_ratio: float | None = None,
                                  "each entry must be (label, Vehicle, RunSettings)") from None
         if not isinstance(vehicle, Vehicle):
             raise ParameterError("vehicles", label, "the second item must be a Vehicle")
+        if settings is not None and not isinstance(settings, RunSettings):
+            raise ParameterError("vehicles", label, "the third item must be a RunSettings or "
+                                 "None (a ratio for all goes in gearbox_ratio=)")
         settings = settings or RunSettings()
         label = str(label)
         if label in seen:
@@ -863,9 +931,10 @@ def compare(vehicles, gearbox_ratio: float | None = None,
         traction = traction_limited_ratio(vehicle, settings, solver)
         named = vehicle.gearbox_ratio if gearbox_ratio is None else gearbox_ratio
         at_named = simulate(vehicle, named, settings, solver)
+        minimum = min_time_ratio(vehicle, settings, solver, traction=traction)
         entries.append(CompareEntry(label, vehicle, settings, _analytic_ratio(vehicle),
                                     traction, named, traction.run if traction.found else None,
-                                    at_named))
+                                    at_named, minimum))
     return CompareResult(tuple(entries), _differences(entries), gearbox_ratio, solver)
 
 
@@ -894,13 +963,21 @@ def _figures(run: RunResult | None) -> dict:
     return {name: getattr(run, name) for name, _ in COMPARE_FIGURES}
 
 
+def _fixed(value, decimals: int) -> str:
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:.{decimals}f}"
+
+
 def _text(value) -> str:
     if value is None:
         return "-"
     if isinstance(value, (bool, np.bool_)):
         return "yes" if value else "no"
     if isinstance(value, float):
-        return f"{value:.4g}" if abs(value) >= 1e4 or (0 < abs(value) < 1e-3) else f"{value:.4f}".rstrip("0").rstrip(".")
+        return f"{value:.6g}"  # an input as given, to six digits (0.00485, 226.8, 1e-05)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_text(v) for v in value) + "]"
     return str(value)
@@ -924,9 +1001,5 @@ def _csv_cell(value) -> str:
     return str(value)
 
 
-def _write_or_return(text: str, path):
-    if path is None:
-        return text
-    with open(path, "w", encoding="utf-8", newline="") as handle:
-        handle.write(text)
-    return None
+def _write_or_return(text: str, path, overwrite: bool = False):
+    return write_or_return(text, path, overwrite)
