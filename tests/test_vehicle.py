@@ -40,7 +40,9 @@ def test_every_field_carries_unit_symbol_section_and_source():
             assert set(f.metadata) == {"kind", "unit", "symbol", "section", "source"}, f.name
             assert f.metadata["source"], f.name
             kind = f.metadata["kind"]
-            if kind != vehicle.COEFFICIENTS:
+            if kind == vehicle.CHOICE:  # a reading of the model, named by a word
+                assert f.default in vehicle.CHOICES[f.name], f.name
+            elif kind != vehicle.COEFFICIENTS:
                 # The unit CSV headers write is the kind's own unit ("-": a plain number).
                 assert f.metadata["unit"] == (KINDS[kind].symbol or "-"), f.name
 

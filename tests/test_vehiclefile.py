@@ -70,6 +70,8 @@ def test_reference_loads_and_matches_its_raw_values():
             target = settings if section == "run" else car
             if key == "torque_polynomial":
                 assert car.torque_polynomial == tuple(value)
+            elif kind == "choice":
+                assert getattr(target, key) == value, key
             else:
                 assert getattr(target, key) == parse_quantity(value, kind), key
 
