@@ -620,3 +620,9 @@ def compare_command(vehicles, ratio, solver, csv_path, force, as_json):
         check_new_file(csv_path, force, "--csv")
     result = study.compare(entries, gearbox_ratio=ratio, solver=solver)
     emit(result, as_json, result.table, csv_path, "comparison")
+
+
+# The log commands (compare-log, fit) are in cli_log.
+from .cli_log import register as _register_log_commands  # noqa: E402
+
+_register_log_commands(cli)
