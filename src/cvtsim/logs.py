@@ -32,7 +32,8 @@ value" (2147483647 and the other integer extremes), values no car can
 have (negative speeds, more than 100 m/s, 30,000 rpm, 10 g), drop-outs (a
 short stretch of zeros in a channel that reads well above zero on both
 sides) and a GPS speed that reads zero while it has no fix (zeros next to
-a jump no car can make) are removed, each channel keeping its own sample
+a jump no car can make: all of them, as nothing tells the car at rest from
+the GPS without a fix; the start is then found from the wheels) are removed, each channel keeping its own sample
 times. The step of a quantised channel (a tachometer counting 60 rpm steps)
 is found and kept with it: it sets the channel's noise floor in a fit.
 
@@ -118,13 +119,22 @@ PLAUSIBLE = {
 #: to or from zero beyond it is a GPS without a fix or a sensor drop-out.
 MAX_PLAUSIBLE_ACCELERATION = 2 * 9.80665  # m/s^2
 
+#: ... beyond this margin, for a speed's noise (five times a GPS's 0.1 m/s) [m/s].
+JUMP_MARGIN = 0.5
+
 #: A stretch of zeros at most this long, with the channel well above zero on
 #: both sides, is a drop-out [s].
 MAX_DROPOUT = 0.5
 
-#: The run starts where the moving channel first reaches this speed [m/s]
-#: and stays above zero (then back to its last zero sample).
+#: ... and the channel reads above this speed on both sides [m/s] (zeros
+#: amid a GPS's scatter at rest are the car at rest).
+DROPOUT_SPEED = 1.0
+
+#: The run starts where the moving channel first reaches this speed [m/s],
+#: back to its last sample at rest: zero for a wheel sensor, at most
+#: :data:`REST_SPEED` for a speed (a GPS scatters about zero at rest).
 START_SPEED = 0.5
+REST_SPEED = 0.15
 
 
 class LogError(ParameterError):
@@ -471,10 +481,11 @@ def _drop_false_zeros(t: np.ndarray, v: np.ndarray, channel: str) -> np.ndarray:
         before = first - 1
         after = last + 1
         jump_out = after < len(v) and speed[after] > \
-            MAX_PLAUSIBLE_ACCELERATION * (t[after] - t[last]) + 1.0
+            MAX_PLAUSIBLE_ACCELERATION * (t[after] - t[last]) + JUMP_MARGIN
         jump_in = before >= 0 and speed[before] > \
-            MAX_PLAUSIBLE_ACCELERATION * (t[first] - t[before]) + 1.0
-        short = before >= 0 and after < len(v) and t[after] - t[before] <= MAX_DROPOUT
+            MAX_PLAUSIBLE_ACCELERATION * (t[first] - t[before]) + JUMP_MARGIN
+        short = before >= 0 and after < len(v) and t[after] - t[before] <= MAX_DROPOUT \
+            and min(speed[before], speed[after]) > DROPOUT_SPEED
         if jump_out or jump_in or short:
             keep[first:last + 1] = False
     return keep
@@ -525,11 +536,10 @@ def _start_from(source, channel, t, v, end) -> float:
     """Where the channel leaves zero for good (its last zero sample before
     it first reaches :data:`START_SPEED`)."""
     if channel == "wheel_speed_rpm":
-        moving = v * (2 * math.pi / 60) * 0.3 >= START_SPEED  # nominal 0.3 m radius
-    elif channel == "distance":
-        moving = (v - v[0]) >= START_SPEED * 0.5
-    else:
-        moving = v >= START_SPEED
+        speed = v * (2 * math.pi / 60) * 0.3  # a nominal 0.3 m radius: for the thresholds only
+    elif channel == "speed":
+        speed = v
+    moving = (v - v[0]) >= START_SPEED * 0.5 if channel == "distance" else speed >= START_SPEED
     moving &= t <= end
     if not moving.any():
         top = float(np.max(v)) if len(v) else 0.0
@@ -537,9 +547,10 @@ def _start_from(source, channel, t, v, end) -> float:
                        "no run in the log: it never leaves zero (give a --window)")
     first = int(np.argmax(moving))
     if channel == "distance":
-        rest = np.flatnonzero(np.abs(v[:first + 1] - v[0]) <= 1e-9)
+        rest = np.flatnonzero(np.abs(v[:first + 1] - v[0]) <= 0.05)  # m
     else:
-        rest = np.flatnonzero(v[:first + 1] <= 0)
+        at_rest = v <= 0 if channel == "wheel_speed_rpm" else speed <= REST_SPEED
+        rest = np.flatnonzero(at_rest[:first + 1])
     if len(rest) == 0:
         raise LogError(source, channel, f"{v[0]:.4g} {CHANNEL_UNITS[channel]} at {t[0]:g} s",
                        "no run in the log: the car is already moving when it starts "
