@@ -156,6 +156,21 @@ class SimTrace:
         return {"speed": v, "distance": x, "acceleration": a, "engine_speed": n,
                 "wheel_speed": w, "phase": phase}
 
+    def time_at_distance(self, distance: float) -> float | None:
+        """When the run reaches ``distance`` [m] (None if it does not within
+        the series): bisection on the interpolated distance."""
+        if len(self.x) < 2 or not self.x[-1] >= distance:
+            return None
+        k = int(np.searchsorted(self.x, distance))
+        lo, hi = float(self.t[max(k - 1, 0)]), float(self.t[k])
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if self.evaluate(np.array([mid]))["distance"][0] < distance:
+                lo = mid
+            else:
+                hi = mid
+        return 0.5 * (lo + hi)
+
     def channel(self, name: str, tq, tyre_radius: float | None = None) -> np.ndarray:
         """The simulated value of a log channel at times ``tq``."""
         values = self.evaluate(tq)
@@ -171,9 +186,14 @@ class SimTrace:
 _OPEN_DISTANCE = 1.0e5  # m
 
 
+#: Simulated runs go on this long past the time they are needed for: the
+#: series' last row may fall a step short of ``max_time`` [s].
+_TRACE_MARGIN = 0.25
+
+
 def simulate_trace(vehicle: Vehicle, duration: float) -> SimTrace:
-    """The vehicle's run for ``duration`` seconds, as a :class:`SimTrace`."""
-    settings = RunSettings(distance=_OPEN_DISTANCE, max_time=max(duration, 0.05))
+    """The vehicle's run for at least ``duration`` seconds, as a :class:`SimTrace`."""
+    settings = RunSettings(distance=_OPEN_DISTANCE, max_time=max(duration, 0.05) + _TRACE_MARGIN)
     return SimTrace(simulate(vehicle, settings=settings), settings.max_time)
 
 
@@ -324,7 +344,7 @@ class LogOverlay:
     distance: float  #: the distance of the time-to-distance figures [m]
     measured_time_to_distance: float | None  #: [s]
     simulated_time_to_distance: float | None  #: [s]
-    measured_shifting_engine_speed: float | None  #: median in the model's shifting phase [rpm]
+    measured_shifting_engine_speed: float | None  #: mean in the model's shifting phase [rpm]
     simulated_shifting_engine_speed: float | None  #: the model's shift speed [rpm]
     phases: tuple  #: the simulated run's PhaseSpans
     #: engine speed [rpm] against vehicle speed [m/s]: ``measured_speed`` and
@@ -654,12 +674,14 @@ def _overlay(problem: _Problem, vehicle: Vehicle, trace: SimTrace, log: Log, sta
         if span is not None:
             inside = (t >= span.start_time) & (t <= min(span.end_time, duration))
             if inside.any():
-                shifting_measured = float(np.median(n[inside]))
+                shifting_measured = float(np.mean(n[inside]))
     shifting_model = vehicle.shift_speed if any(
         p.name == PHASES[SHIFTING] and p.start_time <= duration for p in trace.run.phases) else None
 
     measured_ttd = _time_at(*measured["distance"], distance) if "distance" in measured else None
-    sim_ttd = _time_at(grid_t, simulated["distance"], distance)
+    sim_ttd = trace.time_at_distance(distance)
+    if sim_ttd is not None and sim_ttd > duration:
+        sim_ttd = None  # beyond the log's run: not compared
     shift_curve = {"simulated_speed": simulated["speed"],
                    "simulated_engine_speed": simulated["engine_speed"],
                    "simulated_phase": simulated["phase"]}
@@ -731,6 +753,9 @@ def _comparison(problem, x, name, distance) -> LogComparison:
 #: sequence over the bounds; the best :data:`EXTRA_STARTS` are fitted from too).
 CANDIDATES = 16
 EXTRA_STARTS = 2
+#: Most evaluations of the residuals in one least-squares run (a fit that
+#: needs more is ill-posed: its result says it did not converge).
+MAX_EVALUATIONS = 100
 
 
 def _solve(problem: _Problem, multistart: bool = True):
@@ -764,8 +789,8 @@ def _solve(problem: _Problem, multistart: bool = True):
     best = None
     for x in starts:
         solution = least_squares(problem.residuals, x, jac=problem.jacobian, bounds=(lo, hi),
-                                 method="trf", x_scale=1.0, xtol=1e-10, ftol=1e-10, gtol=1e-10,
-                                 max_nfev=200)
+                                 method="trf", x_scale=1.0, xtol=1e-8, ftol=1e-8, gtol=1e-8,
+                                 max_nfev=MAX_EVALUATIONS)
         if best is None or solution.cost < best.cost:
             best = solution
     return best
@@ -796,6 +821,12 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
         lo, hi = float(b[0]), float(b[1])
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise FitError(f"bounds.{n}", f"{lo:g}:{hi:g}", "must be finite with lower < upper")
+        for end in (lo, hi):
+            try:
+                vehicle.replace(**{n: end})
+            except ParameterError as error:
+                raise FitError(f"bounds.{n}", f"{lo:g}:{hi:g}",
+                               f"the vehicle refuses {n} = {end:g} ({error})") from None
         all_bounds.append((lo, hi))
     for n in (bounds or {}):
         if n not in free:
