@@ -236,6 +236,7 @@ def test_calibrated_vehicle_file(fits, tmp_path):
     reference_text = resources.files("cvtsim").joinpath("data", "reference.toml").read_text()
     assert reference_text.splitlines()[0] in text  # the file's own comments are kept
     loaded = load_vehicle(out)
+    assert loaded.name == "Verulkar et al. 2018 SAE Baja car (reference), calibrated"
     for name, value in zip(result.free, result.values):
         assert getattr(loaded.vehicle, name) == pytest.approx(value, rel=1e-8)
     assert 'was "3600 rpm"' in text

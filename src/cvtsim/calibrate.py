@@ -12,8 +12,9 @@ governed top speed) it holds its speed.
 
 Each log's start (``Log.start_time``, where the wheels leave zero) is only
 known to a sample or so, and a 20 ms error would shift every speed by
-0.1 m/s, so the start is fitted too: one offset per log, within
-:data:`START_SEARCH` of the found start, in the overlay as in the fit.
+0.1 m/s, so the start is fitted too: one offset per log, from :data:`START_SEARCH`
+before the found start to :data:`START_LATE` after it, in the overlay as in
+the fit.
 
 Residuals are taken on every channel a log has, each sample weighted by the
 channel's noise: estimated from the scatter of the channel about its
@@ -56,8 +57,14 @@ FIT_CHANNELS = ("speed", "distance", "wheel_speed_rpm", "engine_speed_rpm", "acc
 NOISE_FLOOR = {"speed": 0.01, "distance": 0.01, "wheel_speed_rpm": 0.5,
                "engine_speed_rpm": 1.0, "acceleration": 0.01}
 
-#: The fitted start of a run lies within this of the start found in the log [s].
+#: The fitted start of a run lies at most this before the start found in (or
+#: given for) the log [s], ...
 START_SEARCH = 0.5
+#: ... and at most this after a start found in the log: its last sample at
+#: rest, so the car had started by the next sample (20 ms at 50 Hz; 30 ms
+#: leaves room for a sample's jitter). A start given as a window may be off
+#: either way by START_SEARCH.
+START_LATE = 0.03
 #: Residuals start this long before the found start (the car at rest), so
 #: that a start fitted earlier than the found one is still held to the data [s].
 PRE_START = 0.25
@@ -561,8 +568,11 @@ class _Problem:
         return np.array(x + [0.0] * len(self.logs))
 
     def x_bounds(self):
-        lo = [b[0] / s for b, s in zip(self.bounds, self.scales)] + [-START_SEARCH / _START_SCALE] * len(self.logs)
-        hi = [b[1] / s for b, s in zip(self.bounds, self.scales)] + [START_SEARCH / _START_SCALE] * len(self.logs)
+        lo = [b[0] / s for b, s in zip(self.bounds, self.scales)] + \
+            [-START_SEARCH / _START_SCALE] * len(self.logs)
+        hi = [b[1] / s for b, s in zip(self.bounds, self.scales)] + \
+            [(START_SEARCH if log.start_source == "window" else START_LATE) / _START_SCALE
+             for log in self.logs]
         return np.array(lo), np.array(hi)
 
     def inputs(self, x) -> dict:
@@ -929,7 +939,8 @@ _SECTION = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\- ]+?)\s*\]\s*(#.*)?$")
 def calibrated_vehicle_text(result: FitResult, source_text: str, source_name: str) -> str:
     """The vehicle file ``source_text`` with the fitted inputs' values
     replaced (or added to their section), each with a comment giving its
-    standard error and the value it replaced, and a header naming the logs."""
+    standard error and the value it replaced, a header naming the logs, and
+    ", calibrated" after its ``name``."""
     from .vehiclefile import FIELD_SECTION, parse_vehicle  # noqa: PLC0415
 
     lines = source_text.splitlines()
@@ -969,6 +980,12 @@ def calibrated_vehicle_text(result: FitResult, source_text: str, source_name: st
             lines.insert(last_in_section + 1, f"{name} = {number}  {comment}")
         else:
             lines += ["", f"[{section}]", f"{name} = {number}  {comment}"]
+    for k, line in enumerate(lines):
+        if _SECTION.match(line):
+            break
+        m = re.match(r'^(\s*name\s*=\s*)"([^"\\]*)"(.*)$', line)
+        if m and not m.group(2).endswith(", calibrated"):
+            lines[k] = f'{m.group(1)}"{m.group(2)}, calibrated"{m.group(3)}'
     text = "\n".join(header + lines) + "\n"
     # The file must read back to the fitted values.
     loaded = parse_vehicle(tomllib.loads(text), source="calibrated vehicle")

@@ -175,6 +175,10 @@ class Log:
     removed: dict = field(default_factory=dict)
     columns: dict = field(default_factory=dict)
     format: str = "csv"
+    #: where the start came from: the channel it was found in (its last
+    #: sample at rest before the car moves, so the car cannot have started
+    #: more than a sample later), or "window" (given by the caller)
+    start_source: str = "window"
 
     @property
     def channel_names(self) -> tuple[str, ...]:
@@ -219,6 +223,7 @@ class Log:
             "removed": {c: int(self.removed.get(c, 0)) for c in self.channel_names},
             "quantum": {c: float(self.quantum.get(c, 0.0)) for c in self.channel_names},
             "start_time": self.start_time,
+            "start_source": self.start_source,
             "end_time": self.end_time,
         }
 
@@ -291,8 +296,10 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
     if len(t_valid) < 2 or not np.all(np.diff(t_valid) >= 0):
         raise LogError(source, _label(*columns[mapping["time"]]), None,
                        "the time column must increase from row to row")
-    start, end = _find_run(source, times, data, window, float(t_valid[0]), float(t_valid[-1]))
+    start, end, found_in = _find_run(source, times, data, window, float(t_valid[0]),
+                                     float(t_valid[-1]))
     return Log(source=source, times=times, data=data, start_time=start, end_time=end,
+               start_source=found_in,
                quantum=quantum, removed=removed,
                columns={c: _label(*columns[i]) for c, i in mapping.items()},
                format="racecapture" if racecapture else "csv")
@@ -523,10 +530,11 @@ def _find_run(source, times, data, window, t_first, t_last):
         if not t_first <= start < t_last:
             raise LogError(source, "window", start,
                            f"the start must lie within the log, {t_first:g} to {t_last:g} s")
-        return float(start), float(end)
+        return float(start), float(end), "window"
     for channel in ("wheel_speed_rpm", "speed", "distance"):
         if channel in data:
-            return _start_from(source, channel, times[channel], data[channel], end), float(end)
+            return (_start_from(source, channel, times[channel], data[channel], end), float(end),
+                    channel)
     raise LogError(source, None, None,
                    "has no wheel_speed_rpm, speed or distance to find the run's start in; "
                    "give the run's window (--window START:END)")
