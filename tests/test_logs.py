@@ -170,6 +170,27 @@ def test_the_run_starts_where_the_wheels_leave_zero(car, seed):
     assert log.end_time == pytest.approx(s["time"][-1] / 1.0, abs=1e-3)
 
 
+def test_the_run_ends_where_the_driver_lifts():
+    # 0.5 s at rest, 5 m/s^2 to 12.5 m/s at 3 s, braking at 8 m/s^2 to rest,
+    # and a second launch at 5.5 s: the run is the first, up to its top speed
+    t = np.arange(0, 7.0, 0.02)
+    v = np.clip(np.minimum(5.0 * (t - 0.5), 12.5 - 8.0 * (t - 3.0)), 0.0, None)
+    v = np.where(t >= 5.5, 5.0 * (t - 5.5), v)
+    rpm = np.round(v / 0.3 * 60 / (2 * math.pi))
+    engine = np.full_like(t, 3000.0)
+    log = read(_text(t, v, rpm, engine))
+    assert log.start_time == pytest.approx(0.5) and log.end_time == pytest.approx(3.0)
+    # without the GPS speed, from the wheels alike
+    text = "\n".join(",".join(row.split(",")[:1] + row.split(",")[2:])
+                     for row in _text(t, v, rpm, engine).splitlines()) + "\n"
+    log = read(text)
+    assert log.channel_names == ("wheel_speed_rpm", "engine_speed_rpm")
+    assert log.start_time == pytest.approx(0.5) and log.end_time == pytest.approx(3.0)
+    # a window's end wins
+    log = read(_text(t, v, rpm, engine), window=(None, 6.5))
+    assert log.start_time == pytest.approx(0.5) and log.end_time == 6.5
+
+
 def test_a_window_sets_the_run():
     t, v, rpm, engine = _rows()
     log = read(_text(t, v, rpm, engine), window=(0.2, 1.0))

@@ -208,7 +208,8 @@ def _log_options(command):
     command = click.option(
         "--window", default=None, metavar="START:END",
         help="The run's time window on the log's clock, e.g. 12.5:19 (s); default: from where "
-             "the wheels leave zero to the end of the log.")(command)
+             "the wheels leave zero to the top speed before the driver lifts (or the end of "
+             "the log).")(command)
     command = click.option(
         "--unit", multiple=True, metavar="CHANNEL=UNIT",
         help="A channel's unit where the header gives none or a wrong one, e.g. speed=mph.")(command)

@@ -38,8 +38,9 @@ times. The step of a quantised channel (a tachometer counting 60 rpm steps)
 is found and kept with it: it sets the channel's noise floor in a fit.
 
 The run starts where the wheel speed (else the speed, else the distance)
-leaves zero, or where the caller says (``window=(start, end)`` in the log's
-own time, s).
+leaves zero, and ends at its top speed before the driver lifts (the speed
+falls :data:`END_DROP` below its highest), or where the caller says
+(``window=(start, end)`` in the log's own time, s; either may be ``None``).
 
 >>> from io import StringIO
 >>> log = read_log(StringIO("time [ms],speed [mph]\\n0,0\\n500,0\\n1000,2\\n1500,5\\n2000,9\\n"),
@@ -129,6 +130,11 @@ MAX_DROPOUT = 0.5
 #: ... and the channel reads above this speed on both sides [m/s] (zeros
 #: amid a GPS's scatter at rest are the car at rest).
 DROPOUT_SPEED = 1.0
+
+#: The run ends at the top speed before the speed falls this far below its
+#: highest (a GPS scatters by 0.1 m/s; the model's wheels never fall while
+#: the car accelerates, not even after a slide) [m/s].
+END_DROP = 1.5
 
 #: The run starts where the moving channel first reaches this speed [m/s],
 #: back to its last sample at rest: zero for a wheel sensor, at most
@@ -526,18 +532,43 @@ def _find_run(source, times, data, window, t_first, t_last):
     elif not t_first < end <= t_last + 1e-9:
         raise LogError(source, "window", end,
                        f"the end must lie within the log, {t_first:g} to {t_last:g} s")
+    end_given = window is not None and window[1] is not None
     if start is not None:
         if not t_first <= start < t_last:
             raise LogError(source, "window", start,
                            f"the start must lie within the log, {t_first:g} to {t_last:g} s")
-        return float(start), float(end), "window"
-    for channel in ("wheel_speed_rpm", "speed", "distance"):
-        if channel in data:
-            return (_start_from(source, channel, times[channel], data[channel], end), float(end),
-                    channel)
-    raise LogError(source, None, None,
-                   "has no wheel_speed_rpm, speed or distance to find the run's start in; "
-                   "give the run's window (--window START:END)")
+        found_in = "window"
+    else:
+        found_in = next((c for c in ("wheel_speed_rpm", "speed", "distance") if c in data), None)
+        if found_in is None:
+            raise LogError(source, None, None,
+                           "has no wheel_speed_rpm, speed or distance to find the run's start in; "
+                           "give the run's window (--window START:END)")
+        start = _start_from(source, found_in, times[found_in], data[found_in], end)
+    if not end_given:
+        end = _end_from(times, data, start, end)
+    return float(start), float(end), found_in
+
+
+def _end_from(times, data, start, end) -> float:
+    """Where the run ends: the top of the speed (else the wheel speed)
+    before it first falls :data:`END_DROP` below its highest so far (the
+    driver lifted or braked), else ``end``."""
+    channel = next((c for c in ("speed", "wheel_speed_rpm") if c in data), None)
+    if channel is None:
+        return end
+    t, v = times[channel], data[channel]
+    if channel == "wheel_speed_rpm":
+        v = v * (2 * math.pi / 60) * 0.3  # nominal radius, for the threshold only
+    inside = (t >= start) & (t <= end)
+    t, v = t[inside], v[inside]
+    if len(v) < 2:
+        return end
+    highest = np.maximum.accumulate(v)
+    dropped = np.flatnonzero(v < highest - END_DROP)
+    if len(dropped) == 0:
+        return end
+    return float(t[int(np.argmax(v[:dropped[0]]))])
 
 
 def _start_from(source, channel, t, v, end) -> float:
