@@ -128,6 +128,32 @@ def test_several_logs_fit_together(true_car, log, second_log):
         assert se < se_alone, name  # two logs know more than one
 
 
+@pytest.mark.parametrize("channels, free", [
+    (("acceleration", "distance"), ("rolling_resistance_coefficient", "idle_clutch_torque")),
+    (("engine_speed_rpm",), ("engagement_speed", "shift_speed")),
+])
+def test_other_channels_fit_too(true_car, channels, free):
+    # an accelerometer (in g) and a distance (in ft) and no speed at all; or
+    # a tachometer alone, for the engine speeds it sees directly
+    s = synthetic_samples(true_car, duration=6.0, seed=4, channels=channels)
+    # a tachometer cannot show where the car starts: a window 0.2 s early
+    window = (s["start_time"] - 0.2, None) if channels == ("engine_speed_rpm",) else None
+    log = read_log(io.StringIO(format_log(s)), source="other.csv", window=window)
+    assert log.channel_names == tuple(c for c in calibrate.FIT_CHANNELS if c in channels)
+    result = fit(true_car.replace(**{n: GUESS[n] for n in free}), [log], free)
+    assert result.warnings == ()
+    for name, value, se in zip(result.free, result.values, result.standard_errors):
+        assert abs(value - TRUE[name]) <= 2 * se, (name, value, se)
+        assert abs(GUESS[name] - TRUE[name]) > 3 * se, (name, se)
+    assert 0.5 < result.reduced_chi_square < 2.0
+    if channels == ("acceleration", "distance"):
+        # but these channels cannot tell the shift speed from the rolling
+        # resistance (both set the acceleration in the long shifting phase)
+        both = fit(true_car, [log], ["shift_speed", "rolling_resistance_coefficient"])
+        assert any("shift_speed and rolling_resistance_coefficient cannot be told apart" in w
+                   for w in both.warnings)
+
+
 def test_inputs_that_cannot_be_told_apart_are_named(true_car, log):
     # The primary and transmission inertias enter the model only as their sum
     # (eqs 13-15): no log can separate them.
@@ -140,6 +166,21 @@ def test_inputs_that_cannot_be_told_apart_are_named(true_car, log):
                  channels=["engine_speed_rpm"])
     assert abs(result.correlation[0, 1]) > calibrate.CORRELATION_LIMIT
     assert any("cannot be told apart" in w for w in result.warnings)
+
+
+def test_a_slide_in_the_clutching_phase_is_named(true_car):
+    # At ratio 11 the tyres slide from launch; the slide locks the clutch, so
+    # the engagement speed barely matters: the fit must say so.
+    sliding = true_car.replace(gearbox_ratio=11.0)
+    run = simulate(sliding, settings=RunSettings(distance=1e5, max_time=3.0))
+    assert run.wheel_slip and run.slips[0].start_time < run.phases[0].end_time
+    log = read_log(io.StringIO(format_log(synthetic_samples(sliding, duration=3.0, seed=3))),
+                   source="slide.csv")
+    result = fit(sliding.replace(engagement_speed=GUESS["engagement_speed"]), [log],
+                 ["engagement_speed"], multistart=False)
+    assert any("slide" in w and "engagement_speed" in w for w in result.warnings)
+    assert not any("slide" in w for w in fit(sliding, [log], ["shift_speed"],
+                                             multistart=False).warnings)
 
 
 def test_fit_errors_are_one_line(true_car, log):

@@ -6,7 +6,9 @@ vehicle (exact solver), long enough to cover each log's run; its time series
 is interpolated to the log's sample times (speed and distance by cubic
 Hermite interpolation with their derivatives, the acceleration and speed,
 from the series itself; the engine speed linearly in vehicle speed, which is
-exact in the fixed-ratio and shifting phases). Before the simulated run's
+exact in the fixed-ratio and shifting phases; the acceleration as the mean
+over :data:`ACCELERATION_WINDOW`, which is continuous in the inputs where the
+model's acceleration jumps at a phase change). Before the simulated run's
 start the car is at rest with the engine at idle; after the series ends (the
 governed top speed) it holds its speed.
 
@@ -15,6 +17,9 @@ known to a sample or so, and a 20 ms error would shift every speed by
 0.1 m/s, so the start is fitted too: one offset per log, from :data:`START_SEARCH`
 before the found start to :data:`START_LATE` after it, in the overlay as in
 the fit.
+
+A logged distance may start anywhere (an odometer): its zero is fitted too,
+in closed form (the mean residual); the overlay zeroes it at the fitted start.
 
 Residuals are taken on every channel a log has, each sample weighted by the
 channel's noise: estimated from the scatter of the channel about its
@@ -62,9 +67,11 @@ NOISE_FLOOR = {"speed": 0.01, "distance": 0.01, "wheel_speed_rpm": 0.5,
 START_SEARCH = 0.5
 #: ... and at most this after a start found in the log: its last sample at
 #: rest, so the car had started by the next sample (20 ms at 50 Hz; 30 ms
-#: leaves room for a sample's jitter). A start given as a window may be off
-#: either way by START_SEARCH.
+#: leaves room for a sample's jitter). A start given as a window, or found in
+#: a distance (whose noise hides the first centimetres), may be off either way
+#: by START_SEARCH.
 START_LATE = 0.03
+_AT_REST_CHANNELS = ("wheel_speed_rpm", "speed")
 #: Residuals start this long before the found start (the car at rest), so
 #: that a start fitted earlier than the found one is still held to the data [s].
 PRE_START = 0.25
@@ -180,6 +187,17 @@ class SimTrace:
 
     def channel(self, name: str, tq, tyre_radius: float | None = None) -> np.ndarray:
         """The simulated value of a log channel at times ``tq``."""
+        if name == "acceleration":
+            # The model's acceleration jumps at each phase change; a sample
+            # that a trial input moves across a jump would make the fit's
+            # residuals jump too. An accelerometer's reading is filtered
+            # anyway: compare the mean over ACCELERATION_WINDOW, from the
+            # (continuous) speed.
+            tq = np.asarray(tq, float)
+            half = 0.5 * ACCELERATION_WINDOW
+            ahead = self.evaluate(tq + half)["speed"]
+            behind = self.evaluate(tq - half)["speed"]
+            return (ahead - behind) / ACCELERATION_WINDOW
         values = self.evaluate(tq)
         if name == "wheel_speed_rpm":
             r = self.tyre_radius if tyre_radius is None else tyre_radius
@@ -188,6 +206,10 @@ class SimTrace:
             return values["engine_speed"]
         return values[name]
 
+
+#: The simulated acceleration compared with a log's is its mean over this
+#: window about each sample (two samples at 50 Hz) [s].
+ACCELERATION_WINDOW = 0.04
 
 #: Simulated runs cover no distance limit in practice: they end at max_time.
 _OPEN_DISTANCE = 1.0e5  # m
@@ -210,8 +232,21 @@ def simulate_trace(vehicle: Vehicle, duration: float) -> SimTrace:
 class _Channel:
     name: str
     time: np.ndarray  #: log clock [s]
-    values: np.ndarray  #: measured, in CHANNEL_UNITS (distance from the run's start)
+    values: np.ndarray  #: measured, in CHANNEL_UNITS
     sigma: float
+    #: a distance's level over the log, smoothed (a moving mean of
+    #: _ZERO_SAMPLES): its value at the fitted start is the run's zero
+    zero_time: np.ndarray | None = None
+    zero_values: np.ndarray | None = None
+
+    def zero(self, t0: float) -> float:
+        """What to subtract from the values for a run starting at ``t0``."""
+        if self.zero_time is None:
+            return 0.0
+        return float(np.interp(t0, self.zero_time, self.zero_values))
+
+
+_ZERO_SAMPLES = 9  # a distance's noise at rest, averaged over 9 samples
 
 
 def estimate_noise(times: np.ndarray, values: np.ndarray, quantum: float = 0.0,
@@ -248,12 +283,18 @@ def _prepare(log: Log, channels, noise: dict) -> list[_Channel]:
         keep = (t >= log.start_time - PRE_START) & (t <= log.end_time)
         if keep.sum() < 2:
             continue
+        zero_t = zero_v = None
         if name == "distance":
-            v = v - np.interp(log.start_time, t, v)
+            # The log's distance starts anywhere (an odometer): zero it at the
+            # fitted start, on its level smoothed over a few samples.
+            k = min(_ZERO_SAMPLES, len(v))
+            zero_v = np.convolve(np.pad(v, (k // 2, k - 1 - k // 2), mode="edge"),
+                                 np.ones(k) / k, mode="valid")
+            zero_t = t
         sigma = noise.get(name)
         if sigma is None:
             sigma = estimate_noise(t[keep], v[keep], log.quantum.get(name, 0.0), NOISE_FLOOR[name])
-        out.append(_Channel(name, t[keep], v[keep], float(sigma)))
+        out.append(_Channel(name, t[keep], v[keep], float(sigma), zero_t, zero_v))
     return out
 
 
@@ -547,9 +588,8 @@ class _Problem:
         self.prepared = [_prepare(log, channels, noise or {}) for log in self.logs]
         for log, prep in zip(self.logs, self.prepared):
             if not prep:
-                raise FitError("channels", log.source,
-                               "the log has no samples of " + ", ".join(channels)
-                               + " in its run")
+                raise FitError("channels", ",".join(channels),
+                               f"{log.source} has no samples of any of them in its run")
         self.initial = [getattr(vehicle, n) for n in free]
         self.scales = [max(abs(x0), (hi - lo) / 10.0) or 1.0
                        for x0, (lo, hi) in zip(self.initial, bounds)]
@@ -571,7 +611,7 @@ class _Problem:
         lo = [b[0] / s for b, s in zip(self.bounds, self.scales)] + \
             [-START_SEARCH / _START_SCALE] * len(self.logs)
         hi = [b[1] / s for b, s in zip(self.bounds, self.scales)] + \
-            [(START_SEARCH if log.start_source == "window" else START_LATE) / _START_SCALE
+            [(START_LATE if log.start_source in _AT_REST_CHANNELS else START_SEARCH) / _START_SCALE
              for log in self.logs]
         return np.array(lo), np.array(hi)
 
@@ -606,7 +646,11 @@ class _Problem:
         for t0, prep in zip(self.starts(x), self.prepared):
             for ch in prep:
                 sim = trace.channel(ch.name, ch.time - t0, tyre_radius=radius)
-                parts.append((ch.values - sim) / ch.sigma)
+                r = ch.values - sim
+                if ch.zero_time is not None:
+                    # the distance's zero, fitted (in closed form: the mean residual)
+                    r = r - np.mean(r)
+                parts.append(r / ch.sigma)
         return np.concatenate(parts)
 
     def jacobian(self, x) -> np.ndarray:
@@ -635,9 +679,7 @@ def _overlay(problem: _Problem, vehicle: Vehicle, trace: SimTrace, log: Log, sta
     for ch in prep:
         keep = ch.time >= start
         t = ch.time[keep] - start
-        v = ch.values[keep]
-        if ch.name == "distance":
-            v = v - np.interp(start, ch.time, ch.values)
+        v = ch.values[keep] - ch.zero(start)
         measured[ch.name] = (t, v)
         at_samples[ch.name] = trace.channel(ch.name, t, tyre_radius=radius)
         phases_at[ch.name] = trace.evaluate(t)["phase"]
@@ -847,7 +889,8 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
     jac = problem.jacobian(x)
     r = problem.residuals(x)
     m, n_par = jac.shape
-    dof = max(m - n_par, 1)
+    zeros = sum(ch.zero_time is not None for prep in problem.prepared for ch in prep)
+    dof = max(m - n_par - zeros, 1)  # each distance's zero is fitted too
     chi2 = float(r @ r) / dof
     _, sv, vt = np.linalg.svd(jac, full_matrices=False)
     warnings = []
@@ -902,6 +945,7 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
                         "rms_residual": math.sqrt(s["sum"] / s["samples"])}
                     for c, s in channel_stats.items()}
     comparison = _comparison(problem, x, name, distance)
+    warnings += _slip_warnings(problem.trace(x[:k]).run, free)
     return FitResult(
         free=free, initial=tuple(float(v) for v in problem.initial),
         values=tuple(values[n] for n in free), standard_errors=tuple(float(e) for e in se),
@@ -910,6 +954,26 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
         reduced_chi_square=chi2, warnings=tuple(warnings), success=bool(solution.success),
         message=str(solution.message), evaluations=problem.evaluations,
         sources=tuple(log.source for log in logs))
+
+
+#: Inputs that act only through the clutching phase's clutch torque (eqs
+#: 17-24), which a slide of the tyres in that phase makes moot.
+_CLUTCHING_INPUTS = ("engagement_speed", "idle_clutch_torque")
+
+
+def _slip_warnings(run, free) -> list[str]:
+    """The fitted run slides in the clutching phase: the sliding locks the
+    clutch, so the engagement speed and the clutch torque hardly matter."""
+    clutching = next((p for p in run.phases if p.name == PHASES[0]), None)
+    if clutching is None or not run.slips or run.slips[0].start_time >= clutching.end_time:
+        return []
+    out = []
+    for name in _CLUTCHING_INPUTS:
+        if name in free:
+            out.append(f"the fitted car's tyres slide from {run.slips[0].start_time:.3f} s, in the "
+                       f"clutching phase, which locks the clutch: the logs say little about {name} "
+                       "whatever its standard error (a fit from other values may end far from it)")
+    return out
 
 
 # -- writing the calibrated vehicle file -------------------------------------------

@@ -141,6 +141,9 @@ END_DROP = 1.5
 #: :data:`REST_SPEED` for a speed (a GPS scatters about zero at rest).
 START_SPEED = 0.5
 REST_SPEED = 0.15
+#: ... or where the distance first passes this [m], back to its last sample
+#: within a fifth of it of where it stood at the log's start.
+START_DISTANCE = 0.5
 
 
 class LogError(ParameterError):
@@ -578,7 +581,11 @@ def _start_from(source, channel, t, v, end) -> float:
         speed = v * (2 * math.pi / 60) * 0.3  # a nominal 0.3 m radius: for the thresholds only
     elif channel == "speed":
         speed = v
-    moving = (v - v[0]) >= START_SPEED * 0.5 if channel == "distance" else speed >= START_SPEED
+    if channel == "distance":
+        at_start = float(np.median(v[:5]))  # a noisy distance: its level at the log's start
+        moving = (v - at_start) >= START_DISTANCE
+    else:
+        moving = speed >= START_SPEED
     moving &= t <= end
     if not moving.any():
         top = float(np.max(v)) if len(v) else 0.0
@@ -586,7 +593,7 @@ def _start_from(source, channel, t, v, end) -> float:
                        "no run in the log: it never leaves zero (give a --window)")
     first = int(np.argmax(moving))
     if channel == "distance":
-        rest = np.flatnonzero(np.abs(v[:first + 1] - v[0]) <= 0.05)  # m
+        rest = np.flatnonzero(np.abs(v[:first + 1] - at_start) <= 0.2 * START_DISTANCE)
     else:
         at_rest = v <= 0 if channel == "wheel_speed_rpm" else speed <= REST_SPEED
         rest = np.flatnonzero(at_rest[:first + 1])

@@ -87,7 +87,10 @@ def synthetic_samples(vehicle: Vehicle, *, duration: float = 6.0, rate: float = 
         "wheel_speed_rpm": np.where(since < 0, 0.0,
                                     at("wheel_speed") / vehicle.tyre_radius * RPM_PER_RAD_S),
         "engine_speed_rpm": at("engine_speed"),
-        "acceleration": np.where(since < 0, 0.0, at("acceleration")),
+        # an accelerometer filtered over 40 ms (cvtsim.calibrate.ACCELERATION_WINDOW)
+        "acceleration": np.where(since < -0.02, 0.0,
+                                 (np.interp(since + 0.02, st, s["speed"][keep], left=0.0)
+                                  - np.interp(since - 0.02, st, s["speed"][keep], left=0.0)) / 0.04),
     }
     out = {"time": t, "start_time": lead}
     for name in channels:
