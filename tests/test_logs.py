@@ -58,6 +58,16 @@ def test_units_given_by_the_caller_supply_or_replace_the_headers():
     np.testing.assert_allclose(log.values("speed"), [0.0, 10 * MPH])
 
 
+def test_semicolons_and_latin1_are_read(tmp_path):
+    path = tmp_path / "export.csv"
+    path.write_bytes("time [s];speed [km/h];angle [\u00b0]\n0;0;1\n1;36;2\n".encode("latin-1"))
+    log = read_log(path)
+    np.testing.assert_allclose(log.values("speed"), [0.0, 10.0])
+    path.write_bytes(b"\x00\x01binary")
+    with pytest.raises(LogError, match="is a binary file; export the log as CSV"):
+        read_log(path)
+
+
 def test_a_column_without_unit_is_in_the_channels_own_unit():
     log = read("time,speed,engine_speed_rpm\n0,0,1600\n0.5,2,2000\n")
     np.testing.assert_allclose(log.time("speed"), [0.0, 0.5])

@@ -5,7 +5,8 @@ Two formats are read:
 
 - **plain CSV**: a header row of column names, units in brackets or
   parentheses (``time [ms]``, ``speed (mph)``) or given by the caller; then
-  one row a sample, empty cells where a channel has no sample;
+  one row a sample, empty cells where a channel has no sample (commas, or
+  semicolons as a spreadsheet writes them; UTF-8 or Latin-1);
 - **RaceCapture export**: header cells ``"Name"|"unit"|min|max|rate``, rows
   at the fastest channel's rate with empty cells for slower channels.
 
@@ -255,7 +256,10 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
     if source is None:
         source = str(path) if isinstance(path, (str, os.PathLike)) else "<log>"
     text = _read_text(path, source)
-    rows = list(csv.reader(io.StringIO(text)))
+    first_line = text.split("\n", 1)[0]
+    # a spreadsheet in a comma-decimal locale separates with semicolons
+    delimiter = ";" if first_line.count(";") > first_line.count(",") else ","
+    rows = list(csv.reader(io.StringIO(text), delimiter=delimiter))
     rows = [r for r in rows if any(cell.strip() for cell in r)]
     if not rows:
         raise LogError(source, None, None, "is empty; a log is CSV with a header row")
@@ -316,20 +320,28 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
 
 def _read_text(path, source: str) -> str:
     if hasattr(path, "read"):
-        text = path.read()
-        return text.decode("utf-8", "replace") if isinstance(text, bytes) else text
+        raw = path.read()
+    else:
+        try:
+            with open(path, "rb") as handle:
+                raw = handle.read()
+        except FileNotFoundError:
+            raise LogError(source, None, None, "no such file") from None
+        except IsADirectoryError:
+            raise LogError(source, None, None, "is a directory; give a log file (CSV)") from None
+        except OSError as error:
+            raise LogError(source, None, None,
+                           f"cannot be read ({error.strerror or error})") from None
+    if isinstance(raw, str):
+        return raw
+    if b"\0" in raw[:4096]:
+        raise LogError(source, None, None, "is a binary file; export the log as CSV")
     try:
-        with open(path, encoding="utf-8-sig", newline="") as handle:
-            return handle.read()
-    except FileNotFoundError:
-        raise LogError(source, None, None, "no such file") from None
-    except IsADirectoryError:
-        raise LogError(source, None, None, "is a directory; give a log file (CSV)") from None
-    except UnicodeDecodeError as error:
-        raise LogError(source, None, None,
-                       f"is not UTF-8 text (byte {error.start}); a log is CSV") from None
-    except OSError as error:
-        raise LogError(source, None, None, f"cannot be read ({error.strerror or error})") from None
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        # Loggers on Windows write Latin-1 (a degree sign in a unit); only the
+        # header's names and units can hold such a byte.
+        return raw.decode("latin-1")
 
 
 def _label(name: str, unit: str | None) -> str:
