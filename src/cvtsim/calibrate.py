@@ -307,6 +307,9 @@ def check_free(free) -> tuple[str, ...]:
     """The free inputs' names, each a numeric :class:`Vehicle` field."""
     names = tuple(n.strip() for n in free if n.strip())
     for name in names:
+        if name == "torque_polynomial":
+            raise FitError("free", name, "the torque curve is not fitted; measure it on a "
+                           "dynamometer, or fit the inputs that are single numbers")
         if name not in _NUMERIC_FIELDS:
             close = difflib.get_close_matches(name, _NUMERIC_FIELDS, n=1)
             hint = f"; did you mean {close[0]}?" if close else \
@@ -327,7 +330,7 @@ def default_bounds(vehicle: Vehicle, name: str, free=()) -> tuple[float, float]:
     efficiencies in (0, 1], ...). Two free engine speeds meet half-way."""
     x0 = getattr(vehicle, name)
     lo_f, hi_f = _BOUND_FACTORS.get(name, (0.5, 2.0))
-    lo, hi = x0 * lo_f, x0 * hi_f
+    lo, hi = sorted((x0 * lo_f, x0 * hi_f))  # a negative input (a hitch force) too
     if x0 == 0:
         lo, hi = 0.0, 1.0
     if name in ("primary_inertia", "transmission_inertia", "driveshaft_inertia"):
