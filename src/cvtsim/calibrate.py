@@ -15,8 +15,8 @@ governed top speed) it holds its speed.
 Each log's start (``Log.start_time``, where the wheels leave zero) is only
 known to a sample or so, and a 20 ms error would shift every speed by
 0.1 m/s, so the start is fitted too: one offset per log, from :data:`START_SEARCH`
-before the found start to :data:`START_LATE` after it, in the overlay as in
-the fit.
+before the found start to :data:`START_LATE` sample intervals after it, in
+the overlay as in the fit.
 
 A logged distance may start anywhere (an odometer): its zero is fitted too,
 in closed form (the mean residual); the overlay zeroes it at the fitted start.
@@ -65,13 +65,22 @@ NOISE_FLOOR = {"speed": 0.01, "distance": 0.01, "wheel_speed_rpm": 0.5,
 #: The fitted start of a run lies at most this before the start found in (or
 #: given for) the log [s], ...
 START_SEARCH = 0.5
-#: ... and at most this after a start found in the log: its last sample at
-#: rest, so the car had started by the next sample (20 ms at 50 Hz; 30 ms
-#: leaves room for a sample's jitter). A start given as a window, or found in
-#: a distance (whose noise hides the first centimetres), may be off either way
-#: by START_SEARCH.
-START_LATE = 0.03
+#: ... and at most this many sample intervals after a start found in the
+#: log's wheel speed or speed: its last sample at rest, so the car had started
+#: by the next sample (1.5 leaves room for a sample's jitter). A start given
+#: as a window, or found in a distance (whose noise hides the first
+#: centimetres), may be off either way by START_SEARCH.
+START_LATE = 1.5
 _AT_REST_CHANNELS = ("wheel_speed_rpm", "speed")
+
+
+def _latest_start(log: Log) -> float:
+    """How far after ``log.start_time`` the run may start [s]."""
+    if log.start_source not in _AT_REST_CHANNELS:
+        return START_SEARCH
+    t = log.time(log.start_source)
+    interval = float(np.median(np.diff(t))) if len(t) > 1 else START_SEARCH
+    return min(START_LATE * interval, START_SEARCH)
 #: Residuals start this long before the found start (the car at rest), so
 #: that a start fitted earlier than the found one is still held to the data [s].
 PRE_START = 0.25
@@ -614,8 +623,7 @@ class _Problem:
         lo = [b[0] / s for b, s in zip(self.bounds, self.scales)] + \
             [-START_SEARCH / _START_SCALE] * len(self.logs)
         hi = [b[1] / s for b, s in zip(self.bounds, self.scales)] + \
-            [(START_LATE if log.start_source in _AT_REST_CHANNELS else START_SEARCH) / _START_SCALE
-             for log in self.logs]
+            [_latest_start(log) / _START_SCALE for log in self.logs]
         return np.array(lo), np.array(hi)
 
     def inputs(self, x) -> dict:
