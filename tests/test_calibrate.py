@@ -376,6 +376,18 @@ def test_fit_command(capsys, files):
     assert code == 0 and "shift_speed" in out and "calibrated vehicle written to" in out
 
 
+def test_fit_command_bounds_with_units(capsys, files):
+    code, out, err = invoke(capsys, "fit", files / "car.toml", files / "run2.csv", "--free",
+                            "shift_speed", "--bound", "shift_speed=3.4e3 rpm:3700", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["bounds"]["shift_speed"] == [3400.0, 3700.0]
+    assert 3400 < data["fitted"]["shift_speed"]["value"] < 3700
+    assert "must be an engine speed" in user_error(
+        capsys, "fit", files / "car.toml", files / "run2.csv", "--free", "shift_speed",
+        "--bound", "shift_speed=3400 m:3700")
+
+
 def test_log_command_errors(capsys, files, tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("clock,speed\n0,0\n1,2\n")
