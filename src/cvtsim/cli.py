@@ -826,3 +826,8 @@ def compare_command(vehicles, ratio, solver, csv_path, force, as_json):
 from .cli_vehicles import register as _register_vehicle_commands  # noqa: E402
 
 _register_vehicle_commands(cli)
+
+# The log commands (compare-log, fit) are in cli_log.
+from .cli_log import register as _register_log_commands  # noqa: E402
+
+_register_log_commands(cli)
