@@ -36,3 +36,18 @@ def test_eq29_by_hand():
     # (T N eta - F_k r) / J
     alpha = wheel_angular_acceleration(18.0, 31.3, 0.83, 1600.0, 0.2921, 1.1)
     assert alpha == pytest.approx((18.0 * 31.3 * 0.83 - 1600.0 * 0.2921) / 1.1, rel=1e-14)
+
+
+def test_the_readmes_figures_for_measured_baja_inertias():
+    """README: with primary 0.0116 and secondary 0.00485 kg m^2 on the
+    reference car at 8.03, eq 13 adds 189 kg; per shaft 137 kg in the low
+    phase and 3.7 kg while clutching or shifting (rounded as printed)."""
+    from cvtsim.dynamics import effective_mass, equivalent_inertia, shaft_inertia
+
+    r, low = 0.2921, 3.9 * 8.03
+    added = [effective_mass(0.0, j, r) for j in (
+        equivalent_inertia(low, 0.0116, 0.00485, 0.0),
+        shaft_inertia(8.03, 0.00485, 0.0, overall_ratio=low, primary_inertia=0.0116),
+        shaft_inertia(8.03, 0.00485, 0.0))]
+    assert [round(x) for x in added[:2]] == [189, 137]
+    assert round(added[2], 1) == 3.7

@@ -444,7 +444,8 @@ def test_compare_refuses_bad_input(vehicles, ratio):
 
 @pytest.mark.parametrize("function, parameters", [
     (study.parse_ratios, ["text"]),
-    (study.sweep, ["vehicle", "ratios", "settings", "solver", "progress"]),
+    (study.sweep, ["vehicle", "ratios", "settings", "solver", "progress", "designs",
+                   "executor", "scheduler"]),
     (study.traction_limited_ratio, ["vehicle", "settings", "solver", "tolerance",
                                     "min_ratio", "max_ratio"]),
     (study.min_time_ratio, ["vehicle", "settings", "solver", "traction", "tolerance",

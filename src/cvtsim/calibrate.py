@@ -50,7 +50,7 @@ import numpy as np
 
 from .cvt import PHASES, SHIFTING
 from .logs import CHANNEL_UNITS, Log
-from .results import _clean as _json_clean
+from .results import json_ready as _json_clean
 from .simulate import simulate
 from .vehicle import ParameterError, RunSettings, Vehicle
 

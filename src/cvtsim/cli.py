@@ -192,13 +192,42 @@ def solver_option(command):
     )(command)
 
 
-def load(vehicle_path: str | None, ratio: float | None = None):
-    """The vehicle file (None: the reference vehicle), with ``--ratio``
-    applied: a :class:`~cvtsim.vehiclefile.LoadedVehicle`."""
+def set_option(command):
+    """``--set KEY=VALUE``, repeatable: any input of the vehicle file (or of
+    its [run] section) set for this command, the value as the file writes it."""
+    return click.option(
+        "--set", "sets", multiple=True, metavar="KEY=VALUE",
+        help="Set any input of the vehicle file, e.g. --set shift_speed=3400 or "
+             "--set 'mass=250 kg' (a plain number in SI/rpm, or a value with a unit); "
+             "repeatable.",
+    )(command)
+
+
+def parse_sets(sets) -> dict:
+    """``--set`` pairs as ``{field: value}``, each value read as the vehicle
+    file reads it (:func:`cvtsim.vehiclefile.parse_input`)."""
+    from .vehiclefile import parse_input  # noqa: PLC0415
+
+    out = {}
+    for text in sets or ():
+        key, sep, value = text.partition("=")
+        key, value = key.strip(), value.strip()
+        if not sep or not key or not value:
+            raise CliError(f"--set = {text}: must be KEY=VALUE, e.g. shift_speed=3400 "
+                           "or 'tyre_radius=11 in'")
+        out[key] = parse_input(key, value)
+    return out
+
+
+def load(vehicle_path: str | None, ratio: float | None = None, sets=None):
+    """The vehicle file (None: the reference vehicle), with ``--set`` and
+    ``--ratio`` applied: a :class:`~cvtsim.vehiclefile.LoadedVehicle`."""
     from .vehiclefile import load_vehicle  # noqa: PLC0415
 
-    overrides = {"gearbox_ratio": ratio} if ratio is not None else None
-    return load_vehicle(vehicle_path, overrides=overrides)
+    overrides = parse_sets(sets)
+    if ratio is not None:
+        overrides["gearbox_ratio"] = ratio
+    return load_vehicle(vehicle_path, overrides=overrides or None)
 
 
 #: Which option sets which RunSettings field, and its kind, for messages.
@@ -472,7 +501,8 @@ def cli():
 @solver_option
 @csv_options("Write the time series to FILE (header: name [unit]).")
 @json_option
-def run(vehicle, ratio, distance, time_step, solver, csv_path, force, as_json):
+@set_option
+def run(vehicle, sets, ratio, distance, time_step, solver, csv_path, force, as_json):
     """Simulate one straight-line run and print its summary: traversal time,
     speed at the distance, top speed, wheel slip and the CVT phases.
 
@@ -485,7 +515,7 @@ def run(vehicle, ratio, distance, time_step, solver, csv_path, force, as_json):
     from .simulate import simulate  # noqa: PLC0415
 
     solver = check_solver(solver)
-    loaded = load(vehicle, ratio)
+    loaded = load(vehicle, ratio, sets)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
     check_csv(csv_path, force, as_json)
     result = simulate(loaded.vehicle, None, settings, solver)
@@ -495,7 +525,8 @@ def run(vehicle, ratio, distance, time_step, solver, csv_path, force, as_json):
 @cli.command()
 @vehicle_argument
 @json_option
-def estimate(vehicle, as_json):
+@set_option
+def estimate(vehicle, sets, as_json):
     """Print the analytical gearbox ratio of eq 8 (the traction limit at the
     end of the clutching phase) and the inputs it used.
 
@@ -506,7 +537,7 @@ def estimate(vehicle, as_json):
     """
     from .estimate import analytic_estimate  # noqa: PLC0415
 
-    loaded = load(vehicle)
+    loaded = load(vehicle, sets=sets)
     result = analytic_estimate(loaded.vehicle)
     if as_json:
         echo_json(result.to_dict())
@@ -519,7 +550,8 @@ def estimate(vehicle, as_json):
 @json_option
 @click.option("--toml", "as_toml", is_flag=True,
               help="Print a vehicle file (TOML) that loads back to the same vehicle.")
-def vehicle_command(vehicle, as_json, as_toml):
+@set_option
+def vehicle_command(vehicle, sets, as_json, as_toml):
     """Print the resolved vehicle: every input by its nomenclature name, in SI
     (engine speeds in rpm; in JSON their keys end in _rpm), and the run settings.
 
@@ -531,7 +563,7 @@ def vehicle_command(vehicle, as_json, as_toml):
     """
     if as_json and as_toml:
         raise CliError("--toml: --json prints the vehicle too; choose one")
-    loaded = load(vehicle)
+    loaded = load(vehicle, sets=sets)
     if as_json:
         echo_json(vehicle_dict(loaded))
     elif as_toml:
@@ -609,8 +641,14 @@ def _progress(length: int, enabled: bool):
 def format_sweep(result, name: str, every_row: bool = True) -> str:
     """One row a gearbox ratio (``every_row`` false: the least-time row only,
     when the rows went to a file)."""
-    lines = [name, f"{len(result)} gearbox ratios, {result.solver} solver, distance "
+    from .vehicle import field_info  # noqa: PLC0415
+
+    varied = result.varied()
+    heads = "".join(f" {name + ' [' + field_info(name).unit + ']':>{max(12, len(name) + 4)}}"
+                    for name in varied)
+    lines = [name, f"{len(result)} designs, {result.solver} solver, distance "
              f"{result.settings.distance:.5g} m", "",
+             f"{heads.lstrip()}{' ' if heads else ''}"
              f"{'ratio':>8} {'time [s]':>9} {'v_dist [m/s]':>12} {'v_top [m/s]':>11} "
              f"{'t_top [s]':>9} {'s_top [m]':>9} {'slip':>5} {'slip [s]':>8}"]
     best = result.best()
@@ -618,7 +656,9 @@ def format_sweep(result, name: str, every_row: bool = True) -> str:
         if not every_row and k != best:
             continue
         mark = "  <- least time" if k == best else ""
+        cells = "".join(f" {result.inputs[n][k]:>{max(12, len(n) + 4)}.6g}" for n in varied)
         lines.append(
+            f"{cells.lstrip()}{' ' if cells else ''}"
             f"{row['gearbox_ratio']:>8.4f} {_fixed(row['traversal_time'], 4):>9} "
             f"{_fixed(row['speed_at_distance'], 3):>12} {_fixed(row['top_speed'], 3):>11} "
             f"{_fixed(row['time_to_top_speed'], 3):>9} "
@@ -627,38 +667,96 @@ def format_sweep(result, name: str, every_row: bool = True) -> str:
     return "\n".join(lines)
 
 
+def parse_vary(texts) -> dict:
+    """``--vary KEY=START:STOP:STEP`` (or ``KEY=V1,V2,...``), repeatable, as
+    ``{field: values}`` (each value read as the vehicle file reads it)."""
+    from . import study  # noqa: PLC0415
+    from .vehicle import ParameterError, field_info  # noqa: PLC0415
+    from .vehiclefile import parse_input  # noqa: PLC0415
+
+    out = {}
+    for text in texts or ():
+        key, sep, spec = text.partition("=")
+        key, spec = key.strip(), spec.strip()
+        if not sep or not key or not spec:
+            raise CliError(f"--vary = {text}: must be KEY=START:STOP:STEP or KEY=V1,V2,..., "
+                           "e.g. shift_speed=3200:3800:100")
+        info = field_info(key)
+        if info.kind in ("coefficients", "choice") or info.owner.__name__ != "Vehicle":
+            raise CliError(f"--vary = {text}: {key} cannot vary from design to design "
+                           "(a vehicle input that is a number can)")
+        try:
+            if ":" in spec and "," not in spec:
+                parts = spec.split(":")
+                if len(parts) != 3:
+                    raise ParameterError(key, spec, "must be START:STOP:STEP")
+                start, stop, step = (parse_input(key, x) for x in parts)
+                values = study.parse_ratios(f"{start!r}:{stop!r}:{step!r}")
+            else:
+                values = [parse_input(key, x) for x in spec.split(",") if x.strip()]
+        except ParameterError as error:
+            raise CliError(f"--vary = {text}: {error.allowed}") from None
+        out[key] = values
+    return out
+
+
 @cli.command("sweep")
 @vehicle_argument
-@click.option("--ratios", required=True, metavar="START:STOP:STEP|R1,R2,...",
-              help="Gearbox ratios: a range with its step (stop included) or a list.")
+@click.option("--ratios", default=None, metavar="START:STOP:STEP|R1,R2,...",
+              help="Gearbox ratios: a range with its step (stop included) or a list "
+                   "(short for --vary gearbox_ratio=...).")
+@click.option("--vary", "vary", multiple=True, metavar="KEY=START:STOP:STEP|KEY=V1,V2,...",
+              help="Vary any numeric vehicle input over a range (stop included) or a list; "
+                   "repeatable: every combination is run (a grid).")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Run a large batch on a dask.distributed cluster at ADDRESS "
+                   "(needs pip install 'cvtsim[dask]'); default: local processes.")
 @run_settings_options
 @solver_option
-@csv_options("Write one row a ratio to FILE (header: name [unit]).")
+@csv_options("Write one row a design to FILE (header: name [unit]).")
 @json_option
-def sweep_command(vehicle, ratios, distance, time_step, solver, csv_path, force, as_json):
-    """Run every gearbox ratio in --ratios and tabulate each run: traversal
-    time, speed at the distance, top speed with the time and distance to reach
-    it, and whether (and how long) the tyres slipped.
+@set_option
+def sweep_command(vehicle, sets, ratios, vary, scheduler, distance, time_step, solver,
+                  csv_path, force, as_json):
+    """Run every design of the sweep and tabulate each run: traversal time,
+    speed at the distance, top speed with the time and distance to reach it,
+    and whether (and how long) the tyres slipped. Each row carries the inputs
+    it varied.
 
     \b
     Examples:
       cvtsim sweep --ratios 6:10:0.25
       cvtsim sweep my_car.toml --ratios 7,7.5,8,8.5 --json
       cvtsim sweep --ratios 5:12:0.001 --csv sweep.csv
+      cvtsim sweep --ratios 6:10:0.5 --vary shift_speed=3200:3800:100
+      cvtsim sweep --vary "mass=220 kg,250 kg" --set traction_check=force
     """
+    import numpy as np  # noqa: PLC0415
+
     from . import study  # noqa: PLC0415
 
     solver = check_solver(solver)
-    values = _parse_ratios_option(ratios)
-    loaded = load(vehicle)
+    grid = parse_vary(vary)
+    if ratios is not None:
+        if "gearbox_ratio" in grid:
+            raise CliError("--ratios and --vary gearbox_ratio=...: give the ratios once")
+        grid = {"gearbox_ratio": _parse_ratios_option(ratios), **grid}
+    if not grid:
+        raise CliError("sweep needs --ratios or --vary KEY=...: what should vary?")
+    loaded = load(vehicle, sets=sets)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
     check_csv(csv_path, force, as_json)
-    bar, update = _progress(len(values), enabled=not as_json)
+    # The grid of every combination, one row a design (the first key slowest).
+    axes = np.meshgrid(*[np.asarray(v, dtype=float) for v in grid.values()], indexing="ij")
+    designs = {k: a.ravel() for k, a in zip(grid, axes)}
+    count = axes[0].size
+    bar, update = _progress(count, enabled=not as_json)
+    run = dict(designs=designs, settings=settings, solver=solver, scheduler=scheduler)
     if bar is None:
-        result = study.sweep(loaded.vehicle, values, settings, solver)
+        result = study.sweep(loaded.vehicle, **run)
     else:
         with bar:
-            result = study.sweep(loaded.vehicle, values, settings, solver, progress=update)
+            result = study.sweep(loaded.vehicle, progress=update, **run)
     every_row = csv_path is None  # the rows went to a file: show the best only
     emit(result, as_json, lambda: format_sweep(result, loaded.name, every_row), csv_path,
          f"{len(result)} rows")
@@ -683,7 +781,8 @@ def format_optimum(result, name: str) -> str:
 @solver_option
 @csv_options("Write the three optima (ratio, traversal time) to FILE.")
 @json_option
-def optimize_command(vehicle, distance, time_step, solver, csv_path, force, as_json):
+@set_option
+def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force, as_json):
     """Find the gearbox ratio: the analytical estimate (eq 8), the most
     aggressive ratio whose run has no wheel slip (the paper's answer, by
     bisection on the slip onset to 1e-3), and the ratio of least traversal
@@ -699,7 +798,7 @@ def optimize_command(vehicle, distance, time_step, solver, csv_path, force, as_j
     from . import study  # noqa: PLC0415
 
     solver = check_solver(solver)
-    loaded = load(vehicle)
+    loaded = load(vehicle, sets=sets)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
     check_csv(csv_path, force, as_json)
     # The stepping solver takes seconds: show the search move (its length is
@@ -727,7 +826,8 @@ def optimize_command(vehicle, distance, time_step, solver, csv_path, force, as_j
 @run_settings_options
 @solver_option
 @click.option("--force", is_flag=True, help="Replace the report's files in DIR if they exist.")
-def report_command(vehicle, ratios, out_dir, distance, time_step, solver, force):
+@set_option
+def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, force):
     """Write a design-review report into DIR: the paper's Table I for the
     analytical and traction-limited ratios (and any in --ratios), its figures
     6-9, traversal time against ratio with the slip region shaded, each figure
@@ -744,7 +844,7 @@ def report_command(vehicle, ratios, out_dir, distance, time_step, solver, force)
 
     solver = check_solver(solver)
     extra = None if ratios is None else _parse_ratios_option(ratios)
-    loaded = load(vehicle)
+    loaded = load(vehicle, sets=sets)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise CliError(f"--out = {out_dir}: exists and is not a folder")
@@ -790,7 +890,8 @@ REFERENCE_WORD = "reference"
 @solver_option
 @csv_options("Write one row a vehicle and ratio to FILE.")
 @json_option
-def compare_command(vehicles, ratio, solver, csv_path, force, as_json):
+@set_option
+def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
     """Run each vehicle at its own traction-limited ratio, at its least-time
     ratio and at --ratio (each file's own gearbox_ratio without it), and print
     them side by side: the inputs that differ, with their units, and what they
@@ -812,7 +913,7 @@ def compare_command(vehicles, ratio, solver, csv_path, force, as_json):
             same = "" if seen[key] == path else f" (the same file as {seen[key]})"
             raise CliError(f"VEHICLE = {path}: given twice{same}; compare different vehicles")
         seen[key] = path
-        loaded = load(None if path == REFERENCE_WORD else path)
+        loaded = load(None if path == REFERENCE_WORD else path, sets=sets)
         label = loaded.name
         if any(label == e[0] for e in entries):
             label = path  # two files with the same name = ...: tell them apart by path

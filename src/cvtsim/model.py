@@ -121,7 +121,9 @@ class Model:
         n = int(np.prod(shape)) if shape else 1
         for name, a in zip(varying, arrays):
             values[name] = np.broadcast_to(a, shape).reshape(n).copy()
-        return cls(vehicle, values, n)
+        model = cls(vehicle, values, n)
+        model.design_order = tuple(varying)
+        return model
 
     def __len__(self):
         return 1 if self.n is None else self.n
@@ -164,8 +166,12 @@ class Model:
         return out
 
     def varying(self) -> tuple[str, ...]:
-        """The inputs that vary from design to design."""
-        return tuple(k for k in INPUTS if k in self.per_design and k != "torque_polynomial")
+        """The inputs that vary from design to design, in the order the
+        designs named them."""
+        order = getattr(self, "design_order", ())
+        return tuple(k for k in order if k in self.per_design) + tuple(
+            k for k in INPUTS if k in self.per_design and k not in order
+            and k != "torque_polynomial")
 
     def column(self, name: str) -> np.ndarray:
         """An input or parameter as one value a design, shape ``(n,)``."""

@@ -35,9 +35,9 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from . import __version__, plots
-from .results import RunResult, _clean
+from .results import RunResult, json_ready
 from .simulate import default_solver, simulate
-from .study import OptimumResult, _as_ratios, optimize
+from .study import OptimumResult, as_ratios, optimize
 from .traction_curves import traction_curves
 from .vehicle import ParameterError, RunSettings, Vehicle
 
@@ -81,7 +81,7 @@ class ReportResult:
         return json.dumps({"out_dir": str(self.out_dir),
                            "files": {k: str(v) for k, v in self.paths.items()},
                            "optimum": self.optimum.summary(),
-                           "table": _clean(list(self.table))}, indent=indent)
+                           "table": json_ready(list(self.table))}, indent=indent)
 
     def plot(self, **kwargs):
         """The paper's figures 6-9 of the report's runs
@@ -135,7 +135,7 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
     """
     settings = settings or RunSettings()
     solver = solver or default_solver()
-    extra = [] if ratios is None else [float(r) for r in _as_ratios(ratios)]
+    extra = [] if ratios is None else [float(r) for r in as_ratios(ratios)]
     out = check_out_dir(out_dir)
     names = planned_files()
     paths = {name: out / name for name in names}

@@ -152,7 +152,7 @@ class RunResult:
         }
 
     def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps(_clean(self.summary()), indent=indent)
+        return json.dumps(json_ready(self.summary()), indent=indent)
 
     def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
         """The time series, one row a step, header ``name [unit]``.
@@ -305,12 +305,12 @@ class BatchSummary:
         return out
 
 
-def _clean(value):
+def json_ready(value):
     """JSON has no NaN or infinity; numpy scalars become Python numbers."""
     if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
+        return {k: json_ready(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
+        return [json_ready(v) for v in value]
     if isinstance(value, (np.bool_, bool)):
         return bool(value)
     if isinstance(value, (np.integer,)):

@@ -17,7 +17,8 @@ from .model import CHOICE_INPUTS, INPUTS, Model
 from .results import BatchSummary, RunResult
 from .solvers.exact import simulate_exact, summarize_model
 from .solvers.stepping import simulate_stepping
-from .vehicle import ParameterError, RunSettings, Vehicle
+from .vehicle import (ParameterError, RunSettings, Vehicle, check_gearbox_ratio, check_settings,
+                      check_vehicle)
 
 SOLVERS = ("exact", "stepping")
 
@@ -30,16 +31,20 @@ def default_solver() -> str:
 def _check_solver(solver):
     solver = default_solver() if solver is None else solver
     if solver not in SOLVERS:
-        raise ValueError(f"solver = {solver!r}: must be one of {', '.join(SOLVERS)}")
+        raise ParameterError("solver", solver, f"must be one of {', '.join(SOLVERS)}")
     return solver
 
 
 def simulate(vehicle: Vehicle, gearbox_ratio: float | None = None,
              settings: RunSettings | None = None, solver: str | None = None) -> RunResult:
     """Simulate one straight-line run of ``vehicle`` at ``gearbox_ratio``
-    (its own ratio by default)."""
+    (its own ratio by default). Bad arguments raise :class:`ParameterError`
+    naming the argument, as the vehicle file's checks do."""
     solver = _check_solver(solver)
-    settings = settings or RunSettings()
+    vehicle = check_vehicle(vehicle)
+    settings = RunSettings() if settings is None else check_settings(settings)
+    if gearbox_ratio is not None:
+        gearbox_ratio = check_gearbox_ratio(gearbox_ratio, vehicle)
     if solver == "stepping":
         return simulate_stepping(vehicle, gearbox_ratio, settings)
     return simulate_exact(vehicle, gearbox_ratio, settings)
@@ -114,7 +119,8 @@ def simulate_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None 
     only its summary.
     """
     solver = _check_solver(solver)
-    settings = settings or RunSettings()
+    vehicle = check_vehicle(vehicle)
+    settings = RunSettings() if settings is None else check_settings(settings)
     columns = designs_of(vehicle, designs)
     n = len(next(iter(columns.values())))
     if solver == "stepping":

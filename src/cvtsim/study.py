@@ -33,7 +33,7 @@ import numpy as np
 
 from .estimate import analytic_ratio as _analytic_ratio
 from .model import Model
-from .results import RunResult, _clean, require_pandas, write_or_return
+from .results import RunResult, json_ready, require_pandas, write_or_return
 from .simulate import BatchSummary, default_solver, simulate, simulate_batch
 from .limits import slip_onset
 from .vehicle import ParameterError, RunSettings, Vehicle
@@ -163,7 +163,7 @@ def parse_ratios(text: str) -> np.ndarray:
     return np.array(values, dtype=float)
 
 
-def _as_ratios(ratios) -> np.ndarray:
+def as_ratios(ratios) -> np.ndarray:
     """Ratios from text (see :func:`parse_ratios`) or any sequence of numbers."""
     if isinstance(ratios, str):
         return parse_ratios(ratios)
@@ -210,36 +210,79 @@ class SweepResult(BatchSummary):
 
     @classmethod
     def from_batch(cls, batch: BatchSummary, vehicle, settings, solver) -> "SweepResult":
-        return cls(**batch.columns(), vehicle=vehicle, settings=settings, solver=solver)
+        values = {f.name: getattr(batch, f.name) for f in fields(BatchSummary)}
+        return cls(**values, vehicle=vehicle, settings=settings, solver=solver)
 
     def __len__(self):
         return len(self.gearbox_ratio)
 
+    def varied(self) -> tuple[str, ...]:
+        """The inputs the sweep varied besides the gearbox ratio, in order."""
+        return tuple(k for k in self.inputs if k != "gearbox_ratio")
+
+    def headings(self) -> tuple[tuple[str, str], ...]:
+        """(name, unit) of each column: the varied inputs (by their vehicle
+        file keys), then :data:`SWEEP_COLUMNS`."""
+        from .vehicle import field_info  # noqa: PLC0415
+
+        return tuple((k, field_info(k).unit) for k in self.varied()) + SWEEP_COLUMNS
+
     def columns(self) -> dict:
-        return {name: getattr(self, name) for name, _ in SWEEP_COLUMNS}
+        """Every column by its name (see :meth:`headings`)."""
+        out = {name: self.inputs[name] for name in self.varied()}
+        out.update((name, getattr(self, name)) for name, _ in SWEEP_COLUMNS)
+        return out
 
     def rows(self) -> list[dict]:
-        """One dict a ratio, JSON-ready (``None`` where a figure does not exist)."""
+        """One dict a design, JSON-ready (``None`` where a figure does not
+        exist; engine speeds keyed ``_rpm``, as in the vehicle's JSON)."""
+        from .vehicle import ENGINE_SPEED_FIELDS  # noqa: PLC0415
+
         cols = self.columns()
-        return [_clean({name: _scalar(cols[name][k]) for name, _ in SWEEP_COLUMNS})
-                for k in range(len(self))]
+        keys = [name + "_rpm" if name in ENGINE_SPEED_FIELDS else name
+                for name, _ in self.headings()]
+        # Column by column (numpy's tolist, NaN and infinity as None): a
+        # sweep of 10,000 designs is written in milliseconds.
+        lists = []
+        for name, _ in self.headings():
+            col = np.asarray(cols[name])
+            values = col.tolist()
+            if col.dtype.kind == "f":
+                bad = ~np.isfinite(col)
+                if bad.any():
+                    for k in np.nonzero(bad)[0].tolist():
+                        values[k] = None
+            lists.append(values)
+        return [dict(zip(keys, row)) for row in zip(*lists)]
 
     def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps(_clean({
+        """The sweep as JSON; with ``indent``, one run a line (each run
+        written compactly, which keeps a large sweep fast to write)."""
+        head = json_ready({
             "solver": self.solver,
             "distance": self.settings.distance,
             "time_step": self.settings.time_step if self.solver == "stepping" else None,
-            "runs": self.rows(),
-        }), indent=indent)
+        })
+        rows = self.rows()
+        if indent is None:
+            return json.dumps({**head, "runs": rows})
+        pad = " " * indent
+        lines = [f"{pad}{json.dumps(k)}: {json.dumps(v)}," for k, v in head.items()]
+        runs = (",\n" + pad * 2).join(json.dumps(row) for row in rows)
+        body = f"{pad}\"runs\": [\n{pad * 2}{runs}\n{pad}]" if rows else f'{pad}"runs": []'
+        return "{\n" + "\n".join(lines) + "\n" + body + "\n}"
 
     def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
         """One row a ratio, header ``name [unit]``; empty cells where a figure
         does not exist. Returns the text when ``path`` is None."""
         buffer = io.StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
-        writer.writerow([f"{name} [{unit}]" for name, unit in SWEEP_COLUMNS])
-        for row in self.rows():
-            writer.writerow([_csv_cell(row[name]) for name, _ in SWEEP_COLUMNS])
+        headings = self.headings()
+        cols = self.columns()
+        writer.writerow([f"{name} [{unit}]" for name, unit in headings])
+        for k in range(len(self)):
+            writer.writerow([_csv_cell(json_ready(_scalar(cols[name][k])))
+                             for name, _ in headings])
         return _write_or_return(buffer.getvalue(), path, overwrite)
 
     def to_pandas(self):
@@ -247,9 +290,9 @@ class SweepResult(BatchSummary):
         CSV without their units (those are in ``frame.attrs["units"]``); NaN
         where a figure does not exist. Needs pandas (optional)."""
         pandas = require_pandas("SweepResult.to_pandas")
-        frame = pandas.DataFrame({name: np.asarray(getattr(self, name))
-                                  for name, _ in SWEEP_COLUMNS})
-        frame.attrs["units"] = dict(SWEEP_COLUMNS)
+        cols = self.columns()
+        frame = pandas.DataFrame({name: np.asarray(cols[name]) for name, _ in self.headings()})
+        frame.attrs["units"] = dict(self.headings())
         return frame
 
     def best(self) -> int | None:
@@ -266,17 +309,34 @@ class SweepResult(BatchSummary):
         return plots.figure_of(plots.plot_sweep(self, **kwargs))
 
 
-def sweep(vehicle: Vehicle, ratios, settings: RunSettings | None = None,
-          solver: str | None = None, progress=None) -> SweepResult:
+def sweep(vehicle: Vehicle, ratios=None, settings: RunSettings | None = None,
+          solver: str | None = None, progress=None, designs: dict | None = None,
+          executor=None, scheduler=None) -> SweepResult:
     """Run ``vehicle`` at every gearbox ratio in ``ratios`` (text as for
-    :func:`parse_ratios`, or numbers).
+    :func:`parse_ratios`, or numbers), or at every design of ``designs``
+    (input name -> array, as :func:`cvtsim.simulate.simulate_batch` takes
+    them; ``ratios`` then adds the gearbox ratio to them).
 
-    ``progress``, if given, is called with the number of runs finished so far.
+    ``progress``, if given, is called with the number of runs finished so far;
+    a large batch runs through ``executor`` (or a dask ``scheduler``'s
+    address), see :func:`cvtsim.executor.get_executor`.
     """
-    ratios = _as_ratios(ratios)
     settings = settings or RunSettings()
     solver = solver or default_solver()
-    batch = simulate_batch(vehicle, ratios, settings, solver, progress=progress)
+    designs = dict(designs or {})
+    if ratios is not None:
+        designs["gearbox_ratio"] = as_ratios(ratios)
+    if not designs:
+        raise ParameterError("ratios", None, "give the gearbox ratios or the designs to run")
+    if scheduler is not None:
+        from .executor import get_executor  # noqa: PLC0415
+
+        with get_executor(scheduler=scheduler) as cluster:
+            batch = simulate_batch(vehicle, designs, settings, solver, progress=progress,
+                                   executor=cluster)
+    else:
+        batch = simulate_batch(vehicle, designs, settings, solver, progress=progress,
+                               executor=executor)
     return SweepResult.from_batch(batch, vehicle, settings, solver)
 
 
@@ -323,7 +383,7 @@ class TractionLimit:
         return self.status == FOUND
 
     def summary(self) -> dict:
-        return _clean({
+        return json_ready({
             "status": self.status, "message": self.message,
             "traction_limited_ratio": self.ratio, "slipping_ratio": self.slipping_ratio,
             "tolerance": self.tolerance, "start_ratio": self.start_ratio,
@@ -468,7 +528,7 @@ class MinimumTime:
     message: str = ""
 
     def summary(self) -> dict:
-        return _clean({"min_time_ratio": self.ratio, "traversal_time": self.traversal_time,
+        return json_ready({"min_time_ratio": self.ratio, "traversal_time": self.traversal_time,
                        "wheel_slip": self.wheel_slip, "bracket": list(self.bracket),
                        "evaluations": self.evaluations, "message": self.message})
 
@@ -643,7 +703,7 @@ class OptimumResult:
         return self.traction.run
 
     def summary(self) -> dict:
-        return _clean({
+        return json_ready({
             "analytic_ratio": self.analytic_ratio,
             "traction_limited_ratio": self.traction_limited_ratio,
             "min_time_ratio": self.min_time_ratio,
@@ -793,7 +853,7 @@ class CompareResult:
                 "min_time_traversal_time": e.minimum.traversal_time if e.minimum else None,
                 "min_time_wheel_slip": e.minimum.wheel_slip if e.minimum else None,
             })
-        return _clean({"gearbox_ratio": self.gearbox_ratio, "solver": self.solver,
+        return json_ready({"gearbox_ratio": self.gearbox_ratio, "solver": self.solver,
                        "differences": self.differences, "vehicles": vehicles})
 
     def to_json(self, indent: int | None = 2) -> str:

@@ -174,11 +174,11 @@ def solve_summary(model, settings, acc, executor=None):
     :class:`cvtsim.executor.Executor`; None: in this process). Every design's
     arithmetic is the same whichever share it is in."""
     n = len(model)
-    ways = 1 if executor is None else max(1, executor.parallelism)
-    if ways > 1:  # more shares than workers on a cluster, each of ~acc.chunk
-        ways = max(ways, -(-n // acc.chunk)) if ways > 2 else ways
-    if ways <= 1 or n < acc.process_min:
+    if executor is None or n < acc.process_min:
         return solve_share(model, settings, acc)
+    # A share a worker at least, and no share much above acc.chunk designs (so
+    # that a cluster's many workers all get some).
+    ways = max(1, executor.parallelism, -(-n // acc.chunk) if executor.parallelism > 2 else 1)
     shares = [model.take(slice(k, None, ways)) for k in range(ways)]
     parts = executor.map(partial(solve_share, settings=settings, acc=acc), shares)
     merged = []
