@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from test_cli import invoke, user_error
+
 from cvtsim import builtins, cli_vehicles
-from cvtsim.cli import main
 from cvtsim.simulate import simulate
 from cvtsim.vehiclefile import VehicleFileError, load_vehicle
 
@@ -19,21 +20,6 @@ from cvtsim.vehiclefile import VehicleFileError, load_vehicle
 CHART_SPEED = [2400, 2600, 2800, 3000, 3200, 3400, 3600]
 CHART_TORQUE = [25.08, 24.54, 23.59, 22.51, 20.88, 19.66, 18.30]
 BAJA_NAME = "Modern SAE Baja car, Kohler CH440 (baja2025)"
-
-
-def invoke(capsys, *args):
-    code = main(list(args))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def user_error(capsys, *args) -> str:
-    code, out, err = invoke(capsys, *args)
-    assert code == 2, (out, err)
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("cvtsim: error: "), err
-    assert "Traceback" not in err
-    return lines[0]
 
 
 @pytest.fixture(scope="module")

@@ -203,6 +203,16 @@ def set_option(command):
     )(command)
 
 
+def key_value(text: str, option: str, allowed: str) -> tuple[str, str]:
+    """``KEY=VALUE`` of an option such as ``--set``, each side stripped;
+    refused in one line (``allowed``: the forms it takes) if either is empty."""
+    key, sep, value = text.partition("=")
+    key, value = key.strip(), value.strip()
+    if not sep or not key or not value:
+        raise CliError(f"{option} = {text}: must be {allowed}")
+    return key, value
+
+
 def parse_sets(sets) -> dict:
     """``--set`` pairs as ``{field: value}``, each value read as the vehicle
     file reads it (:func:`cvtsim.vehiclefile.parse_input`)."""
@@ -210,11 +220,8 @@ def parse_sets(sets) -> dict:
 
     out = {}
     for text in sets or ():
-        key, sep, value = text.partition("=")
-        key, value = key.strip(), value.strip()
-        if not sep or not key or not value:
-            raise CliError(f"--set = {text}: must be KEY=VALUE, e.g. shift_speed=3400 "
-                           "or 'tyre_radius=11 in'")
+        key, value = key_value(text, "--set", "KEY=VALUE, e.g. shift_speed=3400 or "
+                               "'tyre_radius=11 in'")
         out[key] = parse_input(key, value)
     return out
 
@@ -676,11 +683,8 @@ def parse_vary(texts) -> dict:
 
     out = {}
     for text in texts or ():
-        key, sep, spec = text.partition("=")
-        key, spec = key.strip(), spec.strip()
-        if not sep or not key or not spec:
-            raise CliError(f"--vary = {text}: must be KEY=START:STOP:STEP or KEY=V1,V2,..., "
-                           "e.g. shift_speed=3200:3800:100")
+        key, spec = key_value(text, "--vary", "KEY=START:STOP:STEP or KEY=V1,V2,..., "
+                              "e.g. shift_speed=3200:3800:100")
         info = field_info(key)
         if info.kind in ("coefficients", "choice") or info.owner.__name__ != "Vehicle":
             raise CliError(f"--vary = {text}: {key} cannot vary from design to design "
