@@ -189,13 +189,16 @@ def slide(model, phase: int, speed, road_speed):
     m = model
     _, _, ratio, torque, efficiency, inertia = transmission(m, phase, road_speed, True)
     drag, moment = drag_and_moment(m, speed)
-    a = traction.traction_limit(m.kinetic_friction, moment, m.wheelbase, m.cg_height,
-                                m.weight, checked_resistance(m, drag))
-    friction = m.kinetic_friction * traction.rear_axle_load_at(moment, m.mass, a, m.cg_height,
-                                                               m.wheelbase)
-    alpha = dynamics.wheel_angular_acceleration(torque, ratio, efficiency, friction,
-                                                m.tyre_radius, inertia)
-    return a, alpha * m.tyre_radius
+    resist = checked_resistance(m, drag)
+    friction = traction.available_tractive_force(m.kinetic_friction, moment, m.wheelbase,
+                                                 m.cg_height, resist)
+    # The car: that force less the resistances, over the mass (eq 28 with
+    # mu_k when they are left out, as the paper does).
+    a = dynamics.acceleration(friction, 0.0, 0.0, m.mass, resist)
+    # r times eq 29 (the inertia folded with r: surface = r alpha).
+    surface = dynamics.wheel_angular_acceleration(torque, ratio, efficiency, friction,
+                                                  m.tyre_radius, inertia / m.tyre_radius)
+    return a, surface
 
 
 def governor_hold(phase: int, surface_rate):
@@ -262,10 +265,9 @@ def road_state(model, speed) -> RoadState:
     resist = checked_resistance(m, drag)
     limit = traction.traction_limit(m.static_friction, moment, m.wheelbase, m.cg_height,
                                     m.weight, resist)
-    sliding_a = traction.traction_limit(m.kinetic_friction, moment, m.wheelbase, m.cg_height,
-                                        m.weight, resist)
-    sliding = m.kinetic_friction * traction.rear_axle_load_at(moment, m.mass, sliding_a,
-                                                              m.cg_height, m.wheelbase)
+    sliding = traction.available_tractive_force(m.kinetic_friction, moment, m.wheelbase,
+                                                m.cg_height, resist)
+    sliding_a = dynamics.acceleration(sliding, 0.0, 0.0, m.mass, resist)
     return RoadState(drag, m.rolling_force, m.other_force, moment, limit, sliding, sliding_a)
 
 

@@ -72,25 +72,42 @@ def rear_axle_load_at(moment, mass, acceleration, cg_height, wheelbase):
     return (moment + mass * acceleration * cg_height) / wheelbase
 
 
-def traction_limited_rear_axle_load(friction, moment, wheelbase, cg_height):
-    """W_r when the whole traction is used, eq 4 (eq 27 with eq 3) [N]:
-    W_r = moment / (L - mu h), ``moment`` from :func:`static_moment`
-    (W b on level ground with no drag, so W_r = W b / (L - mu h))."""
+def _is_zero(x) -> bool:
+    return np.ndim(x) == 0 and x == 0.0
+
+
+def traction_limited_rear_axle_load(friction, moment, wheelbase, cg_height, resistance=0.0):
+    """W_r when the whole traction is used [N]: eq 1's load at the
+    acceleration the tyres' full force ``mu W_r`` gives,
+    W_r = (moment - resistance h) / (L - mu h).
+
+    With ``resistance`` = 0 it is eq 4 (eq 27 with eq 3), W_r = moment / (L - mu h)
+    (W b / (L - mu h) on level ground with no drag). ``resistance`` is every
+    force against the car but the tyres' (see :func:`traction_limit`): the car
+    then accelerates at (mu W_r - resistance) / M, and eq 1 gives
+    W_r = (moment + (mu W_r - resistance) h) / L. ``moment`` from
+    :func:`static_moment`.
+    """
+    if not _is_zero(resistance):
+        moment = moment - resistance * cg_height
     return moment * (1.0 / (wheelbase - friction * cg_height))
 
 
-def available_tractive_force(friction, moment, wheelbase, cg_height):
+def available_tractive_force(friction, moment, wheelbase, cg_height, resistance=0.0):
     """F_xr(available) = mu W_r, eq 5 (with eq 27's drag moment, the force
-    behind eq 28) [N].
+    behind eq 28) [N], W_r from :func:`traction_limited_rear_axle_load`.
 
     >>> round(available_tractive_force(0.9, 2000.0 * 0.9, 1.5, 0.5), 4)
     1542.8571
     """
-    return friction * traction_limited_rear_axle_load(friction, moment, wheelbase, cg_height)
+    return friction * traction_limited_rear_axle_load(friction, moment, wheelbase, cg_height,
+                                                      resistance)
 
 
 def traction_limit(friction, moment, wheelbase, cg_height, weight, resistance=0.0):
-    """The most acceleration the driven tyres allow [m/s^2].
+    """The most acceleration the driven tyres allow [m/s^2]: what their full
+    force (:func:`available_tractive_force`) leaves over the resistances,
+    over the mass.
 
     With ``resistance`` = 0 it is the paper's eq 28,
 
@@ -119,5 +136,7 @@ def traction_limit(friction, moment, wheelbase, cg_height, weight, resistance=0.
     >>> round(traction_limit(0.9, 2000.0 * 0.9, 1.5, 0.5, 2000.0, resistance=100.0), 4)
     6.867
     """
-    return ((friction * moment - wheelbase * resistance)
-            * (GRAVITY / (weight * (wheelbase - friction * cg_height))))
+    force = available_tractive_force(friction, moment, wheelbase, cg_height, resistance)
+    if not _is_zero(resistance):
+        force = force - resistance
+    return force * (GRAVITY / weight)
