@@ -19,6 +19,7 @@ import numpy as np
 from . import phases
 from .accuracy import DEFAULT_ACCURACY, Accuracy
 from .cvt import GOVERNED, PHASES
+from .model import INPUTS, Model
 
 
 class Stop(IntEnum):
@@ -276,8 +277,6 @@ def _batch_of_one(model):
     """A model of floats as a batch of one design."""
     if model.n is not None:
         return model
-    from .model import INPUTS, Model  # noqa: PLC0415  (model imports phases, not limits)
-
     base = model.vehicle
     designs = {k: [getattr(model, k)] for k in INPUTS
                if k != "torque_polynomial" and getattr(model, k) != getattr(base, k)}

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .vehicle import GRAVITY
+from .constants import GRAVITY
 
 
 def moment_at_rest(weight, cg_to_front_axle, grade=0.0, cg_height=0.0,
