@@ -35,7 +35,8 @@ from .estimate import analytic_ratio as _analytic_ratio
 from .model import Model
 from .results import RunResult, _clean, require_pandas, write_or_return
 from .simulate import BatchSummary, default_solver, simulate, simulate_batch
-from .limits import slip_onset
+from . import phases
+from .limits import slip_onset, top_speed
 from .vehicle import ParameterError, RunSettings, Vehicle
 from .vehiclefile import field_unit
 
@@ -289,8 +290,13 @@ SLIPS_AT_EVERY_RATIO = "slips_at_every_ratio"
 
 def slips(vehicle: Vehicle, gearbox_ratio: float) -> bool:
     """Whether a run at ``gearbox_ratio`` slips anywhere below its top speed
-    (eq 15's acceleration exceeds eq 28's limit); no simulation needed."""
-    return slip_onset(Model.of(vehicle, float(gearbox_ratio))) is not None
+    (eq 15's acceleration exceeds eq 28's limit), or its tyres spin at rest
+    on grip that cannot move the car (it cannot start for slip); no
+    simulation needed."""
+    model = Model.of(vehicle, float(gearbox_ratio))
+    if slip_onset(model) is not None:
+        return True
+    return top_speed(model)[1] == "none" and float(phases.grip(model, 0, 0.0)[1]) > 0.0
 
 
 @dataclass(frozen=True)

@@ -180,6 +180,9 @@ class Vehicle:
     hitch_height: float = _input("length", "m", "h_h", "road", "eq 1; default 0", 0.0)
     hitch_to_rear_axle: float = _input("length", "m", "d_h", "road",
                                        "eq 1; behind the rear axle; default 0", 0.0)
+    hitch_force_growth: float = _input(
+        "force_per_length", "N/m", "k", "road",
+        "a sled's pull growing with distance, R_hx + k s (events.sled_pull); default 0", 0.0)
 
     def __post_init__(self):
         object.__setattr__(
@@ -545,6 +548,7 @@ def _validate_vehicle(v: Vehicle) -> float:
         _efficiency(v, name)
     for name in ("hitch_force_longitudinal", "hitch_force_vertical"):
         _finite(v, name)
+    _non_negative(v, "hitch_force_growth")
     if not abs(_finite(v, "grade")) < math.pi / 2:
         raise ParameterError("grade", v.grade, "must be an angle between -90 and 90 degrees")
 

@@ -81,7 +81,8 @@ def solve(model, settings, acc, record=False) -> Outcome:
             for j, i in enumerate(idx):
                 parts[i].append(("slip", SlipRecord(
                     float(t[j]), float(s[j]), float(v[j]), float(run.t_end[j]),
-                    float(run.s_end[j]), float(run.v_end[j]), run.steps[j])))
+                    float(run.s_end[j]), float(run.v_end[j]), run.steps[j],
+                    bool(run.timed_out[j]))))
         keep = ~run.timed_out
         idx, run_t, run_s, run_v = idx[keep], run.t_end[keep], run.s_end[keep], run.v_end[keep]
         if idx.size == 0:
@@ -146,6 +147,7 @@ class SlipRecord:
     s_end: float
     v_end: float
     steps: list
+    timed_out: bool = False  #: still sliding at max_time
 
 
 #: The summary arrays of :class:`Outcome`, in the order :func:`solve_share` gives them.

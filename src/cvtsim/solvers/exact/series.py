@@ -54,6 +54,11 @@ def build_series(model, parts, out, settings, acc, samples):
                     z = dense(y_old, F, frac * x_end)
                     add(t_old + frac * x_end * h, z[:, 2], z[:, 0], z[:, 1], phase, True)
             slips.append(SlipSpan(rec.t0, rec.t_end, rec.s0, rec.s_end, rec.v0, rec.v_end))
+            if rec.timed_out and rec.steps:
+                # Still sliding at max_time: the last row is the slide's end.
+                z = dense(y_old[-1:], F[:, -1:], x_end[-1:])
+                add(rec.t_end, z[:, 2], z[:, 0], z[:, 1], phase[-1:], True)
+                continue
             add(rec.t_end, rec.s_end, rec.v_end, rec.v_end, int(phases.phase_at(model, rec.v_end)),
                 False)
             continue
@@ -121,7 +126,11 @@ def build_series(model, parts, out, settings, acc, samples):
             ts = np.linspace(t0, max(end, t0), samples + 1)
             add(ts, s0 + v * (ts - t0), v, v, p, False)
         elif kind_ == NONE:
-            add(0.0, 0.0, 0.0, 0.0, 0, False)
+            # Cannot start: either eq 15 is not positive at rest, or the tyres
+            # slip at rest (and their sliding grip cannot move the car): then
+            # the wheels spin where the car stands.
+            spinning = bool(phases.grip(model, 0, 0.0)[1] > 0.0)
+            add(0.0, 0.0, 0.0, 0.0, 0, spinning)
             start(0, 0.0, 0.0, 0.0)
     if not starts:
         start(0, 0.0, 0.0, 0.0)
