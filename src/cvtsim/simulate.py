@@ -27,6 +27,18 @@ def default_solver() -> str:
     return "exact"
 
 
+def _check_constant_hitch(vehicle, designs=None):
+    """The solvers take a constant hitch: a pull growing with distance is a
+    sled pull (:func:`cvtsim.events.sled_pull`)."""
+    growth = vehicle.hitch_force_growth
+    if isinstance(designs, dict) and "hitch_force_growth" in designs:
+        growth = np.max(np.abs(np.asarray(designs["hitch_force_growth"], dtype=float)))
+    if growth != 0.0:
+        raise ParameterError("hitch_force_growth", float(growth),
+                             "a pull growing with distance is run by the sled pull "
+                             "(cvtsim.events.sled_pull); a run takes 0 here")
+
+
 def _check_solver(solver):
     solver = default_solver() if solver is None else solver
     if solver not in SOLVERS:
@@ -39,6 +51,7 @@ def simulate(vehicle: Vehicle, gearbox_ratio: float | None = None,
     """Simulate one straight-line run of ``vehicle`` at ``gearbox_ratio``
     (its own ratio by default)."""
     solver = _check_solver(solver)
+    _check_constant_hitch(vehicle)
     settings = settings or RunSettings()
     if solver == "stepping":
         return simulate_stepping(vehicle, gearbox_ratio, settings)
@@ -114,6 +127,7 @@ def simulate_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None 
     only its summary.
     """
     solver = _check_solver(solver)
+    _check_constant_hitch(vehicle, designs)
     settings = settings or RunSettings()
     columns = designs_of(vehicle, designs)
     n = len(next(iter(columns.values())))
