@@ -58,8 +58,6 @@ def hill_and_sled_vehicles(draw):
         assume(False)
 
 
-@pytest.mark.xfail(reason="open: some random cars still have a gripping row above mu W_r "
-                          "(found, not yet fixed)", strict=False)
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(hill_and_sled_vehicles())
 def test_force_check_holds_on_hills_and_behind_sleds(vehicle):
@@ -69,9 +67,39 @@ def test_force_check_holds_on_hills_and_behind_sleds(vehicle):
     assume(limit.found)
     _check_rows(limit.run)
     assert not limit.run.wheel_slip
-    above = simulate(vehicle, limit.ratio * 1.005, RunSettings(max_time=30.0))
+    # The search's pair is a true transition: its slipping ratio slips.
+    above = simulate(vehicle, limit.slipping_ratio, RunSettings(max_time=30.0))
     assert above.wheel_slip or above.status == "cannot_start"
     _check_rows(above)
+    _check_rows(simulate(vehicle, limit.ratio * 1.005, RunSettings(max_time=30.0)))
+
+
+def test_half_a_percent_above_the_traction_limited_ratio_slips(reference):
+    for car in (reference, reference.replace(traction_check="force"),
+                reference.replace(traction_check="force", grade=math.radians(10.0)),
+                reference.replace(traction_check="force", hitch_force_longitudinal=500.0)):
+        limit = study.traction_limited_ratio(car)
+        assert limit.found
+        assert simulate(car, limit.ratio * 1.005).wheel_slip
+
+
+@pytest.mark.xfail(strict=True, reason="open: the bisection assumes every ratio above the "
+                   "onset slips; this random car (found by the test above) slips only in "
+                   "a narrow band, and 0.5 % above the ratio found it grips again")
+def test_a_narrow_slip_band_is_not_the_traction_limit():
+    from cvtsim.vehicle import Vehicle
+
+    car = Vehicle(
+        mass=120.0, wheelbase=2.0, cg_height=0.5, cg_to_front_axle=0.525, drag_coefficient=0.5,
+        frontal_area=1.0, aero_center_height=0.0, tyre_radius=0.25, static_friction=0.5,
+        kinetic_friction=0.5, rolling_resistance_coefficient=0.0, traction_check="force",
+        torque_polynomial=(-5e-07, 0.0078125, 2.0), idle_speed=1200.0, governed_speed=2092.0,
+        cvt_low_ratio=3.0, cvt_high_ratio=1.0, engagement_speed=1250.0, shift_speed=2092.0,
+        idle_clutch_torque=3.0, gearbox_ratio=3.0, gearbox_efficiency=1.0,
+        cv_joint_efficiency=1.0, primary_inertia=0.0, transmission_inertia=0.0,
+        wheel_inertia=0.125)
+    limit = study.traction_limited_ratio(car, RunSettings(max_time=30.0))
+    assert simulate(car, limit.ratio * 1.005, RunSettings(max_time=30.0)).wheel_slip
 
 
 def test_a_grade_and_a_hitch_lower_the_traction_limited_ratio(reference):

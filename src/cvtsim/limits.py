@@ -150,6 +150,41 @@ def may_hide_a_root(f):
     return (near & same).any(axis=1)
 
 
+def _refine_peaks(pairs, x, a, margin, phase, threshold, rounds: int = 3):
+    """Where no sample of a pair's slip margin is above ``threshold`` but its
+    largest is between two samples (a peak), move that sample to the vertex of
+    the parabola through it and its neighbours, ``rounds`` times (in place,
+    the samples kept in order), so that a peak just above the threshold
+    between samples is not missed (a smooth margin that barely crosses: the
+    tyres at the limit for an instant)."""
+    m = x.shape[1]
+    if m < 3:
+        return
+    for _ in range(rounds):
+        k = np.argmax(margin, axis=1)
+        j = np.nonzero((k > 0) & (k < m - 1)
+                       & ~(margin > threshold[:, None]).any(axis=1))[0]
+        if j.size == 0:
+            return
+        k = k[j]
+        x0, x1, x2 = x[j, k - 1], x[j, k], x[j, k + 1]
+        f0, f1, f2 = margin[j, k - 1], margin[j, k], margin[j, k + 1]
+        num = (x1 - x0) ** 2 * (f1 - f2) - (x1 - x2) ** 2 * (f1 - f0)
+        den = (x1 - x0) * (f1 - f2) - (x1 - x2) * (f1 - f0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xv = x1 - 0.5 * num / den
+        ok = np.isfinite(xv) & (xv > x0) & (xv < x2) & (xv != x1)
+        if not ok.any():
+            return
+        j, k, xv = j[ok], k[ok], xv[ok]
+        av, mv = in_phases(accel_margin, pairs.take(j), xv[:, None], phase[j])
+        better = mv[:, 0] > margin[j, k]
+        if not better.any():
+            return
+        j, k = j[better], k[better]
+        x[j, k], a[j, k], margin[j, k] = xv[better], av[better, 0], mv[better, 0]
+
+
 def scan(model, v_from, acc: Accuracy = DEFAULT_ACCURACY):
     """Where gripping runs from ``v_from`` (one a design) stop accelerating
     and where they first slip: :func:`scan_at` with ``acc.coarse_samples``
@@ -199,6 +234,7 @@ def scan_at(model, bounds, v_from, acc, samples, check=False):
     if check:
         hides_top = may_hide_a_root(a)
         hides_onset = may_hide_a_root(margin - threshold[:, None])
+    _refine_peaks(pairs, x, a, margin, phase, threshold)
     # -- top speed: the first sample where eq 15 <= 0
     neg = a <= 0.0
     top_phase = np.full(n, GOVERNED)  # the phase of the pair holding the top

@@ -15,6 +15,19 @@ from .dop853 import dense
 from .quadrature import gauss_legendre
 
 
+def _sliding_at(rec, time):
+    """(phase, tyre surface speed) of slide ``rec`` at ``time``, from the
+    step holding it (its continuous extension), or None."""
+    if rec is None or not rec.steps:
+        return None
+    for p_, t_old, h, x_end, y_old, F in rec.steps:
+        if t_old <= time <= t_old + x_end * h:
+            frac = (time - t_old) / h if h > 0 else 0.0
+            z = dense(y_old[None, :], F[:, None, :], np.array([frac]))
+            return int(p_), float(z[0, 1])
+    return None
+
+
 def build_series(model, parts, out, settings, acc, samples):
     """Rows (t, s, v, vw, phase, slipping) along the run, as arrays in time
     order, the slip spans and the phase starts (name, t, s, v)."""
@@ -38,9 +51,11 @@ def build_series(model, parts, out, settings, acc, samples):
 
         chunks.append((t, full(s), full(v), full(vw), full(p, int), full(slipping, bool)))
 
+    last_slip = None
     for kind, *what in parts:
         if kind == "slip":
             rec = what[0]
+            last_slip = rec
             if rec.steps:
                 phase = np.array([st[0] for st in rec.steps])
                 t_old = np.array([st[1] for st in rec.steps])
@@ -118,7 +133,11 @@ def build_series(model, parts, out, settings, acc, samples):
                           for m in [chunk[0] < tr]]
                 last = next((int(c[4][-1]) for c in reversed(chunks) if c[0].size), 0)
                 vd = float(out.speed_at_distance[0])
-                add(tr, settings.distance, vd, vd, last, False)
+                state = _sliding_at(last_slip, tr) if tr < float(seg.t0[i]) else None
+                if state is None:
+                    add(tr, settings.distance, vd, vd, last, False)
+                else:  # the distance was covered during the slide before
+                    add(tr, settings.distance, vd, state[1], state[0], True)
         elif kind_ in (GOVERNOR, HOLD):
             v = float(seg.top[i])
             p = int(phases.phase_at(model, v))
