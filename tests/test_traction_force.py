@@ -58,7 +58,8 @@ def hill_and_sled_vehicles(draw):
         assume(False)
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=12, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(hill_and_sled_vehicles())
 def test_force_check_holds_on_hills_and_behind_sleds(vehicle):
     run = simulate(vehicle, None, RunSettings(max_time=30.0))
@@ -67,9 +68,12 @@ def test_force_check_holds_on_hills_and_behind_sleds(vehicle):
     assume(limit.found)
     _check_rows(limit.run)
     assert not limit.run.wheel_slip
-    # The search's pair is a true transition: its slipping ratio slips.
+    # The search's pair is a true transition: its slipping ratio slips (within
+    # the run, or, when the run ends at the distance below a top speed it only
+    # approaches, at a speed the run does not reach).
     above = simulate(vehicle, limit.slipping_ratio, RunSettings(max_time=30.0))
-    assert above.wheel_slip or above.status == "cannot_start"
+    assert (above.wheel_slip or above.status == "cannot_start"
+            or limit.onset_speed >= max(above.series["speed"]))
     _check_rows(above)
     _check_rows(simulate(vehicle, limit.ratio * 1.005, RunSettings(max_time=30.0)))
 

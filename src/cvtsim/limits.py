@@ -12,6 +12,7 @@ method. Everything goes through :func:`cvtsim.phases.grip`.
 
 from __future__ import annotations
 
+import math
 from enum import IntEnum
 
 import numpy as np
@@ -150,39 +151,54 @@ def may_hide_a_root(f):
     return (near & same).any(axis=1)
 
 
-def _refine_peaks(pairs, x, a, margin, phase, threshold, rounds: int = 3):
+def _refine_peaks(pairs, x, a, margin, phase, threshold, iterations: int = 40):
     """Where no sample of a pair's slip margin is above ``threshold`` but its
-    largest is between two samples (a peak), move that sample to the vertex of
-    the parabola through it and its neighbours, ``rounds`` times (in place,
-    the samples kept in order), so that a peak just above the threshold
-    between samples is not missed (a smooth margin that barely crosses: the
-    tyres at the limit for an instant)."""
+    largest lies between two samples close enough to it that the margin may
+    reach the threshold between them (its distance below it at most twice the
+    second difference there), find that peak by golden-section search between
+    the neighbours and put the sample there (in place, the samples kept in
+    order): a smooth margin that barely crosses between samples (the tyres at
+    the limit for an instant) is not missed."""
     m = x.shape[1]
     if m < 3:
         return
-    for _ in range(rounds):
-        k = np.argmax(margin, axis=1)
-        j = np.nonzero((k > 0) & (k < m - 1)
-                       & ~(margin > threshold[:, None]).any(axis=1))[0]
-        if j.size == 0:
-            return
-        k = k[j]
-        x0, x1, x2 = x[j, k - 1], x[j, k], x[j, k + 1]
-        f0, f1, f2 = margin[j, k - 1], margin[j, k], margin[j, k + 1]
-        num = (x1 - x0) ** 2 * (f1 - f2) - (x1 - x2) ** 2 * (f1 - f0)
-        den = (x1 - x0) * (f1 - f2) - (x1 - x2) * (f1 - f0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xv = x1 - 0.5 * num / den
-        ok = np.isfinite(xv) & (xv > x0) & (xv < x2) & (xv != x1)
-        if not ok.any():
-            return
-        j, k, xv = j[ok], k[ok], xv[ok]
-        av, mv = in_phases(accel_margin, pairs.take(j), xv[:, None], phase[j])
-        better = mv[:, 0] > margin[j, k]
-        if not better.any():
-            return
-        j, k = j[better], k[better]
-        x[j, k], a[j, k], margin[j, k] = xv[better], av[better, 0], mv[better, 0]
+    k = np.argmax(margin, axis=1)
+    rows = np.arange(x.shape[0])
+    km = np.clip(k, 1, m - 2)
+    f0, f1, f2 = margin[rows, km - 1], margin[rows, km], margin[rows, km + 1]
+    d2 = np.abs(f0 - 2.0 * f1 + f2)
+    j = np.nonzero(~(margin > threshold[:, None]).any(axis=1)
+                   & (threshold - margin[rows, k] <= 2.0 * d2))[0]
+    if j.size == 0:
+        return
+    # The peak lies between the largest sample's neighbours; the sample
+    # replaced is an interior one (the ends are where the stretch starts and
+    # the phase boundary).
+    lo = x[j, np.maximum(k[j] - 1, 0)].copy()
+    hi = x[j, np.minimum(k[j] + 1, m - 1)].copy()
+    k = km[j]
+    sub = pairs.take(j)
+    ph = phase[j]
+    golden = 0.5 * (math.sqrt(5.0) - 1.0)
+
+    def f(z):
+        return in_phases(accel_margin, sub, z[:, None], ph)[1][:, 0]
+
+    c, d = hi - golden * (hi - lo), lo + golden * (hi - lo)
+    fc, fd = f(c), f(d)
+    for _ in range(iterations):
+        left = fc > fd  # the peak is in [lo, d]
+        hi = np.where(left, d, hi)
+        lo = np.where(left, lo, c)
+        c_new = hi - golden * (hi - lo)
+        d_new = lo + golden * (hi - lo)
+        c, d = np.where(left, c_new, d), np.where(left, c, d_new)
+        fc, fd = f(c), f(d)
+    xv = np.where(fc > fd, c, d)
+    av, mv = in_phases(accel_margin, sub, xv[:, None], ph)
+    better = mv[:, 0] > margin[j, k]
+    j, k = j[better], k[better]
+    x[j, k], a[j, k], margin[j, k] = xv[better], av[better, 0], mv[better, 0]
 
 
 def scan(model, v_from, acc: Accuracy = DEFAULT_ACCURACY):
