@@ -68,3 +68,24 @@ def test_hitch_force_growth_is_checked(car):
 def test_a_run_refuses_a_growing_pull(car):
     with pytest.raises(ParameterError, match="hitch_force_growth.*sled pull"):
         simulate(car.replace(hitch_force_growth=5.0), 8.03)
+
+
+# -- a car that cannot start, in every command ---------------------------------------
+
+def test_every_command_says_a_car_cannot_start(capsys, tmp_path):
+    from test_cli import invoke, variant
+
+    car = variant(tmp_path, ("grade", 'grade = "35 deg"'),
+                  ("traction_check", 'traction_check = "force"'))
+    for args, said in ((("run", car), "cannot_start"),
+                       (("sweep", car, "--ratios", "6:10:1"), "cannot start at 5 of 5"),
+                       (("optimize", car), "cannot start"),
+                       (("compare", car, "reference"), "")):
+        code, out, err = invoke(capsys, *args)
+        assert code == 0, (args, err)
+        assert "Traceback" not in out + err
+        assert said in out, (args, out)
+    out_dir = tmp_path / "review"
+    code, out, err = invoke(capsys, "report", car, "--out", str(out_dir))
+    assert code == 0 and "Traceback" not in out + err
+    assert "cannot start" in (out_dir / "report.html").read_text()

@@ -624,6 +624,10 @@ def format_sweep(result, name: str, every_row: bool = True) -> str:
             f"{_fixed(row['time_to_top_speed'], 3):>9} "
             f"{_fixed(row['distance_to_top_speed'], 2):>9} "
             f"{'yes' if row['wheel_slip'] else 'no':>5} {_fixed(row['slip_time'], 3):>8}{mark}")
+    stuck = [row["gearbox_ratio"] for row in result.rows() if row.get("status") == "cannot_start"]
+    if stuck:
+        lines += ["", f"the car cannot start at {len(stuck)} of {len(result)} ratios "
+                      f"(from {min(stuck):.4f} to {max(stuck):.4f}; `cvtsim run` at one says why)"]
     return "\n".join(lines)
 
 
@@ -668,6 +672,8 @@ def format_optimum(result, name: str) -> str:
     lines = [name, f"{result.solver} solver, distance {result.settings.distance:.5g} m", "",
              result.table()]
     t = result.traction
+    if not t.found:
+        lines += ["", f"traction-limited ratio: {t.message}"]
     if t.found and t.onset_speed is not None:
         lines += ["", f"just past the traction-limited ratio ({t.slipping_ratio:.4f}) the tyres "
                       f"slip from {t.onset_speed:.4g} m/s, in the {t.onset_phase} phase"]

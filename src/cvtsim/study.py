@@ -857,8 +857,7 @@ class CompareResult:
                    [e.at_traction_limit for e in self.entries])
         unfound = [e for e in self.entries if not e.traction.found]
         if unfound:
-            rows.append(("  (none found)", *(TRACTION_STATUS_TEXT.get(e.traction.status,
-                                                                     e.traction.status)
+            rows.append(("  (none found)", *(_traction_status_text(e.traction)
                                              if not e.traction.found else ""
                                              for e in self.entries)))
         rows.append(None)
@@ -900,6 +899,14 @@ COMPARE_DECIMALS = {"traversal_time": 4, "speed_at_distance": 3, "top_speed": 3,
                     "slip_time": 3}
 #: Why there is no traction-limited ratio, in words.
 TRACTION_STATUS_TEXT = {NEVER_SLIPS: "never slips", SLIPS_AT_EVERY_RATIO: "always slips"}
+
+
+def _traction_status_text(traction: TractionLimit) -> str:
+    """Why there is no traction-limited ratio, in a word or two: a car that
+    cannot start at the highest ratio without slip says so."""
+    if traction.run is not None and traction.run.status == "cannot_start":
+        return "cannot start"
+    return TRACTION_STATUS_TEXT.get(traction.status, traction.status)
 
 
 def compare(vehicles, gearbox_ratio: float | None = None,
