@@ -35,7 +35,8 @@ from .estimate import analytic_ratio as _analytic_ratio
 from .model import Model
 from .results import RunResult, json_ready, require_pandas, write_or_return
 from .simulate import BatchSummary, default_solver, simulate, simulate_batch
-from .limits import slip_onset
+from . import phases
+from .limits import slip_onset, top_speed
 from .vehicle import ParameterError, RunSettings, Vehicle
 from .vehiclefile import field_unit
 
@@ -349,8 +350,13 @@ SLIPS_AT_EVERY_RATIO = "slips_at_every_ratio"
 
 def slips(vehicle: Vehicle, gearbox_ratio: float) -> bool:
     """Whether a run at ``gearbox_ratio`` slips anywhere below its top speed
-    (eq 15's acceleration exceeds eq 28's limit); no simulation needed."""
-    return slip_onset(Model.of(vehicle, float(gearbox_ratio))) is not None
+    (eq 15's acceleration exceeds eq 28's limit), or its tyres spin at rest
+    on grip that cannot move the car (it cannot start for slip); no
+    simulation needed."""
+    model = Model.of(vehicle, float(gearbox_ratio))
+    if slip_onset(model) is not None:
+        return True
+    return top_speed(model)[1] == "none" and float(phases.grip(model, 0, 0.0)[1]) > 0.0
 
 
 @dataclass(frozen=True)
@@ -911,8 +917,7 @@ class CompareResult:
                    [e.at_traction_limit for e in self.entries])
         unfound = [e for e in self.entries if not e.traction.found]
         if unfound:
-            rows.append(("  (none found)", *(TRACTION_STATUS_TEXT.get(e.traction.status,
-                                                                     e.traction.status)
+            rows.append(("  (none found)", *(_traction_status_text(e.traction)
                                              if not e.traction.found else ""
                                              for e in self.entries)))
         rows.append(None)
@@ -954,6 +959,14 @@ COMPARE_DECIMALS = {"traversal_time": 4, "speed_at_distance": 3, "top_speed": 3,
                     "slip_time": 3}
 #: Why there is no traction-limited ratio, in words.
 TRACTION_STATUS_TEXT = {NEVER_SLIPS: "never slips", SLIPS_AT_EVERY_RATIO: "always slips"}
+
+
+def _traction_status_text(traction: TractionLimit) -> str:
+    """Why there is no traction-limited ratio, in a word or two: a car that
+    cannot start at the highest ratio without slip says so."""
+    if traction.run is not None and traction.run.status == "cannot_start":
+        return "cannot start"
+    return TRACTION_STATUS_TEXT.get(traction.status, traction.status)
 
 
 def compare(vehicles, gearbox_ratio: float | None = None,

@@ -15,6 +15,19 @@ from .dop853 import dense
 from .quadrature import gauss_legendre
 
 
+def _sliding_at(rec, time):
+    """(phase, tyre surface speed) of slide ``rec`` at ``time``, from the
+    step holding it (its continuous extension), or None."""
+    if rec is None or not rec.steps:
+        return None
+    for p_, t_old, h, x_end, y_old, F in rec.steps:
+        if t_old <= time <= t_old + x_end * h:
+            frac = (time - t_old) / h if h > 0 else 0.0
+            z = dense(y_old[None, :], F[:, None, :], np.array([frac]))
+            return int(p_), float(z[0, 1])
+    return None
+
+
 def build_series(model, parts, out, settings, acc, samples):
     """Rows (t, s, v, vw, phase, slipping) along the run, as arrays in time
     order, the slip spans and the phase starts (name, t, s, v)."""
@@ -38,9 +51,11 @@ def build_series(model, parts, out, settings, acc, samples):
 
         chunks.append((t, full(s), full(v), full(vw), full(p, int), full(slipping, bool)))
 
+    last_slip = None
     for kind, *what in parts:
         if kind == "slip":
             rec = what[0]
+            last_slip = rec
             if rec.steps:
                 phase = np.array([st[0] for st in rec.steps])
                 t_old = np.array([st[1] for st in rec.steps])
@@ -54,6 +69,11 @@ def build_series(model, parts, out, settings, acc, samples):
                     z = dense(y_old, F, frac * x_end)
                     add(t_old + frac * x_end * h, z[:, 2], z[:, 0], z[:, 1], phase, True)
             slips.append(SlipSpan(rec.t0, rec.t_end, rec.s0, rec.s_end, rec.v0, rec.v_end))
+            if rec.timed_out and rec.steps:
+                # Still sliding at max_time: the last row is the slide's end.
+                z = dense(y_old[-1:], F[:, -1:], x_end[-1:])
+                add(rec.t_end, z[:, 2], z[:, 0], z[:, 1], phase[-1:], True)
+                continue
             add(rec.t_end, rec.s_end, rec.v_end, rec.v_end, int(phases.phase_at(model, rec.v_end)),
                 False)
             continue
@@ -113,7 +133,11 @@ def build_series(model, parts, out, settings, acc, samples):
                           for m in [chunk[0] < tr]]
                 last = next((int(c[4][-1]) for c in reversed(chunks) if c[0].size), 0)
                 vd = float(out.speed_at_distance[0])
-                add(tr, settings.distance, vd, vd, last, False)
+                state = _sliding_at(last_slip, tr) if tr < float(seg.t0[i]) else None
+                if state is None:
+                    add(tr, settings.distance, vd, vd, last, False)
+                else:  # the distance was covered during the slide before
+                    add(tr, settings.distance, vd, state[1], state[0], True)
         elif kind_ in (GOVERNOR, HOLD):
             v = float(seg.top[i])
             p = int(phases.phase_at(model, v))
@@ -121,7 +145,11 @@ def build_series(model, parts, out, settings, acc, samples):
             ts = np.linspace(t0, max(end, t0), samples + 1)
             add(ts, s0 + v * (ts - t0), v, v, p, False)
         elif kind_ == NONE:
-            add(0.0, 0.0, 0.0, 0.0, 0, False)
+            # Cannot start: either eq 15 is not positive at rest, or the tyres
+            # slip at rest (and their sliding grip cannot move the car): then
+            # the wheels spin where the car stands.
+            spinning = bool(phases.grip(model, 0, 0.0)[1] > 0.0)
+            add(0.0, 0.0, 0.0, 0.0, 0, spinning)
             start(0, 0.0, 0.0, 0.0)
     if not starts:
         start(0, 0.0, 0.0, 0.0)
