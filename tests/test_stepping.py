@@ -243,3 +243,52 @@ def test_a_step_too_fine_for_max_time_is_refused():
     with pytest.raises(ParameterError, match="time_step"):
         RunSettings(time_step=1e-6, max_time=600.0)
     assert RunSettings(time_step=1e-6, max_time=60.0).time_step == 1e-6
+
+
+def test_a_summary_records_nothing_and_says_the_same(reference):
+    # Issue 10, item 2: record=False keeps no series (memory flat in the run's
+    # length) and no phase spans; every summary figure is the recorded run's,
+    # to the bit (the same steps).
+    settings = RunSettings(time_step=1e-3)
+    full = simulate_stepping(reference, 9.0, settings)
+    bare = simulate_stepping(reference, 9.0, settings, record=False)
+    assert bare.series == {} and bare.phases == ()
+    assert full.series["time"].size > 5000 and full.phases
+    for name in ("traversal_time", "speed_at_distance", "top_speed", "time_to_top_speed",
+                 "distance_to_top_speed", "slip_time", "status", "slips"):
+        assert getattr(bare, name) == getattr(full, name), name
+
+
+def test_a_stepping_batch_records_no_series(reference, monkeypatch):
+    from cvtsim import simulate as simulate_module
+
+    seen = []
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs.get("record"))
+        return simulate_stepping(*args, **kwargs)
+
+    monkeypatch.setattr(simulate_module, "simulate_stepping", spy)
+    batch = simulate_module.simulate_batch(reference, [7.5, 9.0], RunSettings(time_step=5e-3),
+                                           solver="stepping")
+    assert seen == [False, False]
+    assert batch.wheel_slip.tolist() == [False, True]
+
+
+def test_a_series_that_would_not_fit_is_refused_up_front(reference):
+    # Issue 10, item 2: 1e5 m at 6e-6 s (a step RunSettings accepts) would
+    # record 1e8 rows (max_time 600 s); refused before a step is taken, naming
+    # time_step and the step that would fit. A summary of the same run is allowed.
+    from cvtsim.solvers.stepping import MAX_SERIES_ROWS
+
+    settings = RunSettings(time_step=6e-6, distance=1e5)
+    with pytest.raises(ParameterError, match=r"^time_step = 6e-06: makes a time series of "
+                       r"1e\+08 rows for this 600 s run, more than 2e\+06: a step of at least "
+                       r"0\.0003 s"):
+        simulate_stepping(reference, None, settings)
+    # The run's length comes from the exact solver, not max_time: the
+    # reference run ends at its top speed, 7.7 s, so 1 us makes 7.7e6 rows.
+    settings = RunSettings(time_step=1e-6, max_time=60.0)
+    assert settings.max_time / settings.time_step > MAX_SERIES_ROWS
+    with pytest.raises(ParameterError, match="time_step = 1e-06: makes a time series of 7.7"):
+        simulate_stepping(reference, None, settings)

@@ -234,3 +234,18 @@ def test_check_gearbox_ratios_names_the_first_bad_one(reference):
         check_gearbox_ratios([6.0, 1e308], reference)
     with pytest.raises(ParameterError, match="needs at least one ratio"):
         check_gearbox_ratios([])
+
+
+def test_wheels_far_lighter_than_any_car_has_are_refused(reference):
+    # Issue 10, item 1: at wheel_inertia = 1e-6 kg m^2 eq 29 is so stiff that
+    # the exact solver's explicit steps never finished a sliding run. The least
+    # allowed is 1e-3 mass tyre_radius^2 (0.0194 kg m^2 for the reference car,
+    # whose own is 0.985), named with its value.
+    least = vehicle.MIN_WHEEL_INERTIA_SHARE * reference.mass * reference.tyre_radius ** 2
+    assert least == pytest.approx(0.01935, rel=1e-3)
+    for light in (1e-6, 1e-4, 0.99 * least):
+        with pytest.raises(ParameterError, match=r"wheel_inertia = .*must be at least 0\.001 "
+                           r"mass tyre_radius\^2 = 0\.0194 kg m\^2"):
+            reference.replace(primary_inertia=1e-12, transmission_inertia=1e-12,
+                              wheel_inertia=light)
+    assert reference.replace(wheel_inertia=1.01 * least).wheel_inertia == 1.01 * least

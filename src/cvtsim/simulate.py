@@ -141,8 +141,8 @@ def _stepping_batch(vehicle, columns, n, settings, progress):
         changes = {k: float(v[i]) for k, v in columns.items() if k != "gearbox_ratio"}
         car = vehicle.replace(**changes) if changes else vehicle
         ratio = float(columns["gearbox_ratio"][i]) if "gearbox_ratio" in columns else None
-        run = simulate_stepping(car, ratio, settings)
-        runs.append(dataclasses.replace(run, series={}, phases=(), slips=()))
+        run = simulate_stepping(car, ratio, settings, record=False)
+        runs.append(dataclasses.replace(run, slips=()))
         if progress is not None:
             progress(i + 1)
     ratios = columns.get("gearbox_ratio", np.full(n, vehicle.gearbox_ratio))

@@ -525,6 +525,12 @@ def _efficiency(obj, name):
     return value
 
 
+#: The least wheel_inertia, as a share of mass tyre_radius^2: ten times
+#: below a kart's driven axle (about 0.01 of it; a Baja car's wheels are about
+#: 0.05), and where the exact solver still runs a sliding run in well under 1 s.
+MIN_WHEEL_INERTIA_SHARE = 1e-3
+
+
 def _validate_vehicle(v: Vehicle) -> float:
     """Refuse an invalid vehicle; return its peak engine torque [N m]."""
     for name in ("mass", "wheelbase", "cg_height", "tyre_radius", "static_friction",
@@ -535,6 +541,17 @@ def _validate_vehicle(v: Vehicle) -> float:
     # Eq 29 divides by the rotating inertia, so the wheels must have some.
     _positive(v, "wheel_inertia", "must be greater than zero (eq 29 divides by the "
               "rotating inertia; wheels and axle shafts are never weightless)")
+    # ... and enough of it. Sliding wheels settle where eq 29's torque meets the
+    # tyres' friction at a rate of about M r^2 / I_w times the car's own: far
+    # lighter wheels than any car has make eq 29 stiff, and the exact solver's
+    # explicit steps shrink with I_w (a run at 1e-6 kg m^2 never finished).
+    least = MIN_WHEEL_INERTIA_SHARE * v.mass * v.tyre_radius ** 2
+    if v.wheel_inertia < least:
+        raise ParameterError(
+            "wheel_inertia", v.wheel_inertia,
+            f"must be at least {MIN_WHEEL_INERTIA_SHARE:g} mass tyre_radius^2 = {least:.3g} "
+            "kg m^2 (real driven wheels are 0.01 to 0.1 of it; lighter ones make eq 29 "
+            "too stiff to integrate)")
     for name in ("aero_center_height", "rolling_resistance_coefficient",
                  "drag_coefficient", "frontal_area", "air_density", "primary_inertia",
                  "transmission_inertia", "driveshaft_inertia",

@@ -24,7 +24,7 @@ from ..limits import cannot_start_message, top_speed
 from ..model import Model
 from ..results import (CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, PhaseSpan,
                        RunResult, SlipSpan)
-from ..vehicle import RunSettings, Vehicle
+from ..vehicle import ParameterError, RunSettings, Vehicle
 
 
 def _time_to_cover(gap, speed, accel):
@@ -36,17 +36,31 @@ def _time_to_cover(gap, speed, accel):
     return 2.0 * gap / (speed + math.sqrt(max(disc, 0.0)))
 
 
+#: The most rows of one stepping run's time series: at about 500 bytes a row
+#: while it is recorded and assembled (measured: 350 MB for the reference run
+#: at 1e-5 s, 735,000 rows), some 1 GB. A run that would record more is
+#: refused before it starts (a summary, ``record=False``, records nothing and
+#: has no such limit).
+MAX_SERIES_ROWS = 2_000_000
+
+
 def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
-                      settings: RunSettings | None = None) -> RunResult:
+                      settings: RunSettings | None = None, record: bool = True) -> RunResult:
     """Simulate one run with the paper's time stepping.
 
     Runs until the distance is covered and the top speed reached (or, when
     drag balances the drive, only approached), or ``settings.max_time``.
+    With ``record=False`` only the summary is kept: no time series, no phase
+    spans (the slips are kept), and memory that does not grow with the run.
+    A recorded run whose series would exceed :data:`MAX_SERIES_ROWS` rows
+    raises :class:`ParameterError` naming ``time_step`` before it starts.
     """
     settings = settings or RunSettings()
     model = Model.of(vehicle, gearbox_ratio)
     ratio = float(model.gearbox_ratio)
     dt = settings.time_step
+    if record and settings.max_time / dt > MAX_SERIES_ROWS:
+        _check_series_fits(model, settings)
     distance = settings.distance
     vmax_speed, limit, finite = top_speed(model)
     governed_speed = model.boundaries[3]
@@ -90,13 +104,14 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
             a, aw, phase = slide(v, vw)
         else:
             aw = a
-        rec_t(t)
-        rec_s(s)
-        rec_v(v)
-        rec_vw(vw)
-        rec_a(a)
-        rec_phase(phase)
-        rec_slip(slipping)
+        if record:
+            rec_t(t)
+            rec_s(s)
+            rec_v(v)
+            rec_vw(vw)
+            rec_a(a)
+            rec_phase(phase)
+            rec_slip(slipping)
         if step == 0 and a <= 0.0:
             status, message = CANNOT_START, cannot_start_message(model)
             break
@@ -168,10 +183,15 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
 
     if slipping and slip_start is not None:
         _add_slip(slips, SlipSpan(slip_start[0], t, slip_start[1], s, slip_start[2], v))
-    n = len(rec[0])
-    t_, s_, v_, vw_, a_ = (np.fromiter(x, float, n) for x in rec[:5])
-    series = phases.series_columns(model, t_, s_, v_, vw_, np.fromiter(rec[5], np.int64, n),
-                                   np.fromiter(rec[6], bool, n), acceleration=a_)
+    if record:
+        n = len(rec[0])
+        t_, s_, v_, vw_, a_ = (np.fromiter(x, float, n) for x in rec[:5])
+        series = phases.series_columns(model, t_, s_, v_, vw_,
+                                       np.fromiter(rec[5], np.int64, n),
+                                       np.fromiter(rec[6], bool, n), acceleration=a_)
+        spans = _phase_spans(model, series)
+    else:
+        series, spans = {}, ()
     return RunResult(
         vehicle=vehicle, gearbox_ratio=ratio, settings=settings, solver="stepping",
         status=status, message=message, traversal_time=traversal_time,
@@ -180,8 +200,31 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
         top_speed_limit=limit if status != CANNOT_START else "none",
         time_to_top_speed=time_to_top, distance_to_top_speed=distance_to_top,
         wheel_slip=bool(slips), slip_time=sum(x.end_time - x.start_time for x in slips),
-        slips=tuple(slips), phases=_phase_spans(model, series), series=series,
+        slips=tuple(slips), phases=spans, series=series,
     )
+
+
+def _check_series_fits(model: Model, settings: RunSettings) -> None:
+    """Refuse a run whose time series would exceed :data:`MAX_SERIES_ROWS`
+    rows: its length is predicted by the exact solver's summary (the run
+    ends at the distance or the top speed, whichever is later, or at
+    max_time), with a margin for the step's own error."""
+    from .exact import summarize_model  # noqa: PLC0415 - only for the longest runs
+
+    summary = summarize_model(model, settings)
+    times = [summary.traversal_time[0], summary.time_to_top_speed[0]]
+    known = [float(x) for x in times if x is not None and math.isfinite(float(x))]
+    if str(summary.status[0]) == CANNOT_START:
+        return
+    end = settings.max_time if str(summary.status[0]) == DISTANCE_NOT_COVERED or not known \
+        else min(settings.max_time, 1.05 * max(known) + 10 * settings.time_step)
+    rows = end / settings.time_step
+    if rows > MAX_SERIES_ROWS:
+        raise ParameterError(
+            "time_step", settings.time_step,
+            f"makes a time series of {rows:.3g} rows for this {end:.4g} s run, more than "
+            f"{MAX_SERIES_ROWS:.0e}: a step of at least {end / MAX_SERIES_ROWS:.3g} s, or a "
+            "summary without the series (sweep, optimize)")
 
 
 def _add_slip(slips, span):
