@@ -759,3 +759,19 @@ def test_sliding_wheels_pass_a_phase_of_no_width():
     assert exact.traversal_time == pytest.approx(stepping.traversal_time, abs=1e-3)
     assert exact.slips[-1].end_time == pytest.approx(stepping.slips[-1].end_time, abs=1e-3)
     assert [p.name for p in exact.phases] == [p.name for p in stepping.phases]
+
+
+@pytest.mark.parametrize("distance", [1e-9, 1e-6, 1e-4])
+def test_a_tiny_distance_is_timed_exactly(reference, distance):
+    # Issue 10, item 8: 1e-6 m came out 12 % long (Newton for the distance
+    # stopped after 8 iterations, still halving its way back from an overshoot
+    # of the linear first guess). From rest s = a0 t^2 / 2 + O(t^3), so
+    # t = sqrt(2 d / a0) to a relative error of the order of the speed
+    # reached against a0's own scale: at most 1e-3 (measured 3e-5 at 1e-4 m,
+    # 3e-7 at 1e-6 m); the old answer was 0.12 off.
+    from cvtsim import phases
+
+    a0 = phases.grip(Model.of(reference, None), 0, 0.0)[0]
+    run = simulate_exact(reference, None, RunSettings(distance=distance))
+    assert run.traversal_time == pytest.approx(math.sqrt(2 * distance / a0), rel=1e-3)
+    assert run.speed_at_distance == pytest.approx(math.sqrt(2 * distance * a0), rel=1e-3)
