@@ -480,3 +480,17 @@ def test_optimum_and_compare_export_csv():
     assert {r["mass [kg]"] for r in rows} == {"226.8", "250"}
     named = [r for r in rows if r["ratio_kind [-]"] == "named"]
     assert [float(r["gearbox_ratio [-]"]) for r in named] == [car.gearbox_ratio] * 2
+
+
+def test_a_car_that_cannot_start_at_any_ratio_is_said_so(reference):
+    # Issue 10, item 9: a 1e9 N hitch: no ratio slips because no ratio moves
+    # the car; "traction does not limit the ratio" was the answer.
+    car = reference.replace(hitch_force_longitudinal=1e9)
+    limit = study.traction_limited_ratio(car)
+    assert limit.status == study.CANNOT_START_AT_ANY_RATIO and limit.ratio is None
+    assert limit.message.startswith("the car cannot start at any gearbox ratio up to ")
+    assert "traction does not limit" not in limit.message
+    # A car that moves and never slips still says so.
+    assert study.traction_limited_ratio(
+        reference.replace(primary_inertia=0.0116, transmission_inertia=0.00485)).status \
+        == study.NEVER_SLIPS

@@ -35,7 +35,8 @@ from .estimate import analytic_ratio as _analytic_ratio
 from .model import Model
 from .results import RunResult, _clean, require_pandas, write_or_return
 from .simulate import BatchSummary, default_solver, simulate, simulate_batch
-from .limits import slip_onset
+from . import phases
+from .limits import cannot_start_message, slip_onset
 from .vehicle import ParameterError, RunSettings, Vehicle
 from .vehiclefile import field_unit
 
@@ -285,6 +286,7 @@ def sweep(vehicle: Vehicle, ratios, settings: RunSettings | None = None,
 FOUND = "found"
 NEVER_SLIPS = "never_slips"
 SLIPS_AT_EVERY_RATIO = "slips_at_every_ratio"
+CANNOT_START_AT_ANY_RATIO = "cannot_start_at_any_ratio"
 
 
 def slips(vehicle: Vehicle, gearbox_ratio: float) -> bool:
@@ -301,7 +303,8 @@ class TractionLimit:
     slips; both are ``None`` when there is no such pair in the searched range:
     ``status`` is ``"never_slips"`` (no slip up to ``search_range[1]``) or
     ``"slips_at_every_ratio"`` (slip down to ``search_range[0]``, or at every
-    ratio at which the car can start). ``onset_speed`` [m/s] is where the run at
+    ratio at which the car can start) or ``"cannot_start_at_any_ratio"`` (no
+    slip, because the car does not move at any ratio up to ``search_range[1]``). ``onset_speed`` [m/s] is where the run at
     ``slipping_ratio`` starts to slip, ``onset_phase`` in which phase.
     ``run`` is the verifying simulation at ``ratio``.
     """
@@ -402,6 +405,13 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
         hi = start
         while True:
             if hi >= hi_bound:
+                # No slip anywhere, but only a car that moves can be limited
+                # by its tyres: most drive at rest is at the highest ratio.
+                top = Model.of(vehicle, hi_bound)
+                if not phases.grip(top, 0, 0.0)[0] > 0.0:
+                    return outcome(CANNOT_START_AT_ANY_RATIO,
+                                   f"the car cannot start at any gearbox ratio up to "
+                                   f"{hi_bound:.6g} ({cannot_start_message(top)})")
                 return outcome(NEVER_SLIPS,
                                f"the tyres do not slip at any gearbox ratio up to "
                                f"{hi_bound:.6g}: traction does not limit the ratio")
@@ -893,7 +903,8 @@ COMPARE_DECIMALS = {"traversal_time": 4, "speed_at_distance": 3, "top_speed": 3,
                     "time_to_top_speed": 3, "distance_to_top_speed": 2, "wheel_slip": 0,
                     "slip_time": 3}
 #: Why there is no traction-limited ratio, in words.
-TRACTION_STATUS_TEXT = {NEVER_SLIPS: "never slips", SLIPS_AT_EVERY_RATIO: "always slips"}
+TRACTION_STATUS_TEXT = {NEVER_SLIPS: "never slips", SLIPS_AT_EVERY_RATIO: "always slips",
+                        CANNOT_START_AT_ANY_RATIO: "cannot start"}
 
 
 def compare(vehicles, gearbox_ratio: float | None = None,
