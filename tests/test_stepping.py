@@ -292,3 +292,20 @@ def test_a_series_that_would_not_fit_is_refused_up_front(reference):
     assert settings.max_time / settings.time_step > MAX_SERIES_ROWS
     with pytest.raises(ParameterError, match="time_step = 1e-06: makes a time series of 7.7"):
         simulate_stepping(reference, None, settings)
+
+
+def test_a_step_that_skips_a_phase_is_warned_of(reference):
+    # Issue 10, item 7: at 1 s the reference run's low phase (shorter than that)
+    # has no step, so its equations are never evaluated: one warning naming
+    # time_step and the phase. At 0.1 s every phase has a step: no warning.
+    from cvtsim.vehicle import CvtsimWarning
+
+    with pytest.warns(CvtsimWarning, match=r"^time_step = 1 s: no step falls in the low phase"):
+        run = simulate_stepping(reference, 8.0314, RunSettings(time_step=1.0))
+    assert "low" not in [p.name for p in run.phases]
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CvtsimWarning)
+        run = simulate_stepping(reference, 8.0314, RunSettings(time_step=0.1))
+    assert [p.name for p in run.phases] == list(cvt.PHASES)

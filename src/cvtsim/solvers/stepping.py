@@ -15,6 +15,7 @@ again) are placed inside it by the same constant-acceleration kinematics.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -24,7 +25,7 @@ from ..limits import cannot_start_message, top_speed
 from ..model import Model
 from ..results import (CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, PhaseSpan,
                        RunResult, SlipSpan)
-from ..vehicle import ParameterError, RunSettings, Vehicle
+from ..vehicle import CvtsimWarning, ParameterError, RunSettings, Vehicle
 
 
 def _time_to_cover(gap, speed, accel):
@@ -190,6 +191,7 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
                                        np.fromiter(rec[5], np.int64, n),
                                        np.fromiter(rec[6], bool, n), acceleration=a_)
         spans = _phase_spans(model, series)
+        _warn_skipped_phases(series["phase"], settings.time_step)
     else:
         series, spans = {}, ()
     return RunResult(
@@ -202,6 +204,22 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
         wheel_slip=bool(slips), slip_time=sum(x.end_time - x.start_time for x in slips),
         slips=tuple(slips), phases=spans, series=series,
     )
+
+
+def _warn_skipped_phases(phase, dt) -> None:
+    """Warn (:class:`CvtsimWarning`, naming time_step) when the steps jump
+    over a CVT phase the run passes through: one shorter than a step has no
+    step of its own, and its equations are never evaluated."""
+    if phase.size < 2:
+        return
+    seen = np.unique(phase)
+    missing = sorted(set(range(int(seen[0]), int(seen[-1]) + 1)) - {int(p) for p in seen})
+    if missing:
+        names = ", ".join(PHASES[p] for p in missing)
+        warnings.warn(
+            f"time_step = {dt:.6g} s: no step falls in the {names} phase"
+            f"{'s' if len(missing) > 1 else ''} (shorter than a step), so the stepping "
+            "solver skips its equations; use a shorter time_step", CvtsimWarning, stacklevel=3)
 
 
 def _check_series_fits(model: Model, settings: RunSettings) -> None:
