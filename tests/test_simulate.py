@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 
 from cvtsim.results import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
 from cvtsim.simulate import BatchSummary, simulate, simulate_batch
-from cvtsim.vehicle import RunSettings
+from cvtsim.vehicle import ParameterError, RunSettings
 from test_stepping import vehicles
 
 RUN = RunSettings(time_step=2e-3, max_time=120.0)
@@ -52,3 +52,15 @@ def test_batch_matches_single_runs_for_both_solvers(reference):
 def test_unknown_solver_is_refused(reference):
     with pytest.raises(ValueError, match="solver"):
         simulate(reference, 8.0, RUN, solver="euler")
+
+
+@pytest.mark.parametrize("solver", ["exact", "stepping"])
+def test_an_overflowing_ratio_is_refused_without_numpy_warnings(reference, solver):
+    # Issue 10, item 13: simulate(car, 1e308) printed numpy's "overflow
+    # encountered in multiply" (the overall ratio, eq 6) before any answer.
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ParameterError, match=r"^gearbox_ratio = 1e\+308: makes "):
+            simulate(reference, 1e308, solver=solver)

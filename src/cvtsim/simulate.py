@@ -17,7 +17,7 @@ from .model import CHOICE_INPUTS, INPUTS, Model
 from .results import BatchSummary, RunResult
 from .solvers.exact import simulate_exact, summarize_model
 from .solvers.stepping import simulate_stepping
-from .vehicle import ParameterError, RunSettings, Vehicle
+from .vehicle import ParameterError, RunSettings, Vehicle, check_gearbox_ratio
 
 SOLVERS = ("exact", "stepping")
 
@@ -40,6 +40,10 @@ def simulate(vehicle: Vehicle, gearbox_ratio: float | None = None,
     (its own ratio by default)."""
     solver = _check_solver(solver)
     settings = settings or RunSettings()
+    if gearbox_ratio is not None:
+        # As the file's: a positive finite number whose figures do not
+        # overflow (1e308 made numpy warn of overflow before any answer).
+        gearbox_ratio = check_gearbox_ratio(gearbox_ratio, vehicle)
     if solver == "stepping":
         return simulate_stepping(vehicle, gearbox_ratio, settings)
     return simulate_exact(vehicle, gearbox_ratio, settings)
