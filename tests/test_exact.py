@@ -775,3 +775,28 @@ def test_a_tiny_distance_is_timed_exactly(reference, distance):
     run = simulate_exact(reference, None, RunSettings(distance=distance))
     assert run.traversal_time == pytest.approx(math.sqrt(2 * distance / a0), rel=1e-3)
     assert run.speed_at_distance == pytest.approx(math.sqrt(2 * distance * a0), rel=1e-3)
+
+
+@pytest.mark.parametrize("solver", ["exact", "stepping"])
+def test_slips_and_phases_end_with_the_run(reference, solver):
+    # Issue 10, item 6: phase and slip tables ran past the end of the run (a
+    # slide listed to 8.40 s in a 5.68 s run). A drag-limited car (no time to
+    # top speed, so the run ends at the distance) sliding from 0.19 s on at
+    # ratio 9 over 0.5 m ends inside its slide: the slide is cut at the end.
+    from cvtsim.simulate import simulate
+
+    car = reference.replace(frontal_area=6.0)
+    run = simulate(car, 9.0, RunSettings(distance=0.5), solver=solver)
+    assert run.time_to_top_speed is None and run.wheel_slip
+    end = float(run.series["time"][-1])
+    # the stepping run ends at the end of the step that covers the distance
+    assert end == pytest.approx(run.traversal_time, abs=run.settings.time_step)
+    assert run.slips[-1].end_time == pytest.approx(end, abs=1e-12)
+    for span in run.slips + run.phases:
+        assert span.start_time <= span.end_time <= end + 1e-12
+    starts = [p.start_time for p in run.phases]
+    assert starts == sorted(starts) and run.phases[-1].end_time == pytest.approx(end)
+    # The reference car at ratio 2 (the issue's shifting from 12.30 s back to 9.35 s).
+    slow = simulate(reference, 2.0, solver=solver)
+    ends = [p.end_time for p in slow.phases]
+    assert ends == sorted(ends) and ends[-1] <= slow.series["time"][-1] + 1e-12

@@ -541,17 +541,6 @@ def _validate_vehicle(v: Vehicle) -> float:
     # Eq 29 divides by the rotating inertia, so the wheels must have some.
     _positive(v, "wheel_inertia", "must be greater than zero (eq 29 divides by the "
               "rotating inertia; wheels and axle shafts are never weightless)")
-    # ... and enough of it. Sliding wheels settle where eq 29's torque meets the
-    # tyres' friction at a rate of about M r^2 / I_w times the car's own: far
-    # lighter wheels than any car has make eq 29 stiff, and the exact solver's
-    # explicit steps shrink with I_w (a run at 1e-6 kg m^2 never finished).
-    least = MIN_WHEEL_INERTIA_SHARE * v.mass * v.tyre_radius ** 2
-    if v.wheel_inertia < least:
-        raise ParameterError(
-            "wheel_inertia", v.wheel_inertia,
-            f"must be at least {MIN_WHEEL_INERTIA_SHARE:g} mass tyre_radius^2 = {least:.3g} "
-            "kg m^2 (real driven wheels are 0.01 to 0.1 of it; lighter ones make eq 29 "
-            "too stiff to integrate)")
     for name in ("aero_center_height", "rolling_resistance_coefficient",
                  "drag_coefficient", "frontal_area", "air_density", "primary_inertia",
                  "transmission_inertia", "driveshaft_inertia",
@@ -659,6 +648,17 @@ def _validate_vehicle(v: Vehicle) -> float:
     # downhill grade or under a hitch pulling up.
     _check_rear_load(v)
     _check_magnitudes(v, v.gearbox_ratio, peak_torque)
+    # ... and enough of it. Sliding wheels settle where eq 29's torque meets the
+    # tyres' friction at a rate of about M r^2 / I_w times the car's own: far
+    # lighter wheels than any car has make eq 29 stiff, and the exact solver's
+    # explicit steps shrink with I_w (a run at 1e-6 kg m^2 never finished).
+    least = MIN_WHEEL_INERTIA_SHARE * v.mass * v.tyre_radius ** 2
+    if v.wheel_inertia < least:
+        raise ParameterError(
+            "wheel_inertia", v.wheel_inertia,
+            f"must be at least {MIN_WHEEL_INERTIA_SHARE:g} mass tyre_radius^2 = {least:.3g} "
+            "kg m^2 (real driven wheels are 0.01 to 0.1 of it; lighter ones make eq 29 "
+            "too stiff to integrate)")
     return peak_torque
 
 
