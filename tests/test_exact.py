@@ -763,9 +763,9 @@ def test_sliding_wheels_pass_a_phase_of_no_width():
 
 @pytest.mark.parametrize("distance", [1e-9, 1e-6, 1e-4])
 def test_a_tiny_distance_is_timed_exactly(reference, distance):
-    # Issue 10, item 8: 1e-6 m came out 12 % long (Newton for the distance
-    # stopped after 8 iterations, still halving its way back from an overshoot
-    # of the linear first guess). From rest s = a0 t^2 / 2 + O(t^3), so
+    # Issue 10, item 8: 1e-6 m came out 12 % long (Newton for the distance,
+    # from a guess linear in w where s grows as w^2 from rest, overshot and
+    # was still halving its way back after its 8 iterations). From rest s = a0 t^2 / 2 + O(t^3), so
     # t = sqrt(2 d / a0) to a relative error of the order of the speed
     # reached against a0's own scale: at most 1e-3 (measured 3e-5 at 1e-4 m,
     # 3e-7 at 1e-6 m); the old answer was 0.12 off.

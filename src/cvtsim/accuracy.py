@@ -49,14 +49,11 @@ class Accuracy:
     refine_levels: int = 40
     refine_panels: int = 256
     #: The most Newton iterations for s(v) = distance (quadratic convergence
-    #: from a linear first guess inside one panel; they stop once the whole
-    #: batch has converged, so a design's result may differ in the last bits
-    #: with the batch it is in). A distance deep inside the first panel, where
-    #: s grows as the square of w from rest, overshoots from the linear guess
-    #: and comes back halving its error, one iteration a halving: 1e-6 m
-    #: needs about 15, the shortest run (1e-9 m) about 20; 8 left 1e-6 m 12 %
-    #: off. Runs that converge sooner stop sooner ...
-    newton: int = 64
+    #: from a first guess inside one panel: linear in w, or as the square
+    #: root where the panel starts from rest and s grows as w^2; they stop
+    #: once the whole batch has converged, so a design's result may differ in
+    #: the last bits with the batch it is in) ...
+    newton: int = 8
     #: ... and the relative change in w below which Newton has converged
     #: (a few units in the last place of w).
     newton_tol: float = 4e-16

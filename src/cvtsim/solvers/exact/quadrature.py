@@ -292,7 +292,12 @@ def grip(model, v0, t0, s0, distance, acc):
             p = ph.p[i]
             s_a = cum_s[r, j[r]] - S[r, p, k]
             t_a = cum_t[r, j[r]] - T[r, p, k]
-            w = wa + (wb - wa) * np.clip((distance - s_a) / S[r, p, k], 0.0, 1.0)
+            frac = np.clip((distance - s_a) / S[r, p, k], 0.0, 1.0)
+            # From rest (the first panel of a run that starts at v = 0) s grows
+            # as w^2: a linear guess deep inside that panel overshoots, and
+            # Newton then only halves its way back (1e-6 m came out 12 % long).
+            rest = (wa == 0.0) & (ph.lo[i, 0] == 0.0)
+            w = wa + (wb - wa) * np.where(rest, np.sqrt(frac), frac)
             for _ in range(max(1, acc.newton)):
                 # The integral to w and the integrand at w in one evaluation.
                 t_part, s_part, qt, qs = ph.integrate_to(wa, w, rows=i, gl=gl)
