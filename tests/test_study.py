@@ -494,3 +494,20 @@ def test_a_car_that_cannot_start_at_any_ratio_is_said_so(reference):
     assert study.traction_limited_ratio(
         reference.replace(primary_inertia=0.0116, transmission_inertia=0.00485)).status \
         == study.NEVER_SLIPS
+
+
+def test_the_ratio_tolerance_is_relative_below_one(reference):
+    # Issue 10, item 9: behind a final drive of 1000 the traction-limited
+    # gearbox ratio is about 0.008, and the absolute 1e-3 was 12 % of it. Below
+    # a ratio of 1 the default resolution is 1e-3 of the ratio; above it the
+    # paper's 1e-3 (so the reference car's answers do not move).
+    assert study.ratio_tolerance(8.03) == study.RATIO_TOLERANCE
+    assert study.ratio_tolerance(0.008) == pytest.approx(8e-6)
+    car = reference.replace(final_drive_ratio=1000.0)
+    limit = study.traction_limited_ratio(car)
+    assert limit.found and limit.ratio < 0.01
+    assert limit.slipping_ratio - limit.ratio <= 1e-3 * limit.ratio
+    assert not slips(car, limit.ratio) and slips(car, limit.slipping_ratio)
+    # The overall ratio at the limit is the reference car's (8.0314 at N_f = 1),
+    # to the tolerance: the same car with its reduction moved to the final drive.
+    assert limit.ratio * 1000.0 == pytest.approx(8.0314, rel=2e-3)

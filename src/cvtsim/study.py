@@ -44,6 +44,14 @@ from .vehiclefile import field_unit
 #: ratio"); gear ratios are not made finer than that [-].
 RATIO_TOLERANCE = 1e-3
 
+
+def ratio_tolerance(ratio: float) -> float:
+    """The default resolution of a ratio search around ``ratio``:
+    :data:`RATIO_TOLERANCE`, and for a ratio below 1 the same share of it
+    (1e-3 relative): behind a final drive of 1000, a gearbox ratio of 0.008
+    resolved to 1e-3 would be 12 % off."""
+    return RATIO_TOLERANCE * min(1.0, float(ratio))
+
 #: Most ratios one sweep may hold. A run takes milliseconds to tens of
 #: milliseconds, so 1e5 runs are already minutes to an hour; more is a typo.
 MAX_RATIOS = 100_000
@@ -341,7 +349,7 @@ class TractionLimit:
 
 def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
                            solver: str | None = None, *,
-                           tolerance: float = RATIO_TOLERANCE,
+                           tolerance: float | None = None,
                            min_ratio: float | None = None,
                            max_ratio: float | None = None) -> TractionLimit:
     """The paper's optimum: the most aggressive gearbox ratio with no wheel slip.
@@ -350,7 +358,8 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     :data:`BRACKET_GROWTH` until one end grips and the other slips, within
     [``min_ratio``, ``max_ratio``] (default: eq 8's ratio divided and
     multiplied by :data:`BRACKET_SPAN`); bisection then narrows it to
-    ``tolerance``. The predicate is the slip onset of the model
+    ``tolerance`` (default: :func:`ratio_tolerance` of the ratio). The
+    predicate is the slip onset of the model
     (:func:`cvtsim.solvers.common.slip_onset`), so no run is simulated until
     the end, where a simulation with ``settings`` and ``solver`` checks that
     the returned ratio does not slip. Bisection assumes that above the onset
@@ -359,7 +368,9 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     """
     settings = settings or RunSettings()
     solver = solver or default_solver()
-    if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
+    relative = tolerance is None  # ratio_tolerance() of the ratio bisected on
+    if not relative and not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance)
+                             and tolerance > 0):
         raise ParameterError("tolerance", tolerance, "must be a positive number")
     start = _analytic_ratio(vehicle)
     lo_bound = start / BRACKET_SPAN if min_ratio is None else float(min_ratio)
@@ -369,6 +380,8 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     if not (math.isfinite(hi_bound) and hi_bound > lo_bound):
         raise ParameterError("max_ratio", max_ratio, f"must be above min_ratio = {lo_bound:.6g}")
     start = min(max(start, lo_bound), hi_bound)
+    if relative:
+        tolerance = ratio_tolerance(start)
     count = 0
 
     def predicate(g):
@@ -421,7 +434,7 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
             lo = hi
 
     # -- bisection ---------------------------------------------------------------
-    while hi - lo > tolerance:
+    while hi - lo > (ratio_tolerance(lo) if relative else tolerance):
         mid = 0.5 * (lo + hi)
         if predicate(mid):
             hi = mid
@@ -434,6 +447,8 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     # a solver still report one, step down by the tolerance (a few times) to a
     # ratio that it runs without slip, and say so.
     note = ""
+    if relative:
+        tolerance = ratio_tolerance(lo)
     run = simulate(vehicle, lo, settings, solver)
     lowered = 0
     while run.wheel_slip:
@@ -485,7 +500,7 @@ class MinimumTime:
 
 def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
                    solver: str | None = None, *, traction: TractionLimit | None = None,
-                   tolerance: float = RATIO_TOLERANCE, progress=None) -> MinimumTime:
+                   tolerance: float | None = None, progress=None) -> MinimumTime:
     """The gearbox ratio of least traversal time, slip or no slip.
 
     A coarse sweep of :data:`COARSE_POINTS` ratios spaced geometrically over a
@@ -517,6 +532,8 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
     if traction is None:
         traction = traction_limited_ratio(vehicle, settings, solver, tolerance=tolerance)
     centre = traction.ratio if traction.found else traction.start_ratio
+    if tolerance is None:
+        tolerance = ratio_tolerance(centre)
     known = []  # (ratio, traversal_time, wheel_slip)
     if traction.run is not None and traction.run.traversal_time is not None:
         known.append((traction.ratio, traction.run.traversal_time, False))
