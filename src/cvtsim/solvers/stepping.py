@@ -191,7 +191,7 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
                                        np.fromiter(rec[5], np.int64, n),
                                        np.fromiter(rec[6], bool, n), acceleration=a_)
         spans = _phase_spans(model, series)
-        _warn_skipped_phases(series["phase"], settings.time_step)
+        _warn_skipped_phases(model, series["phase"], settings.time_step)
     else:
         series, spans = {}, ()
     return RunResult(
@@ -206,14 +206,17 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
     )
 
 
-def _warn_skipped_phases(phase, dt) -> None:
+def _warn_skipped_phases(model, phase, dt) -> None:
     """Warn (:class:`CvtsimWarning`, naming time_step) when the steps jump
     over a CVT phase the run passes through: one shorter than a step has no
-    step of its own, and its equations are never evaluated."""
+    step of its own, and its equations are never evaluated. A phase of no
+    width (shift speed = governed speed: no overdrive) has none to skip."""
     if phase.size < 2:
         return
     seen = np.unique(phase)
-    missing = sorted(set(range(int(seen[0]), int(seen[-1]) + 1)) - {int(p) for p in seen})
+    bounds = (0.0,) + tuple(float(x) for x in model.boundaries)
+    missing = sorted(p for p in range(int(seen[0]), int(seen[-1]) + 1)
+                     if p not in {int(q) for q in seen} and bounds[p + 1] > bounds[p])
     if missing:
         names = ", ".join(PHASES[p] for p in missing)
         warnings.warn(
