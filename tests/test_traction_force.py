@@ -45,8 +45,10 @@ def _check_rows(run):
 
 @st.composite
 def hill_and_sled_vehicles(draw):
-    base = draw(vehicles())
     try:
+        # (a drawn car the vehicle checks refuse, e.g. a drag coefficient of
+        # 1e-103 that no computation resolves, is no example)
+        base = draw(vehicles())
         return base.replace(
             grade=math.radians(draw(st.floats(-10.0, 35.0))),
             hitch_force_longitudinal=draw(st.floats(0.0, 1500.0)),

@@ -49,9 +49,10 @@ class Accuracy:
     refine_levels: int = 40
     refine_panels: int = 256
     #: The most Newton iterations for s(v) = distance (quadratic convergence
-    #: from a linear first guess inside one panel; they stop once the whole
-    #: batch has converged, so a design's result may differ in the last bits
-    #: with the batch it is in) ...
+    #: from a first guess inside one panel: linear in w, or as the square
+    #: root where the panel starts from rest and s grows as w^2; they stop
+    #: once the whole batch has converged, so a design's result may differ in
+    #: the last bits with the batch it is in) ...
     newton: int = 8
     #: ... and the relative change in w below which Newton has converged
     #: (a few units in the last place of w).

@@ -36,13 +36,21 @@ from .model import Model
 from .results import RunResult, json_ready, require_pandas, write_or_return
 from .simulate import BatchSummary, default_solver, simulate, simulate_batch
 from . import phases
-from .limits import slip_onset, top_speed
+from .limits import cannot_start_message, slip_onset, top_speed
 from .vehicle import ParameterError, RunSettings, Vehicle
 from .vehiclefile import field_unit
 
 #: The paper's resolution of the traction-limited ratio (issue 3: "to 1e-3 in
 #: ratio"); gear ratios are not made finer than that [-].
 RATIO_TOLERANCE = 1e-3
+
+
+def ratio_tolerance(ratio: float) -> float:
+    """The default resolution of a ratio search around ``ratio``:
+    :data:`RATIO_TOLERANCE`, and for a ratio below 1 the same share of it
+    (1e-3 relative): behind a final drive of 1000, a gearbox ratio of 0.008
+    resolved to 1e-3 would be 12 % off."""
+    return RATIO_TOLERANCE * min(1.0, float(ratio))
 
 #: Most ratios one sweep may hold. A run takes milliseconds to tens of
 #: milliseconds, so 1e5 runs are already minutes to an hour; more is a typo.
@@ -346,6 +354,7 @@ def sweep(vehicle: Vehicle, ratios=None, settings: RunSettings | None = None,
 FOUND = "found"
 NEVER_SLIPS = "never_slips"
 SLIPS_AT_EVERY_RATIO = "slips_at_every_ratio"
+CANNOT_START_AT_ANY_RATIO = "cannot_start_at_any_ratio"
 
 
 def slips(vehicle: Vehicle, gearbox_ratio: float) -> bool:
@@ -367,7 +376,8 @@ class TractionLimit:
     slips; both are ``None`` when there is no such pair in the searched range:
     ``status`` is ``"never_slips"`` (no slip up to ``search_range[1]``) or
     ``"slips_at_every_ratio"`` (slip down to ``search_range[0]``, or at every
-    ratio at which the car can start). ``onset_speed`` [m/s] is where the run at
+    ratio at which the car can start) or ``"cannot_start_at_any_ratio"`` (no
+    slip, because the car does not move at any ratio up to ``search_range[1]``). ``onset_speed`` [m/s] is where the run at
     ``slipping_ratio`` starts to slip, ``onset_phase`` in which phase.
     ``run`` is the verifying simulation at ``ratio``.
     """
@@ -404,7 +414,7 @@ class TractionLimit:
 
 def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
                            solver: str | None = None, *,
-                           tolerance: float = RATIO_TOLERANCE,
+                           tolerance: float | None = None,
                            min_ratio: float | None = None,
                            max_ratio: float | None = None) -> TractionLimit:
     """The paper's optimum: the most aggressive gearbox ratio with no wheel slip.
@@ -413,7 +423,8 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     :data:`BRACKET_GROWTH` until one end grips and the other slips, within
     [``min_ratio``, ``max_ratio``] (default: eq 8's ratio divided and
     multiplied by :data:`BRACKET_SPAN`); bisection then narrows it to
-    ``tolerance``. The predicate is the slip onset of the model
+    ``tolerance`` (default: :func:`ratio_tolerance` of the ratio). The
+    predicate is the slip onset of the model
     (:func:`cvtsim.solvers.common.slip_onset`), so no run is simulated until
     the end, where a simulation with ``settings`` and ``solver`` checks that
     the returned ratio does not slip. Bisection assumes that above the onset
@@ -422,7 +433,9 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     """
     settings = settings or RunSettings()
     solver = solver or default_solver()
-    if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
+    relative = tolerance is None  # ratio_tolerance() of the ratio bisected on
+    if not relative and not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance)
+                             and tolerance > 0):
         raise ParameterError("tolerance", tolerance, "must be a positive number")
     start = _analytic_ratio(vehicle)
     lo_bound = start / BRACKET_SPAN if min_ratio is None else float(min_ratio)
@@ -432,6 +445,8 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     if not (math.isfinite(hi_bound) and hi_bound > lo_bound):
         raise ParameterError("max_ratio", max_ratio, f"must be above min_ratio = {lo_bound:.6g}")
     start = min(max(start, lo_bound), hi_bound)
+    if relative:
+        tolerance = ratio_tolerance(start)
     count = 0
 
     def predicate(g):
@@ -468,6 +483,13 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
         hi = start
         while True:
             if hi >= hi_bound:
+                # No slip anywhere, but only a car that moves can be limited
+                # by its tyres: most drive at rest is at the highest ratio.
+                top = Model.of(vehicle, hi_bound)
+                if not phases.grip(top, 0, 0.0)[0] > 0.0:
+                    return outcome(CANNOT_START_AT_ANY_RATIO,
+                                   f"the car cannot start at any gearbox ratio up to "
+                                   f"{hi_bound:.6g} ({cannot_start_message(top)})")
                 return outcome(NEVER_SLIPS,
                                f"the tyres do not slip at any gearbox ratio up to "
                                f"{hi_bound:.6g}: traction does not limit the ratio")
@@ -477,7 +499,7 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
             lo = hi
 
     # -- bisection ---------------------------------------------------------------
-    while hi - lo > tolerance:
+    while hi - lo > (ratio_tolerance(lo) if relative else tolerance):
         mid = 0.5 * (lo + hi)
         if predicate(mid):
             hi = mid
@@ -490,6 +512,8 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     # a solver still report one, step down by the tolerance (a few times) to a
     # ratio that it runs without slip, and say so.
     note = ""
+    if relative:
+        tolerance = ratio_tolerance(lo)
     run = simulate(vehicle, lo, settings, solver)
     lowered = 0
     while run.wheel_slip:
@@ -541,7 +565,7 @@ class MinimumTime:
 
 def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
                    solver: str | None = None, *, traction: TractionLimit | None = None,
-                   tolerance: float = RATIO_TOLERANCE, progress=None) -> MinimumTime:
+                   tolerance: float | None = None, progress=None) -> MinimumTime:
     """The gearbox ratio of least traversal time, slip or no slip.
 
     A coarse sweep of :data:`COARSE_POINTS` ratios spaced geometrically over a
@@ -573,6 +597,8 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
     if traction is None:
         traction = traction_limited_ratio(vehicle, settings, solver, tolerance=tolerance)
     centre = traction.ratio if traction.found else traction.start_ratio
+    if tolerance is None:
+        tolerance = ratio_tolerance(centre)
     known = []  # (ratio, traversal_time, wheel_slip)
     if traction.run is not None and traction.run.traversal_time is not None:
         known.append((traction.ratio, traction.run.traversal_time, False))
@@ -958,7 +984,8 @@ COMPARE_DECIMALS = {"traversal_time": 4, "speed_at_distance": 3, "top_speed": 3,
                     "time_to_top_speed": 3, "distance_to_top_speed": 2, "wheel_slip": 0,
                     "slip_time": 3}
 #: Why there is no traction-limited ratio, in words.
-TRACTION_STATUS_TEXT = {NEVER_SLIPS: "never slips", SLIPS_AT_EVERY_RATIO: "always slips"}
+TRACTION_STATUS_TEXT = {NEVER_SLIPS: "never slips", SLIPS_AT_EVERY_RATIO: "always slips",
+                        CANNOT_START_AT_ANY_RATIO: "cannot start"}
 
 
 def _traction_status_text(traction: TractionLimit) -> str:

@@ -528,6 +528,12 @@ def _efficiency(obj, name):
     return value
 
 
+#: The least wheel_inertia, as a share of mass tyre_radius^2: ten times
+#: below a kart's driven axle (about 0.01 of it; a Baja car's wheels are about
+#: 0.05), and where the exact solver still runs a sliding run in well under 1 s.
+MIN_WHEEL_INERTIA_SHARE = 1e-3
+
+
 def _validate_vehicle(v: Vehicle) -> float:
     """Refuse an invalid vehicle; return its peak engine torque [N m]."""
     for name in ("mass", "wheelbase", "cg_height", "tyre_radius", "static_friction",
@@ -646,6 +652,17 @@ def _validate_vehicle(v: Vehicle) -> float:
     # downhill grade or under a hitch pulling up.
     _check_rear_load(v)
     _check_magnitudes(v, v.gearbox_ratio, peak_torque)
+    # ... and enough of it. Sliding wheels settle where eq 29's torque meets the
+    # tyres' friction at a rate of about M r^2 / I_w times the car's own: far
+    # lighter wheels than any car has make eq 29 stiff, and the exact solver's
+    # explicit steps shrink with I_w (a run at 1e-6 kg m^2 never finished).
+    least = MIN_WHEEL_INERTIA_SHARE * v.mass * v.tyre_radius ** 2
+    if v.wheel_inertia < least:
+        raise ParameterError(
+            "wheel_inertia", v.wheel_inertia,
+            f"must be at least {MIN_WHEEL_INERTIA_SHARE:g} mass tyre_radius^2 = {least:.3g} "
+            "kg m^2 (real driven wheels are 0.01 to 0.1 of it; lighter ones make eq 29 "
+            "too stiff to integrate)")
     return peak_torque
 
 
@@ -660,7 +677,7 @@ MAGNITUDE_RANGE = (1e-100, 1e100)
 def _check_range(field, value, quantity, what, zero_ok=False):
     low, high = MAGNITUDE_RANGE
     size = abs(quantity)
-    if (zero_ok and quantity == 0) or (math.isfinite(quantity) and low <= size <= high):
+    if math.isfinite(quantity) and (low <= size or zero_ok) and size <= high:
         return
     raise ParameterError(
         field, value,
@@ -739,8 +756,10 @@ def _check_magnitudes(v: Vehicle, ratio: float, peak: float | None = None) -> No
     for what, quantity, names, zero_ok in checks:
         quantity = float(quantity)
         low, high = MAGNITUDE_RANGE
-        if (zero_ok and quantity == 0) or (math.isfinite(quantity)
-                                           and low <= abs(quantity) <= high):
+        # (Where zero is allowed a tiny value is too: it adds nothing to a sum
+        # and overflows nothing, so only the upper bound applies.)
+        if math.isfinite(quantity) and (low <= abs(quantity) or zero_ok) \
+                and abs(quantity) <= high:
             continue
         field, value = _most_extreme(v, names, float(ratio))
         _check_range(field, value, quantity, what, zero_ok)
