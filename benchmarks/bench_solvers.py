@@ -222,22 +222,24 @@ def plain_loop(v, ratio, dt, distance, max_time=600.0, record="full", finite=Tru
 
 def stepping_loop_only(vehicle, ratio, settings, repeats):
     """The stepping solver's time less the two parts outside its step loop
-    (the top-speed root of solvers.common and the assembly of the series
-    arrays), measured by wrapping them: the median over ``repeats`` runs."""
+    (the top-speed root of cvtsim.limits and the assembly of the series
+    columns by cvtsim.phases), measured by wrapping them: the median over
+    ``repeats`` runs."""
+    from cvtsim import phases  # noqa: PLC0415
     from cvtsim.solvers import stepping  # noqa: PLC0415
 
     spent = [0.0]
-    originals = stepping._series, stepping.top_speed
+    originals = phases.series_columns, stepping.top_speed
 
     def timed(fn):
-        def wrapper(*args):
+        def wrapper(*args, **kwargs):
             t0 = time.perf_counter()
-            out = fn(*args)
+            out = fn(*args, **kwargs)
             spent[0] += time.perf_counter() - t0
             return out
         return wrapper
 
-    stepping._series, stepping.top_speed = (timed(f) for f in originals)
+    phases.series_columns, stepping.top_speed = (timed(f) for f in originals)
     try:
         times = []
         for _ in range(repeats):
@@ -246,7 +248,7 @@ def stepping_loop_only(vehicle, ratio, settings, repeats):
             simulate_stepping(vehicle, ratio, settings)
             times.append(time.perf_counter() - t0 - spent[0])
     finally:
-        stepping._series, stepping.top_speed = originals
+        phases.series_columns, stepping.top_speed = originals
     return statistics.median(times)
 
 

@@ -39,7 +39,9 @@ class Phase(IntEnum):
         return PHASES[self]
 
 
-CLUTCHING, LOW, SHIFTING, OVERDRIVE, GOVERNED = Phase
+#: The phases' numbers as plain ints, for the hot paths (comparing an int with
+#: an IntEnum member goes through the enum's attribute machinery).
+CLUTCHING, LOW, SHIFTING, OVERDRIVE, GOVERNED = (int(p) for p in Phase)
 
 
 def overall_ratio(cvt_ratio, gearbox_ratio, final_drive_ratio=1.0):

@@ -38,7 +38,8 @@ class Stop(IntEnum):
 LIMIT_NAMES = {Stop.GOVERNOR: "governor", Stop.RESISTANCE: "resistance",
                Stop.HOLD: "phase_boundary", Stop.NONE: "none", Stop.DECEL: "resistance"}
 
-GOVERNOR, RESISTANCE, HOLD, NONE, ONSET, DECEL = Stop
+#: The same as plain ints (fast to compare and to store in arrays).
+GOVERNOR, RESISTANCE, HOLD, NONE, ONSET, DECEL = (int(k) for k in Stop)
 
 
 def is_one_of(kind, *kinds):
@@ -187,14 +188,26 @@ def _refine_peaks(pairs, x, a, margin, phase, threshold, iterations: int = 40):
 
     c, d = hi - golden * (hi - lo), lo + golden * (hi - lo)
     fc, fd = f(c), f(d)
+    # The margin's curvature from the samples: within a bracket of width w
+    # about the peak it rises at most 1/2 |f''| w^2 above the best point found.
+    spacing = x[j, 1] - x[j, 0]
+    curvature = d2[j] / (spacing * spacing)
     for _ in range(iterations):
-        left = fc > fd  # the peak is in [lo, d]
+        # Done, each pair: its margin found above the threshold (it slips
+        # there), or too far below it to reach it within the bracket; or the
+        # bracket shrunk to rounding.
+        best = np.maximum(fc, fd)
+        found = best > threshold[j]
+        out_of_reach = best + 0.5 * curvature * (hi - lo) ** 2 < threshold[j]
+        if (found | out_of_reach).all() or np.all(hi - lo <= 1e-12 * hi):
+            break
+        left = fc > fd  # the peak is in [lo, d]: d becomes the new c
         hi = np.where(left, d, hi)
         lo = np.where(left, lo, c)
-        c_new = hi - golden * (hi - lo)
-        d_new = lo + golden * (hi - lo)
-        c, d = np.where(left, c_new, d), np.where(left, c, d_new)
-        fc, fd = f(c), f(d)
+        c, d = np.where(left, hi - golden * (hi - lo), d), np.where(left, c, lo + golden * (hi - lo))
+        # One new point a pair (golden section reuses the other).
+        new = f(np.where(left, c, d))
+        fc, fd = np.where(left, new, fd), np.where(left, fc, new)
     xv = np.where(fc > fd, c, d)
     av, mv = in_phases(accel_margin, sub, xv[:, None], ph)
     better = mv[:, 0] > margin[j, k]

@@ -73,7 +73,7 @@ def rear_axle_load_at(moment, mass, acceleration, cg_height, wheelbase):
 
 
 def _is_zero(x) -> bool:
-    return np.ndim(x) == 0 and x == 0.0
+    return type(x) is float and x == 0.0 or (np.ndim(x) == 0 and x == 0.0)
 
 
 def traction_limited_rear_axle_load(friction, moment, wheelbase, cg_height, resistance=0.0):
