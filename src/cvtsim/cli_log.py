@@ -29,26 +29,16 @@ def _pairs(values, option: str, what: str) -> dict:
     return out
 
 
-def _channel_map(values) -> dict:
+def _channel_pairs(values, option: str, what: str) -> dict:
+    """``--channel``/``--unit`` pairs keyed by a known channel name."""
     from .cli import CliError  # noqa: PLC0415
 
-    mapping = _pairs(values, "--channel", "COLUMN")
-    for name, column in mapping.items():
+    mapping = _pairs(values, option, what)
+    for name, value in mapping.items():
         if name not in CHANNELS:
-            raise CliError(f"--channel = {name}={column}: unknown channel {name!r}; the channels "
+            raise CliError(f"{option} = {name}={value}: unknown channel {name!r}; the channels "
                            f"are {', '.join(CHANNELS)}")
     return mapping
-
-
-def _unit_map(values) -> dict:
-    from .cli import CliError  # noqa: PLC0415
-
-    units = _pairs(values, "--unit", "UNIT")
-    for name, unit in units.items():
-        if name not in CHANNELS:
-            raise CliError(f"--unit = {name}={unit}: unknown channel {name!r}; the channels "
-                           f"are {', '.join(CHANNELS)}")
-    return units
 
 
 def _window(text):
@@ -112,7 +102,7 @@ def _read_logs(paths, channel, unit, window):
     from .cli import CliError  # noqa: PLC0415
     from .logs import read_log  # noqa: PLC0415
 
-    channels, units, win = _channel_map(channel), _unit_map(unit), _window(window)
+    channels, units, win = _channel_pairs(channel, "--channel", "COLUMN"), _channel_pairs(unit, "--unit", "UNIT"), _window(window)
     logs = []
     for k, path in enumerate(paths):
         if path in paths[:k]:

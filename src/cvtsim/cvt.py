@@ -34,10 +34,6 @@ class Phase(IntEnum):
     OVERDRIVE = 3
     GOVERNED = 4
 
-    @property
-    def label(self) -> str:
-        return PHASES[self]
-
 
 #: The phases' numbers as plain ints, for the hot paths (comparing an int with
 #: an IntEnum member goes through the enum's attribute machinery).

@@ -184,15 +184,6 @@ class Model:
         return np.stack([np.zeros(n)] + [np.broadcast_to(np.ravel(b) if np.ndim(b) else b, (n,))
                                          for b in self.boundaries], axis=1)
 
-    def vehicle_of(self, i: int = 0) -> Vehicle:
-        """The validated :class:`Vehicle` of design ``i``."""
-        if not self.per_design:
-            return self.vehicle.replace(**{k: getattr(self, k) for k in INPUTS
-                                           if getattr(self, k) != getattr(self.vehicle, k)})
-        changes = {k: float(np.ravel(getattr(self, k))[i]) for k in INPUTS
-                   if k in self.per_design}
-        return self.vehicle.replace(**changes)
-
     # -- the model at one instant (forwarding to cvtsim.phases) ----------------
     def phase(self, road_speed):
         """Phase at a tyre surface speed (a :class:`cvt.Phase` number)."""

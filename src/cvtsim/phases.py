@@ -175,6 +175,17 @@ def grip(model, phase: int, speed, margin: bool = True):
     return a, a - limit
 
 
+def sliding_grip(model, moment, resist):
+    """Sliding tyres' friction force, mu_k times the rear load of eq 1 at the
+    car's acceleration [N], and that acceleration: the force less the
+    resistances, over the mass (eq 28 with mu_k when they are left out, as
+    the paper does) [m/s^2]."""
+    m = model
+    friction = traction.available_tractive_force(m.kinetic_friction, moment, m.wheelbase,
+                                                 m.cg_height, resist)
+    return friction, dynamics.acceleration(friction, 0.0, 0.0, m.mass, resist)
+
+
 def slide(model, phase: int, speed, road_speed):
     """Sliding tyres with the surface speed ``road_speed`` in ``phase``: the
     vehicle's acceleration and the surface's, r times eq 29 (before the
@@ -189,12 +200,7 @@ def slide(model, phase: int, speed, road_speed):
     m = model
     _, _, ratio, torque, efficiency, inertia = transmission(m, phase, road_speed, True)
     drag, moment = drag_and_moment(m, speed)
-    resist = checked_resistance(m, drag)
-    friction = traction.available_tractive_force(m.kinetic_friction, moment, m.wheelbase,
-                                                 m.cg_height, resist)
-    # The car: that force less the resistances, over the mass (eq 28 with
-    # mu_k when they are left out, as the paper does).
-    a = dynamics.acceleration(friction, 0.0, 0.0, m.mass, resist)
+    friction, a = sliding_grip(m, moment, checked_resistance(m, drag))
     # r times eq 29 (the inertia folded with r: surface = r alpha).
     surface = dynamics.wheel_angular_acceleration(torque, ratio, efficiency, friction,
                                                   m.tyre_radius, inertia / m.tyre_radius)
@@ -265,9 +271,7 @@ def road_state(model, speed) -> RoadState:
     resist = checked_resistance(m, drag)
     limit = traction.traction_limit(m.static_friction, moment, m.wheelbase, m.cg_height,
                                     m.weight, resist)
-    sliding = traction.available_tractive_force(m.kinetic_friction, moment, m.wheelbase,
-                                                m.cg_height, resist)
-    sliding_a = dynamics.acceleration(sliding, 0.0, 0.0, m.mass, resist)
+    sliding, sliding_a = sliding_grip(m, moment, resist)
     return RoadState(drag, m.rolling_force, m.other_force, moment, limit, sliding, sliding_a)
 
 

@@ -37,6 +37,7 @@ from .results import RunResult, json_ready, require_pandas, write_or_return
 from .simulate import BatchSummary, default_solver, simulate, simulate_batch
 from . import phases
 from .limits import cannot_start_message, slip_onset, top_speed
+from .limits import onset_phase as limits_onset_phase
 from .vehicle import ParameterError, RunSettings, Vehicle
 from .vehiclefile import field_unit
 
@@ -460,9 +461,7 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
             model = Model.of(vehicle, slipping)
             onset_speed = slip_onset(model)
             if onset_speed is not None:
-                from .cvt import PHASES  # noqa: PLC0415
-
-                onset_phase = PHASES[min(int(model.phase(onset_speed)), len(PHASES) - 1)]
+                onset_phase = limits_onset_phase(model, onset_speed)
         return TractionLimit(status, message, ratio, slipping, float(tolerance), start,
                              (lo_bound, hi_bound), count, onset_speed, onset_phase, run)
 
