@@ -94,7 +94,8 @@ class Model:
         self.torque_shift = engine.engine_torque(self.shift_speed, self.torque_polynomial)
         self.torque_governed = engine.engine_torque(self.governed_speed,
                                                     self.torque_polynomial)
-        self.per_design = tuple(k for k, x in self.__dict__.items() if _per_row(x))
+        self.per_design = tuple(k for k, x in self.__dict__.items()
+                                if type(x) in (np.ndarray, tuple) and _per_row(x))
 
     # -- building -------------------------------------------------------------
     @classmethod
@@ -129,19 +130,33 @@ class Model:
         return 1 if self.n is None else self.n
 
     def __getstate__(self):
-        return self.__dict__
+        return self._state()
 
     def __setstate__(self, state):
         self.__dict__.update(state)
+
+    def _state(self) -> dict:
+        """The inputs and folded parameters, without what is cached from them."""
+        state = dict(self.__dict__)
+        for key in _CACHED:
+            state.pop(key, None)
+        return state
 
     def take(self, rows, column: bool = False) -> "Model":
         """The model of the designs ``rows`` (an index array or a slice); with
         ``column``, every per-design array shaped ``(k, 1)``."""
         if not self.per_design and column:
             return self
+        whole = type(rows) is slice and rows == _ALL
+        if whole:  # (the solvers ask for every row often: the answer is kept)
+            if not column:
+                return self
+            cached = self.__dict__.get("_column")
+            if cached is not None:
+                return cached
         index = (rows, None) if column else rows
         out = object.__new__(Model)
-        state = dict(self.__dict__)
+        state = self._state()
         for key in self.per_design:
             x = state[key]
             state[key] = (tuple(c[index] if isinstance(c, np.ndarray) else c for c in x)
@@ -151,12 +166,14 @@ class Model:
             rows = np.asarray(rows) if not isinstance(rows, slice) else rows
             out.n = (len(range(self.n)[rows]) if isinstance(rows, slice)
                      else int(np.count_nonzero(rows)) if rows.dtype == bool else rows.size)
+        elif whole:
+            self.__dict__["_column"] = out
         return out
 
     def row(self, i: int) -> "Model":
         """The model of design ``i`` alone, as one run of floats."""
         out = object.__new__(Model)
-        state = dict(self.__dict__)
+        state = self._state()
         for key in self.per_design:
             x = state[key]
             state[key] = (tuple(float(c[i]) if isinstance(c, np.ndarray) else c for c in x)
@@ -180,9 +197,14 @@ class Model:
     def bounds(self) -> np.ndarray:
         """``(n, 5)``: the speeds at which each phase starts, 0, V_e, the start
         and end of shifting, and the governed speed [m/s]."""
-        n = len(self)
-        return np.stack([np.zeros(n)] + [np.broadcast_to(np.ravel(b) if np.ndim(b) else b, (n,))
-                                         for b in self.boundaries], axis=1)
+        cached = self.__dict__.get("_bounds")
+        if cached is None:
+            cached = np.zeros((len(self), 5))
+            for j, b in enumerate(self.boundaries, start=1):
+                cached[:, j] = np.ravel(b) if np.ndim(b) else b
+            cached.flags.writeable = False
+            self.__dict__["_bounds"] = cached
+        return cached
 
     # -- the model at one instant (forwarding to cvtsim.phases) ----------------
     def phase(self, road_speed):
@@ -213,6 +235,11 @@ class Model:
     def sliding_rates(self, speed, road_speed):
         """:func:`cvtsim.phases.sliding_state`."""
         return phases.sliding_state(self, speed, road_speed)
+
+
+#: What a model keeps once worked out (dropped from its subsets and pickles).
+_CACHED = ("_column", "_bounds")
+_ALL = slice(None)
 
 
 def _per_row(x) -> bool:

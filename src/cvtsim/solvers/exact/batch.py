@@ -155,11 +155,39 @@ SUMMARY = ("traversal", "speed_at_distance", "top_speed", "top_kind", "time_to_t
            "distance_to_top", "slip_time", "status")
 
 
+#: Freed heap the C allocator keeps for reuse, rather than returning it to the
+#: system [bytes] (glibc's M_TOP_PAD): a batch allocates and frees arrays of
+#: up to a few MB thousands of times, and with glibc's default each free at
+#: the heap's top gives the pages back, to be faulted in again (zeroed) by the
+#: next array: about 20,000 page faults, an eighth of the time of a batch of
+#: 10,000 designs.
+HEAP_PAD = 64 << 20
+_heap_kept = []
+
+
+def keep_freed_heap() -> None:
+    """Ask glibc, once a process, to keep :data:`HEAP_PAD` of freed heap (a
+    no-op where the C library is not glibc)."""
+    if _heap_kept:
+        return
+    _heap_kept.append(True)
+    import ctypes  # noqa: PLC0415 (only for a batch)
+    try:
+        libc = ctypes.CDLL(None)
+        mallopt = libc.mallopt if hasattr(libc, "gnu_get_libc_version") else None
+    except (OSError, AttributeError):
+        mallopt = None
+    if mallopt is not None:
+        mallopt(-2, HEAP_PAD)  # M_TOP_PAD (malloc.h)
+
+
 def solve_share(model, settings, acc):
     """One share of a batch: the summary arrays of :func:`solve`, in pieces
     of at most ``acc.chunk`` designs (so that memory is bounded and the time
     per design does not grow with the batch)."""
     n = len(model)
+    if n >= acc.process_min:
+        keep_freed_heap()
     if n <= acc.chunk:
         out = solve(model, settings, acc)
         return tuple(getattr(out, name) for name in SUMMARY)
