@@ -278,7 +278,11 @@ class SweepResult(BatchSummary):
             return json.dumps({**head, "runs": rows})
         pad = " " * indent
         lines = [f"{pad}{json.dumps(k)}: {json.dumps(v)}," for k, v in head.items()]
-        runs = (",\n" + pad * 2).join(json.dumps(row) for row in rows)
+        # One encoder call for every run (json's C encoder; a call a run costs
+        # ten times more), then a line each: the runs are flat objects of
+        # numbers, booleans, null and fixed words, so "}, {" only ever
+        # separates two of them.
+        runs = json.dumps(rows)[1:-1].replace("}, {", "},\n" + pad * 2 + "{")
         body = f"{pad}\"runs\": [\n{pad * 2}{runs}\n{pad}]" if rows else f'{pad}"runs": []'
         return "{\n" + "\n".join(lines) + "\n" + body + "\n}"
 
