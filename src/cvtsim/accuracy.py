@@ -50,9 +50,8 @@ class Accuracy:
     refine_panels: int = 256
     #: The most Newton iterations for s(v) = distance (quadratic convergence
     #: from a first guess inside one panel: linear in w, or as the square
-    #: root where the panel starts from rest and s grows as w^2; they stop
-    #: once the whole batch has converged, so a design's result may differ in
-    #: the last bits with the batch it is in) ...
+    #: root where the panel starts from rest and s grows as w^2; each design
+    #: stops once it has converged, whatever batch it is in) ...
     newton: int = 8
     #: ... and the relative change in w below which Newton has converged
     #: (a few units in the last place of w).

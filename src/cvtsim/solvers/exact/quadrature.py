@@ -298,17 +298,23 @@ def grip(model, v0, t0, s0, distance, acc):
             # Newton then only halves its way back (1e-6 m came out 12 % long).
             rest = (wa == 0.0) & (ph.lo[i, 0] == 0.0)
             w = wa + (wb - wa) * np.where(rest, np.sqrt(frac), frac)
+            t_at = np.empty(i.size)
+            # The designs still converging (each iterates until it has).
+            act = np.arange(i.size)
             for _ in range(max(1, acc.newton)):
                 # The integral to w and the integrand at w in one evaluation.
-                t_part, s_part, qt, qs = ph.integrate_to(wa, w, rows=i, gl=gl)
-                step = (s_a + s_part - distance) / qs
-                w_new = np.clip(w - step, wa, wb)
-                moved = np.abs(w_new - w)
+                w_a, w_b, w_k = wa[act], wb[act], w[act]
+                t_part, s_part, qt, qs = ph.integrate_to(w_a, w_k, rows=i[act], gl=gl)
+                step = (s_a[act] + s_part - distance) / qs
+                w_new = np.clip(w_k - step, w_a, w_b)
+                moved = np.abs(w_new - w_k)
                 # The time at the new w to first order in the (last, tiny) step.
-                t_at = t_part + qt * (w_new - w)
-                w = w_new
-                if np.all(moved <= acc.newton_tol * np.abs(w)):
+                t_at[act] = t_part + qt * (w_new - w_k)
+                w[act] = w_new
+                going = moved > acc.newton_tol * np.abs(w_new)
+                if not going.any():
                     break
+                act = act[going]
             traversal[r] = t_a + t_at
             v_dist[r] = (ph.c[i] - ph.span[i] * np.exp(-w[:, None]))[:, 0]
     done = s0 >= distance
