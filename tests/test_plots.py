@@ -8,6 +8,7 @@ import subprocess
 import sys
 import types
 
+import matplotlib.colors
 import numpy as np
 import pytest
 from matplotlib.axes import Axes
@@ -67,8 +68,9 @@ def test_paper_figures_have_one_curve_per_ratio_and_labelled_axes(kind):
         np.testing.assert_array_equal(line.get_xdata(), run.series[x])
         np.testing.assert_array_equal(line.get_ydata(), run.series[y])
         assert f"{run.gearbox_ratio:.3f}" in line.get_label()
-    # Only the distance line is drawn besides the runs.
-    assert len(ax.lines) == len(runs()) + (kind == "displacement")
+    # Besides the runs: the distance line (fig 8), each run's traction limit (fig 6).
+    assert len(ax.lines) == len(runs()) * (1 + (kind == "acceleration")) + (
+        kind == "displacement")
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert sum("gearbox ratio" in t for t in legend) == len(runs())
     assert "(wheel slip)" in legend[2] and "(wheel slip)" not in legend[0]
@@ -85,10 +87,61 @@ def test_phase_changes_are_marked_once_per_run_and_phase(kind):
             continue
         (collection,) = found
         assert len(collection.get_offsets()) == expected
-        assert collection.get_label() == f"start of {phase}"
+        # one legend entry a phase (in black; the markers take their runs' colours)
+        legend = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert legend.count(f"start of {phase}") == 1
     # Every run passes clutching, low, shifting and overdrive on its way.
     for phase in ("low", "shifting", "overdrive"):
         assert len(by_gid(ax, f"phase_{phase}")[0].get_offsets()) == len(runs())
+
+
+def test_phase_markers_take_each_runs_colour():
+    ax = plots.plot_acceleration(list(runs()))
+    colours = [matplotlib.colors.to_rgba(line.get_color()) for line in run_lines(ax)]
+    assert len(set(colours)) == len(runs())  # told apart
+    for phase in ("low", "shifting", "overdrive"):
+        (markers,) = by_gid(ax, f"phase_{phase}")
+        # one marker a run (each passes the phase), in run order, edged in its colour
+        edges = [tuple(e) for e in markers.get_edgecolors()]
+        assert edges == colours
+        offsets = markers.get_offsets()
+        for (t, a), run in zip(offsets, runs()):
+            span = next(s for s in run.phases if s.name == phase)
+            assert t == pytest.approx(span.start_time)
+
+
+def test_acceleration_figure_shows_each_runs_traction_limit():
+    ax = plots.plot_acceleration(list(runs()))
+    limits = by_gid(ax, "traction_limit")
+    assert len(limits) == len(runs())
+    for line, curve, run in zip(limits, run_lines(ax), runs()):
+        assert line.get_color() == curve.get_color() and line.get_linestyle() == "--"
+        np.testing.assert_array_equal(line.get_xdata(), run.series["time"])
+        np.testing.assert_array_equal(line.get_ydata(), run.series["traction_limit"])
+    # The slipping run's acceleration reaches its limit, the gripping ones' stays below it
+    # (the limit is eq 28 with mu; a sliding car runs at mu_k, below it).
+    grip, _, slip = runs()
+    assert slip.wheel_slip and not grip.wheel_slip
+    assert np.all(grip.series["acceleration"] <= grip.series["traction_limit"] + 1e-9)
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert legend.count("traction limit (eq 28), dashed") == 1
+
+
+@pytest.mark.parametrize("kind", ["velocity", "displacement"])
+def test_velocity_and_displacement_mark_where_each_run_covers_the_distance(kind):
+    ax = FUNCTIONS[kind](list(runs()))
+    (marks,) = by_gid(ax, "distance_crossing")
+    offsets = marks.get_offsets()
+    assert len(offsets) == len(runs())
+    colours = [matplotlib.colors.to_rgba(line.get_color()) for line in run_lines(ax)]
+    assert [tuple(c) for c in marks.get_facecolors()] == colours
+    for (t, y), run, line in zip(offsets, runs(), run_lines(ax)):
+        assert t == pytest.approx(run.traversal_time)
+        expected = run.speed_at_distance if kind == "velocity" else FAST.distance
+        assert y == pytest.approx(expected)
+        # on the run's own curve (within one step's interpolation: 5 ms at < 3 m/s^2... )
+        assert y == pytest.approx(np.interp(t, line.get_xdata(), line.get_ydata()), rel=2e-3)
+    assert by_gid(plots.plot_acceleration(list(runs())), "distance_crossing") == []
 
 
 def test_phase_markers_lie_on_their_curves():
@@ -177,7 +230,10 @@ def test_sweep_figure_has_the_curve_the_slip_region_and_three_optima():
     slip = [False] * 7 + [True] * 8  # ratios 5..12 in 0.5 steps: slip from 8.5
     ax = plots.plot_sweep(synthetic_sweep(slip), optimum=synthetic_optimum())
     (curve,) = by_gid(ax, "sweep")
-    assert len(curve.get_xdata()) == 15
+    x = curve.get_xdata()
+    # every sample, and the curve broken (one NaN) between the last grip and first slip
+    assert np.count_nonzero(np.isfinite(x)) == 15 and len(x) == 16
+    assert np.isnan(x[7]) and x[6] == 8.0 and x[8] == 8.5
     (region,) = by_gid(ax, "slip")
     x0, x1 = span_of(region)
     # The onset is known (between 8.0 and 8.5): shading starts there.
@@ -196,6 +252,9 @@ def test_each_block_of_slipping_ratios_is_shaded():
     slip = [False, True, True, False, False, True, True, True]
     ax = plots.plot_sweep(synthetic_sweep(slip))
     assert len(by_gid(ax, "slip")) == 2
+    # the curve is broken at each change between grip and slip, and nowhere else
+    (curve,) = by_gid(ax, "sweep")
+    assert np.flatnonzero(np.isnan(curve.get_xdata())).tolist() == [1, 4, 7]
     assert len(ax.lines) == 1  # no optimum given: the curve only
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert legend.count("wheel slip") == 1

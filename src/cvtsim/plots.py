@@ -83,12 +83,17 @@ def run_label(run, name: str | None = None) -> str:
 
 
 def plot_runs(runs, kind: str, ax=None, labels=None, mark_phases: bool = True,
-              linestyle: str = "-"):
+              linestyle: str = "-", mark_distance: bool = True, traction_limit: bool = True):
     """One curve per run of the quantity ``kind`` (see :data:`KINDS`), the
-    phase changes marked; returns the Axes.
+    phase changes marked in each run's colour; returns the Axes.
 
     ``labels`` optionally names each run (e.g. ``["analytical",
-    "traction-limited"]``); the legend always shows the gearbox ratio.
+    "traction-limited"]``); the legend always shows the gearbox ratio. On
+    the velocity and displacement figures ``mark_distance`` marks where each
+    run covers the run's distance (its traversal time); on the acceleration
+    figure ``traction_limit`` draws each run's traction limit (eq 28, the
+    series' ``traction_limit``: the tyres slip where the acceleration would
+    exceed it) dashed in the run's colour.
     """
     if kind not in KINDS:
         raise ValueError(f"kind = {kind!r}: must be one of {', '.join(KINDS)}")
@@ -104,7 +109,11 @@ def plot_runs(runs, kind: str, ax=None, labels=None, mark_phases: bool = True,
                           label=run_label(run, name), gid="run")
         colors.append(line.get_color())
     if mark_phases:
-        _mark_phases(ax, runs, xname, yname)
+        _mark_phases(ax, runs, xname, yname, colors)
+    if kind == "acceleration" and traction_limit:
+        _traction_limits(ax, runs, colors)
+    if kind in ("velocity", "displacement") and mark_distance:
+        _distance_crossings(ax, runs, yname, colors)
     if kind == "displacement":
         distance = runs[0].settings.distance
         ax.axhline(distance, color="0.5", linestyle=":", linewidth=1.0, gid="distance",
@@ -117,10 +126,12 @@ def plot_runs(runs, kind: str, ax=None, labels=None, mark_phases: bool = True,
     return ax
 
 
-def _mark_phases(ax, runs, xname, yname):
-    """A marker where each run enters each phase, one legend entry per phase."""
-    points = {name: ([], []) for name in PHASE_MARKERS}
-    for run in runs:
+def _mark_phases(ax, runs, xname, yname, colors=None):
+    """A marker where each run enters each phase, edged in the run's colour
+    (``colors``, one a run; black without), one legend entry per phase."""
+    colors = ["black"] * len(runs) if colors is None else list(colors)
+    points = {name: ([], [], []) for name in PHASE_MARKERS}
+    for run, color in zip(runs, colors):
         t = run.series["time"]
         x, y = run.series[xname], run.series[yname]
         for span in run.phases[1:]:
@@ -132,11 +143,42 @@ def _mark_phases(ax, runs, xname, yname):
                   else np.interp(span.start_time, t, y))
             points[span.name][0].append(px)
             points[span.name][1].append(py)
-    for name, (xs, ys) in points.items():
+            points[span.name][2].append(color)
+    for name, (xs, ys, edges) in points.items():
         if xs:
             ax.scatter(xs, ys, marker=PHASE_MARKERS[name], s=36, facecolors="white",
-                       edgecolors="black", linewidths=1.0, zorder=3,
-                       label=f"start of {name}", gid=f"phase_{name}")
+                       edgecolors=edges, linewidths=1.2, zorder=3, gid=f"phase_{name}")
+            # The legend's entry in black: the marker's shape names the phase,
+            # its colour the run.
+            ax.scatter([], [], marker=PHASE_MARKERS[name], s=36, facecolors="white",
+                       edgecolors="black", linewidths=1.0, label=f"start of {name}",
+                       gid="legend")
+
+
+def _traction_limits(ax, runs, colors):
+    """Each run's traction limit over time (the series' ``traction_limit``),
+    dashed in the run's colour; one legend entry."""
+    for k, (run, color) in enumerate(zip(runs, colors)):
+        ax.plot(run.series["time"], run.series["traction_limit"], linestyle="--",
+                linewidth=1.0, color=color, gid="traction_limit",
+                label="traction limit (eq 28), dashed" if k == 0 else None)
+
+
+def _distance_crossings(ax, runs, yname, colors):
+    """Where each run covers the run's distance: at its traversal time, its
+    speed there (velocity) or the distance (displacement); a filled diamond
+    in the run's colour. Runs that do not cover it are not marked."""
+    xs, ys, fills = [], [], []
+    for run, color in zip(runs, colors):
+        if run.traversal_time is None:
+            continue
+        xs.append(run.traversal_time)
+        ys.append(run.speed_at_distance if yname == "speed" else run.settings.distance)
+        fills.append(color)
+    if xs:
+        ax.scatter(xs, ys, marker="D", s=30, c=fills, edgecolors="black", linewidths=0.6,
+                   zorder=4, gid="distance_crossing",
+                   label=f"{runs[0].settings.distance:.2f} m covered")
 
 
 def plot_acceleration(runs, ax=None, labels=None):
@@ -198,8 +240,11 @@ def plot_sweep(sweep, optimum=None, ax=None):
     time = np.asarray(sweep.traversal_time, dtype=float)[order]
     slip = np.asarray(sweep.wheel_slip, dtype=bool)[order]
     distance = sweep.settings.distance
-    ax.plot(ratio, time, marker=".", color="C0", gid="sweep",
-            label=f"traversal time of {distance:.2f} m")
+    # The time jumps where the tyres begin (or stop) slipping: the curve is
+    # broken there (a NaN between the two samples), not joined across.
+    breaks = np.flatnonzero(slip[1:] != slip[:-1]) + 1
+    ax.plot(np.insert(ratio, breaks, np.nan), np.insert(time, breaks, np.nan), marker=".",
+            color="C0", gid="sweep", label=f"traversal time of {distance:.2f} m")
 
     onset = None
     if optimum is not None and optimum.traction_limited_ratio is not None:
@@ -285,10 +330,11 @@ def plot_compare(compare, kind: str = "velocity", ax=None):
     solid = [(e.label, e.at_traction_limit) for e in compare.entries
              if e.at_traction_limit is not None]
     if solid:
-        plot_runs([r for _, r in solid], kind, ax=ax, mark_phases=False,
+        plot_runs([r for _, r in solid], kind, ax=ax, mark_phases=False, traction_limit=False,
                   labels=[f"{label}, traction-limited" for label, _ in solid])
     plot_runs([e.at_named_ratio for e in compare.entries], kind, ax=ax, mark_phases=False,
-              linestyle="--", labels=[f"{e.label}, named ratio" for e in compare.entries])
+              linestyle="--", traction_limit=False,
+              labels=[f"{e.label}, named ratio" for e in compare.entries])
     if kind == "displacement" and solid:
         # Both calls drew the distance line; keep one.
         lines = [line for line in ax.lines if line.get_gid() == "distance"]
