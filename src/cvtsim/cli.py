@@ -833,11 +833,18 @@ def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force
               help="More gearbox ratios to show beside the analytical and traction-limited ones.")
 @click.option("--out", "out_dir", default="cvtsim-report", show_default=True, metavar="DIR",
               help="Folder to write the report into (created if missing).")
+@click.option("--sweep-ratios", "sweep_ratios", default=None,
+              metavar="START:STOP[:STEP]|R1,R2,...",
+              help="Gearbox ratios of the traversal-time sweep: START:STOP (33 spaced "
+                   "geometrically), a range with its step or a list, as sweep's --ratios; "
+                   "ratios close to the slip onset and the least-time ratio are added inside "
+                   "it (default: the least-time search's range).")
 @run_settings_options
 @solver_option
 @click.option("--force", is_flag=True, help="Replace the report's files in DIR if they exist.")
 @set_option
-def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, force):
+def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, force,
+                   sweep_ratios):
     """Write a design-review report into DIR: the paper's Table I for the
     analytical and traction-limited ratios (and any in --ratios), its figures
     6-9, traversal time against ratio with the slip region shaded, each figure
@@ -847,6 +854,7 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
     Examples:
       cvtsim report
       cvtsim report my_car.toml --ratios 7.5,8.5 --out review
+      cvtsim report --sweep-ratios 6:11 --out review
     """
     from . import report as report_module  # noqa: PLC0415 - matplotlib: only here
 
@@ -854,6 +862,13 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
 
     solver = check_solver(solver)
     extra = None if ratios is None else _parse_ratios_option(ratios)
+    if sweep_ratios is not None:
+        from . import study  # noqa: PLC0415
+
+        try:
+            sweep_ratios = study.parse_sweep_ratios(sweep_ratios)
+        except ParameterError as error:
+            raise CliError(f"--sweep-ratios = {sweep_ratios}: {error.allowed}") from None
     loaded = load(vehicle, sets=sets)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
@@ -882,7 +897,7 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
             result = report_module.write_report(
                 loaded.vehicle, settings, extra, out_dir, solver, overwrite=True,
                 title=f"cvtsim report: {loaded.name}", source=source,
-                progress=progress if bar.is_shown else None)
+                progress=progress if bar.is_shown else None, sweep_ratios=sweep_ratios)
     except OSError as error:
         raise CliError(f"--out = {out_dir}: cannot write ({error.strerror or error})") from None
     click.echo(f"report written to {result.html}")

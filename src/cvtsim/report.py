@@ -9,9 +9,10 @@ Files (in ``out_dir``):
   ``fig9_speed_diagram``, ``sweep_traversal_time``, ``traction_margin``
   (eq 15 against eq 28 over speed: why the ratio is limited) - each as
   ``.png`` and ``.svg``;
-* ``sweep.csv`` - the sweep behind the last figure (the coarse sweep of the
-  least-time search: its runs stop at twice the best time known, so the top
-  speed figures of the milder ratios may be blank);
+* ``sweep.csv`` - the sweep behind the traversal-time figure
+  (:func:`cvtsim.study.sweep_ratios`: the least-time search's range, or the
+  user's, spaced geometrically, and ratios close either side of the slip
+  onset and the least-time ratio);
 * ``optimum.json`` - what ``cvtsim optimize --json`` prints;
 * ``report.html`` - all of the above on one page, figures embedded as base64
   PNG, so it can be mailed on its own.
@@ -37,7 +38,7 @@ from pathlib import Path
 from . import __version__, plots
 from .results import RunResult, json_ready
 from .simulate import default_solver, simulate
-from .study import OptimumResult, as_ratios, optimize
+from .study import OptimumResult, as_ratios, optimize, parse_sweep_ratios, sweep, sweep_ratios
 from .traction_curves import traction_curves
 from .vehicle import ParameterError, RunSettings, Vehicle
 
@@ -72,6 +73,7 @@ class ReportResult:
     runs: tuple = field(repr=False)
     labels: tuple = ()
     table: tuple = field(default=(), repr=False)  #: Table I rows, as dicts
+    sweep: object = field(default=None, repr=False)  #: the traversal-time sweep (SweepResult)
 
     @property
     def html(self) -> Path:
@@ -117,7 +119,8 @@ def check_out_dir(out_dir) -> Path:
 def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=None,
                  out_dir="cvtsim-report", solver: str | None = None,
                  overwrite: bool = False, *, title: str | None = None,
-                 source: str | None = None, progress=None) -> ReportResult:
+                 source: str | None = None, progress=None,
+                 sweep_ratios=None) -> ReportResult:
     """Write the report for ``vehicle`` into ``out_dir`` (created if missing).
 
     ``ratios`` are gearbox ratios to show beside the analytical and
@@ -131,11 +134,19 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
     ``out_dir`` appears whole or not at all, and in an existing one each file
     is replaced whole (its other files are left alone). ``source`` names the vehicle file on the page;
     ``progress``, if given, is called with ``(done, total)`` steps as the
-    report is made.
+    report is made. ``sweep_ratios`` sets the traversal-time sweep's ratios
+    (text as :func:`cvtsim.study.parse_sweep_ratios`: ``"START:STOP"``,
+    ``"START:STOP:STEP"`` or a list; or numbers); ratios close to the slip
+    onset and the least-time ratio are added within their range
+    (:func:`cvtsim.study.sweep_ratios`).
     """
     settings = settings or RunSettings()
     solver = solver or default_solver()
     extra = [] if ratios is None else [float(r) for r in as_ratios(ratios)]
+    if isinstance(sweep_ratios, str):
+        sweep_ratios = parse_sweep_ratios(sweep_ratios)
+    elif sweep_ratios is not None:
+        sweep_ratios = as_ratios(sweep_ratios)
     out = check_out_dir(out_dir)
     names = planned_files()
     paths = {name: out / name for name in names}
@@ -145,7 +156,7 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
                 raise FileExistsError(
                     f"{paths[name]} already exists; pass overwrite=True (cvtsim report "
                     "--force) to replace the report's files, or choose another out_dir")
-    total = 2 + len(extra) + len(FIGURES) * len(FIGURE_FORMATS) + 1
+    total = 2 + SWEEP_STEPS + len(extra) + len(FIGURES) * len(FIGURE_FORMATS) + 1
     done = [0]
 
     def step():
@@ -167,10 +178,11 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
         runs.append(simulate(vehicle, ratio, settings, solver))
         step()
 
+    ratio_sweep = _report_sweep(vehicle, settings, solver, optimum, sweep_ratios, step)
     rows = [_table_row(label, run) for label, run in zip(labels, runs)]
     heading = _distance_heading(settings.distance)
     axes = plots.plot_figures(runs, labels=labels)
-    axes["sweep_traversal_time"] = plots.plot_sweep(optimum.sweep, optimum=optimum)
+    axes["sweep_traversal_time"] = plots.plot_sweep(ratio_sweep, optimum=optimum)
     axes["traction_margin"] = plots.plot_traction(traction_curves(
         vehicle, [run.gearbox_ratio for run in runs], labels=labels))
     step()
@@ -185,7 +197,7 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
         staged = {name: staging / name for name in names}
         _write_text(staged["table1.md"], _table_markdown(rows, heading))
         _write_text(staged["table1.csv"], _table_csv(rows))
-        _write_text(staged["sweep.csv"], optimum.sweep.to_csv())
+        _write_text(staged["sweep.csv"], ratio_sweep.to_csv())
         _write_text(staged["optimum.json"], optimum.to_json() + "\n")
         embedded = {}
         for name in FIGURES:
@@ -204,7 +216,30 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
     finally:
         shutil.rmtree(staging, ignore_errors=True)  # gone already when renamed whole
     step()
-    return ReportResult(out, paths, optimum, tuple(runs), tuple(labels), tuple(rows))
+    return ReportResult(out, paths, optimum, tuple(runs), tuple(labels), tuple(rows),
+                        sweep=ratio_sweep)
+
+
+#: Progress steps the report's sweep counts for (its runs are the report's
+#: longest work with the stepping solver).
+SWEEP_STEPS = 10
+
+
+def _report_sweep(vehicle, settings, solver, optimum, ratios, step):
+    """The traversal-time sweep of the report (:func:`cvtsim.study.sweep_ratios`),
+    run with the report's settings; ``step()`` called :data:`SWEEP_STEPS`
+    times as its runs finish."""
+    grid = sweep_ratios(optimum, ratios)
+    shown = [0]
+
+    def advance(count):
+        while shown[0] < min(SWEEP_STEPS, SWEEP_STEPS * count // len(grid)):
+            shown[0] += 1
+            step()
+
+    result = sweep(vehicle, grid, settings, solver, progress=advance)
+    advance(len(grid))
+    return result
 
 
 def _move_into_place(staging: Path, out: Path, names, overwrite: bool) -> None:

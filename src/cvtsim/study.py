@@ -834,6 +834,77 @@ def optimize(vehicle: Vehicle, settings: RunSettings | None = None,
     )
 
 
+# -- the report's sweep --------------------------------------------------------------
+
+#: Ratios of the report's sweep between START and STOP when no step is given:
+#: spaced geometrically (as the least-time search's coarse sweep, 7 % apart
+#: over its factor of 9), before the points about the onset and the optimum.
+SWEEP_POINTS = 33
+
+#: Relative offsets of the extra ratios either side of the slip onset and of
+#: the least-time ratio: from 5e-5 (0.0004 at a ratio of 8, inside the
+#: search's 1e-3) to 4 %, roughly geometric, so the curve is resolved where it
+#: bends or jumps and the 7 % grid takes over beyond.
+DENSE_OFFSETS = (5e-5, 2e-4, 1e-3, 4e-3, 0.015, 0.04)
+
+
+def parse_sweep_ratios(text: str) -> np.ndarray:
+    """The base ratios of the report's sweep from ``"START:STOP"``
+    (:data:`SWEEP_POINTS` ratios spaced geometrically, both ends included),
+    ``"START:STOP:STEP"`` or ``"R1,R2,..."`` (as :func:`parse_ratios`).
+    Raises :class:`ParameterError` (field ``sweep_ratios``)."""
+    try:
+        if isinstance(text, str) and text.count(":") == 1:
+            start, stop = parse_ratios(text.replace(":", ",")).tolist()
+            if not stop > start:
+                raise ParameterError("ratios", text, f"reversed range: STOP = {stop:g} is not "
+                                     f"above START = {start:g}")
+            return np.geomspace(start, stop, SWEEP_POINTS)
+        ratios = parse_ratios(text)
+        if np.unique(ratios).size < 2:
+            raise ParameterError("ratios", text, "a sweep needs at least two different ratios; "
+                                 "give " + "'START:STOP:STEP' (e.g. '6:10:0.1')")
+        return ratios
+    except ParameterError as error:
+        allowed = str(error.allowed).replace(
+            "'START:STOP:STEP' (e.g. '6:10:0.1')",
+            "'START:STOP' (33 ratios spaced geometrically), 'START:STOP:STEP' (e.g. '6:10:0.1')")
+        raise ParameterError("sweep_ratios", text, allowed) from None
+
+
+def sweep_ratios(optimum: OptimumResult, ratios=None) -> np.ndarray:
+    """The gearbox ratios of the report's sweep of traversal time, sorted:
+    ``ratios`` (text as :func:`parse_sweep_ratios`, or numbers; default
+    :data:`SWEEP_POINTS` spaced geometrically over the range of the
+    least-time search's coarse sweep), and within their range the
+    traction-limited ratio and the first slipping one (the onset lies
+    between them), the least-time ratio, and each of these times
+    ``1 -/+`` every :data:`DENSE_OFFSETS`: so the sweep shows the jump at the
+    onset where it is and resolves the curve about the optimum."""
+    if ratios is None:
+        coarse = np.asarray(optimum.sweep.gearbox_ratio, dtype=float)
+        base = np.geomspace(coarse.min(), coarse.max(), SWEEP_POINTS)
+    elif isinstance(ratios, str):
+        base = parse_sweep_ratios(ratios)
+    else:
+        base = as_ratios(ratios)
+    lo, hi = float(base.min()), float(base.max())
+    offsets = np.asarray(DENSE_OFFSETS, dtype=float)
+    extra = []
+    for centre in (optimum.traction_limited_ratio, optimum.min_time_ratio):
+        if centre is not None:
+            extra += [centre, *(centre * (1 - offsets)), *(centre * (1 + offsets))]
+    if optimum.traction.slipping_ratio is not None:
+        extra.append(optimum.traction.slipping_ratio)
+    extra = np.asarray(extra, dtype=float)
+    extra = extra[(extra >= lo) & (extra <= hi)]
+    out = np.unique(np.concatenate([base, extra]))
+    # The same ratio reached twice (the least-time ratio is often the
+    # traction-limited one) differs in its last bits: keep one.
+    keep = np.concatenate([[True], np.diff(out) > 1e-12 * out[1:]])
+    return out[keep]
+
+
 # -- compare ------------------------------------------------------------------------
 
 #: Figures of each run shown side by side by :func:`compare`: name and unit
