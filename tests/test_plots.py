@@ -68,9 +68,11 @@ def test_paper_figures_have_one_curve_per_ratio_and_labelled_axes(kind):
         np.testing.assert_array_equal(line.get_xdata(), run.series[x])
         np.testing.assert_array_equal(line.get_ydata(), run.series[y])
         assert f"{run.gearbox_ratio:.3f}" in line.get_label()
-    # Besides the runs: the distance line (fig 8), each run's traction limit (fig 6).
-    assert len(ax.lines) == len(runs()) * (1 + (kind == "acceleration")) + (
-        kind == "displacement")
+    # Besides the runs: the distance line (fig 8), each run's traction limit (fig 6)
+    # and its legend entry (an empty line).
+    drawn = [line for line in ax.lines if line.get_gid() != "legend"]
+    assert len(drawn) == len(runs()) * (1 + (kind == "acceleration")) + (kind == "displacement")
+    assert all(len(line.get_xdata()) == 0 for line in ax.lines if line.get_gid() == "legend")
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert sum("gearbox ratio" in t for t in legend) == len(runs())
     assert "(wheel slip)" in legend[2] and "(wheel slip)" not in legend[0]

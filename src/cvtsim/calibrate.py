@@ -412,6 +412,11 @@ class LogOverlay:
     #: ``simulated_speed``, ``simulated_engine_speed``, ``simulated_phase``
     shift_curve: dict
 
+    def residuals(self) -> dict:
+        """Each measured channel's residual, log less model, at its samples:
+        ``{channel: (time since the start [s], residual in CHANNEL_UNITS)}``."""
+        return {c: (t, v - self.at_samples[c]) for c, (t, v) in self.measured.items()}
+
     def figures(self) -> dict:
         diff = None
         if self.measured_time_to_distance is not None and self.simulated_time_to_distance is not None:

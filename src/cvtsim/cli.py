@@ -827,6 +827,10 @@ def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force
     emit(result, as_json, lambda: format_optimum(result, loaded.name), csv_path, "optima")
 
 
+# report's options for logged runs, shared with compare-log (cli_log is light to import).
+from .cli_log import report_log_options, report_logs  # noqa: E402
+
+
 @cli.command("report")
 @vehicle_argument
 @click.option("--ratios", default=None, metavar="R1,R2,...",
@@ -843,8 +847,9 @@ def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force
 @solver_option
 @click.option("--force", is_flag=True, help="Replace the report's files in DIR if they exist.")
 @set_option
+@report_log_options
 def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, force,
-                   sweep_ratios):
+                   sweep_ratios, logs, channel, unit, window, fit_free):
     """Write a design-review report into DIR: the paper's Table I for the
     analytical and traction-limited ratios (and any in --ratios), its figures
     6-9, traversal time against ratio with the slip region shaded, each figure
@@ -855,6 +860,8 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
       cvtsim report
       cvtsim report my_car.toml --ratios 7.5,8.5 --out review
       cvtsim report --sweep-ratios 6:11 --out review
+      cvtsim report my_car.toml --log run3.csv --out review
+      cvtsim report my_car.toml --log run3.csv --fit-free engagement_speed,shift_speed
     """
     from . import report as report_module  # noqa: PLC0415 - matplotlib: only here
 
@@ -871,13 +878,15 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
             raise CliError(f"--sweep-ratios = {sweep_ratios}: {error.allowed}") from None
     loaded = load(vehicle, sets=sets)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
+    logs, fit_free = report_logs(logs, channel, unit, window, fit_free)
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise CliError(f"--out = {out_dir}: exists and is not a folder")
     try:
         report_module.check_out_dir(out_dir)
     except ParameterError as error:
         raise CliError(f"--out = {out_dir!r}: {error.allowed}") from None
-    existing = [name for name in report_module.planned_files()
+    existing = [name for name in report_module.planned_files(logs is not None,
+                                                             fit_free is not None)
                 if os.path.exists(os.path.join(out_dir, name))]
     if existing and not force:
         first = os.path.join(out_dir, existing[0])
@@ -897,7 +906,8 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
             result = report_module.write_report(
                 loaded.vehicle, settings, extra, out_dir, solver, overwrite=True,
                 title=f"cvtsim report: {loaded.name}", source=source,
-                progress=progress if bar.is_shown else None, sweep_ratios=sweep_ratios)
+                progress=progress if bar.is_shown else None, sweep_ratios=sweep_ratios,
+                logs=logs, fit_free=fit_free, name=loaded.name)
     except OSError as error:
         raise CliError(f"--out = {out_dir}: cannot write ({error.strerror or error})") from None
     click.echo(f"report written to {result.html}")

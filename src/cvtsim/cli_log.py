@@ -352,6 +352,45 @@ def fit_command(vehicle, logs, free, bound, use, channel, unit, window, out_path
             click.echo(f"{what} written to {path}")
 
 
+def report_log_options(command):
+    """``cvtsim report``'s options for logged runs: ``--log`` (repeatable),
+    ``--fit-free`` and compare-log's ``--channel``, ``--unit``, ``--window``."""
+    command = click.option(
+        "--fit-free", "fit_free", default=None, metavar="A,B,...",
+        help="Fit these vehicle inputs to the --log runs first (as cvtsim fit --free, with "
+             "its default bounds, on every channel): the report is then of the calibrated "
+             "vehicle, with the fit's table.")(command)
+    command = _log_options(command)
+    return click.option(
+        "--log", "logs", multiple=True, metavar="LOG",
+        help="A logged run of the car (CSV or RaceCapture export; repeatable): the report adds "
+             "it against the model, as compare-log does.")(command)
+
+
+def report_logs(logs, channel, unit, window, fit_free):
+    """``(logs read, inputs to fit)`` for ``cvtsim report`` (None for either
+    when not given); every problem a one-line CliError or LogError."""
+    from .cli import CliError  # noqa: PLC0415
+    from .vehicle import ParameterError  # noqa: PLC0415
+
+    if not logs:
+        for option, given in (("--channel", channel), ("--unit", unit), ("--window", window),
+                              ("--fit-free", fit_free)):
+            if given:
+                shown = given if isinstance(given, str) else " ".join(given)
+                raise CliError(f"{option} = {shown}: applies to logged runs; give them with --log")
+        return None, None
+    free = None
+    if fit_free is not None:
+        from .report_log import check_fit_free  # noqa: PLC0415
+
+        try:
+            free = check_fit_free(fit_free)
+        except ParameterError as error:
+            raise CliError(f"--fit-free = {fit_free}: {error.value}: {error.allowed}") from None
+    return _read_logs(list(logs), channel, unit, window), free
+
+
 def register(group) -> None:
     """Add the log commands to a click group."""
     group.add_command(compare_log_command)

@@ -158,10 +158,11 @@ def _mark_phases(ax, runs, xname, yname, colors=None):
 def _traction_limits(ax, runs, colors):
     """Each run's traction limit over time (the series' ``traction_limit``),
     dashed in the run's colour; one legend entry."""
-    for k, (run, color) in enumerate(zip(runs, colors)):
+    for run, color in zip(runs, colors):
         ax.plot(run.series["time"], run.series["traction_limit"], linestyle="--",
-                linewidth=1.0, color=color, gid="traction_limit",
-                label="traction limit (eq 28), dashed" if k == 0 else None)
+                linewidth=1.0, color=color, gid="traction_limit")
+    ax.plot([], [], linestyle="--", linewidth=1.0, color="0.3", gid="legend",
+            label="traction limit (eq 28), dashed")
 
 
 def _distance_crossings(ax, runs, yname, colors):

@@ -93,6 +93,40 @@ def _shift(ax, overlay, label, first):
                 label=f"model, {name}" if first else None)
 
 
+#: Residual figure: each channel's label with its unit.
+RESIDUAL_LABELS = {"speed": "speed [m/s]", "distance": "distance [m]",
+                   "wheel_speed_rpm": "wheel speed [rpm]",
+                   "engine_speed_rpm": "engine speed [rpm]",
+                   "acceleration": "acceleration [m/s^2]"}
+
+
+def plot_residuals(comparison):
+    """The errors of a :class:`~cvtsim.calibrate.LogComparison`: each
+    channel's residual (log less model, :meth:`LogOverlay.residuals`) against
+    time, one Axes a channel the logs have, one curve a log (``gid``
+    ``"residual"``) about a zero line (``"zero"``). Returns the Figure."""
+    residuals = [o.residuals() for o in comparison.overlays]
+    names = [c for c in RESIDUAL_LABELS if any(c in r for r in residuals)]
+    fig = Figure(figsize=(7.0, 1.2 + 1.8 * max(len(names), 1)), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(max(len(names), 1), 1, sharex=True, squeeze=False)[:, 0]
+    several = len(comparison.overlays) > 1
+    for ax, name in zip(axes, names):
+        for o, r in zip(comparison.overlays, residuals):
+            if name in r:
+                t, e = r[name]
+                ax.plot(t, e, ".", ms=3, alpha=0.7, gid="residual",
+                        label=o.source if several else None)
+        ax.axhline(0.0, color="0.3", linewidth=0.8, gid="zero")
+        ax.set_ylabel(RESIDUAL_LABELS[name])
+        ax.grid(True, alpha=0.3)
+        if several:
+            ax.legend(fontsize="small")
+    axes[-1].set_xlabel("time since the run's start [s]")
+    fig.suptitle(f"{comparison.name}: log less model")
+    return fig
+
+
 def plot_fit(result, kind: str = "overview", ax=None):
     """Draw a :class:`~cvtsim.calibrate.FitResult`: its logs against the
     fitted vehicle (as :func:`plot_comparison`)."""

@@ -15,7 +15,11 @@ Files (in ``out_dir``):
   onset and the least-time ratio);
 * ``optimum.json`` - what ``cvtsim optimize --json`` prints;
 * ``report.html`` - all of the above on one page, figures embedded as base64
-  PNG, so it can be mailed on its own.
+  PNG, so it can be mailed on its own;
+* with logged runs (``logs``), the section of :mod:`cvtsim.report_log`: the
+  logs against the model (``log_*`` figures, ``log_comparison.json``) and,
+  with ``fit_free``, the fit's table (``fit.json``); the report is then of
+  the calibrated vehicle.
 
 Existing files are never replaced unless ``overwrite=True``.
 """
@@ -74,6 +78,7 @@ class ReportResult:
     labels: tuple = ()
     table: tuple = field(default=(), repr=False)  #: Table I rows, as dicts
     sweep: object = field(default=None, repr=False)  #: the traversal-time sweep (SweepResult)
+    logs: object = field(default=None, repr=False)  #: the report_log.LogSection, with logs
 
     @property
     def html(self) -> Path:
@@ -92,11 +97,24 @@ class ReportResult:
         return {name: plots.figure_of(ax) for name, ax in axes.items()}
 
 
-def planned_files() -> list[str]:
-    """The names of every file a report writes, in writing order."""
+def planned_files(logs: bool = False, fit: bool = False) -> list[str]:
+    """The names of every file a report writes, in writing order (``logs``:
+    with logged runs; ``fit``: with inputs fitted to them)."""
     names = ["table1.md", "table1.csv", "sweep.csv", "optimum.json"]
-    names += [f"{fig}.{ext}" for fig in FIGURES for ext in FIGURE_FORMATS]
+    names += [f"{fig}.{ext}" for fig in _figure_names(logs) for ext in FIGURE_FORMATS]
+    if logs:
+        from .report_log import planned_files as log_files  # noqa: PLC0415
+
+        names += log_files(fit)
     return names + ["report.html"]
+
+
+def _figure_names(logs: bool) -> tuple[str, ...]:
+    if not logs:
+        return FIGURES
+    from .report_log import LOG_FIGURES  # noqa: PLC0415
+
+    return FIGURES + LOG_FIGURES
 
 
 def check_out_dir(out_dir) -> Path:
@@ -120,7 +138,8 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
                  out_dir="cvtsim-report", solver: str | None = None,
                  overwrite: bool = False, *, title: str | None = None,
                  source: str | None = None, progress=None,
-                 sweep_ratios=None) -> ReportResult:
+                 sweep_ratios=None, logs=None, fit_free=None,
+                 name: str | None = None) -> ReportResult:
     """Write the report for ``vehicle`` into ``out_dir`` (created if missing).
 
     ``ratios`` are gearbox ratios to show beside the analytical and
@@ -139,6 +158,13 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
     ``"START:STOP:STEP"`` or a list; or numbers); ratios close to the slip
     onset and the least-time ratio are added within their range
     (:func:`cvtsim.study.sweep_ratios`).
+
+    ``logs`` (:class:`cvtsim.logs.Log` objects or paths) adds the logged runs
+    against the model (:mod:`cvtsim.report_log`); ``fit_free`` (vehicle
+    input names, or a comma list) fits those inputs to the logs first, and
+    the report is then of the calibrated vehicle. Logs are read and checked
+    before anything is computed or written; ``name`` labels the vehicle in
+    their figures.
     """
     settings = settings or RunSettings()
     solver = solver or default_solver()
@@ -147,8 +173,16 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
         sweep_ratios = parse_sweep_ratios(sweep_ratios)
     elif sweep_ratios is not None:
         sweep_ratios = as_ratios(sweep_ratios)
+    label = name or "vehicle"  # (``name`` is reused below)
+    if fit_free is not None and logs is None:
+        raise ParameterError("fit_free", fit_free, "fits inputs to logged runs: give the logs too")
+    log_inputs = None
+    if logs is not None:
+        from . import report_log  # noqa: PLC0415
+
+        log_inputs = (report_log.as_logs(logs), report_log.check_fit_free(fit_free))
     out = check_out_dir(out_dir)
-    names = planned_files()
+    names = planned_files(logs=log_inputs is not None, fit=fit_free is not None)
     paths = {name: out / name for name in names}
     if not overwrite:
         for name in names:
@@ -156,7 +190,9 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
                 raise FileExistsError(
                     f"{paths[name]} already exists; pass overwrite=True (cvtsim report "
                     "--force) to replace the report's files, or choose another out_dir")
-    total = 2 + SWEEP_STEPS + len(extra) + len(FIGURES) * len(FIGURE_FORMATS) + 1
+    figure_names = _figure_names(log_inputs is not None)
+    total = (2 + SWEEP_STEPS + len(extra) + len(figure_names) * len(FIGURE_FORMATS) + 1
+             + (log_inputs is not None))
     done = [0]
 
     def step():
@@ -166,6 +202,12 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
 
     if progress is not None:
         progress(0, total)
+    section = None
+    if log_inputs is not None:
+        section = report_log.log_section(vehicle, log_inputs[0], log_inputs[1],
+                                         name=label, distance=settings.distance)
+        vehicle = section.vehicle  # the calibrated one after a fit
+        step()
     optimum = optimize(vehicle, settings, solver)
     step()
     labels = ["analytical (eq 8)"]
@@ -185,6 +227,8 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
     axes["sweep_traversal_time"] = plots.plot_sweep(ratio_sweep, optimum=optimum)
     axes["traction_margin"] = plots.plot_traction(traction_curves(
         vehicle, [run.gearbox_ratio for run in runs], labels=labels))
+    if section is not None:
+        axes.update(section.figures())
     step()
 
     # Stage inside an existing folder (the same file system, and writable if
@@ -199,9 +243,11 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
         _write_text(staged["table1.csv"], _table_csv(rows))
         _write_text(staged["sweep.csv"], ratio_sweep.to_csv())
         _write_text(staged["optimum.json"], optimum.to_json() + "\n")
+        for name, text in ({} if section is None else section.texts()).items():
+            _write_text(staged[name], text)
         embedded = {}
-        for name in FIGURES:
-            fig = axes[name].figure
+        for name in figure_names:
+            fig = plots.figure_of(axes[name])
             for ext in FIGURE_FORMATS:
                 buffer = io.BytesIO()
                 fig.savefig(buffer, format=ext, dpi=PNG_DPI)
@@ -210,14 +256,15 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
                     embedded[name] = base64.b64encode(buffer.getvalue()).decode("ascii")
                 step()
         page = _html_page(title or "cvtsim report: gearbox ratio", vehicle, settings, solver,
-                          optimum, rows, heading, embedded, source)
+                          optimum, rows, heading, embedded, source,
+                          log_section="" if section is None else section.html(embedded))
         _write_text(staged["report.html"], page)
         _move_into_place(staging, out, names, overwrite)
     finally:
         shutil.rmtree(staging, ignore_errors=True)  # gone already when renamed whole
     step()
     return ReportResult(out, paths, optimum, tuple(runs), tuple(labels), tuple(rows),
-                        sweep=ratio_sweep)
+                        sweep=ratio_sweep, logs=section)
 
 
 #: Progress steps the report's sweep counts for (its runs are the report's
@@ -367,7 +414,7 @@ def _input_rows(vehicle, settings, solver) -> list[list[str]]:
 
 
 def _html_page(title, vehicle, settings, solver, optimum, rows, heading, embedded,
-               source=None) -> str:
+               source=None, log_section: str = "") -> str:
     esc = html.escape
     o = optimum
     optimum_rows = [
@@ -412,7 +459,7 @@ figcaption {{ font-style: italic; }}
 wheel slip, after Verulkar, Sakat, Patil and Dhaneshwar, IJRASET 6(XI), 2018.
 Made by cvtsim {esc(__version__)} with the {esc(solver)} solver on {esc(made)}.
 {vehicle_file}</p>
-
+{log_section}
 <h2>Optimum</h2>
 {_html_table(["", "gearbox ratio [-]", heading], optimum_rows)}
 <p>Improvement of the traction-limited ratio over the analytical one:
