@@ -376,7 +376,7 @@ def report_logs(logs, channel, unit, window, fit_free):
     if not logs:
         for option, given in (("--channel", channel), ("--unit", unit), ("--window", window),
                               ("--fit-free", fit_free)):
-            if given:
+            if given or isinstance(given, str):  # an empty --window or --fit-free too
                 shown = given if isinstance(given, str) else " ".join(given)
                 raise CliError(f"{option} = {shown}: applies to logged runs; give them with --log")
         return None, None
@@ -387,7 +387,8 @@ def report_logs(logs, channel, unit, window, fit_free):
         try:
             free = check_fit_free(fit_free)
         except ParameterError as error:
-            raise CliError(f"--fit-free = {fit_free}: {error.value}: {error.allowed}") from None
+            which = "" if error.value == fit_free else f"{error.value}: "
+            raise CliError(f"--fit-free = {fit_free}: {which}{error.allowed}") from None
     return _read_logs(list(logs), channel, unit, window), free
 
 

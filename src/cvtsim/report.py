@@ -375,12 +375,15 @@ def _table_csv(rows) -> str:
 # -- the page ----------------------------------------------------------------------
 
 CAPTIONS = {
-    "fig6_acceleration": "Acceleration against time (paper fig. 6)",
-    "fig7_velocity": "Velocity against time (paper fig. 7)",
-    "fig8_displacement": "Displacement against time (paper fig. 8)",
+    "fig6_acceleration": "Acceleration against time (paper fig. 6); each ratio's traction "
+                         "limit (eq 28) dashed in its colour",
+    "fig7_velocity": "Velocity against time (paper fig. 7); a diamond where each ratio covers "
+                     "the run's distance",
+    "fig8_displacement": "Displacement against time (paper fig. 8); a diamond where each ratio "
+                         "covers the run's distance",
     "fig9_speed_diagram": "Speed diagram: engine speed against vehicle speed (paper fig. 9)",
-    "sweep_traversal_time": "Traversal time against gearbox ratio; wheel slip shaded, "
-                            "the three optima marked",
+    "sweep_traversal_time": "Traversal time against gearbox ratio; wheel slip shaded from "
+                            "the traction-limited ratio on, the three optima marked",
     "traction_margin": "Why the ratio is limited: power-limited acceleration (eq 15) against "
                        "the traction limit (eq 28) over speed; a curve above the limit spins "
                        "the tyres",
