@@ -382,8 +382,9 @@ CAPTIONS = {
     "fig8_displacement": "Displacement against time (paper fig. 8); a diamond where each ratio "
                          "covers the run's distance",
     "fig9_speed_diagram": "Speed diagram: engine speed against vehicle speed (paper fig. 9)",
-    "sweep_traversal_time": "Traversal time against gearbox ratio; wheel slip shaded from "
-                            "the traction-limited ratio on, the three optima marked",
+    "sweep_traversal_time": "Traversal time against gearbox ratio; the ratios whose runs "
+                            "slip shaded (from the traction-limited ratio, where the tyres "
+                            "begin to slip), the three optima marked",
     "traction_margin": "Why the ratio is limited: power-limited acceleration (eq 15) against "
                        "the traction limit (eq 28) over speed; a curve above the limit spins "
                        "the tyres",
