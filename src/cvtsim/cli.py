@@ -827,17 +827,29 @@ def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force
     emit(result, as_json, lambda: format_optimum(result, loaded.name), csv_path, "optima")
 
 
+# report's options for logged runs, shared with compare-log (cli_log is light to import).
+from .cli_log import report_log_options, report_logs  # noqa: E402
+
+
 @cli.command("report")
 @vehicle_argument
 @click.option("--ratios", default=None, metavar="R1,R2,...",
               help="More gearbox ratios to show beside the analytical and traction-limited ones.")
 @click.option("--out", "out_dir", default="cvtsim-report", show_default=True, metavar="DIR",
               help="Folder to write the report into (created if missing).")
+@click.option("--sweep-ratios", "sweep_ratios", default=None,
+              metavar="START:STOP[:STEP]|R1,R2,...",
+              help="Gearbox ratios of the traversal-time sweep: START:STOP (33 spaced "
+                   "geometrically), a range with its step or a list, as sweep's --ratios; "
+                   "ratios close to the slip onset and the least-time ratio are added inside "
+                   "it (default: the least-time search's range).")
 @run_settings_options
 @solver_option
 @click.option("--force", is_flag=True, help="Replace the report's files in DIR if they exist.")
 @set_option
-def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, force):
+@report_log_options
+def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, force,
+                   sweep_ratios, logs, channel, unit, window, fit_free):
     """Write a design-review report into DIR: the paper's Table I for the
     analytical and traction-limited ratios (and any in --ratios), its figures
     6-9, traversal time against ratio with the slip region shaded, each figure
@@ -847,6 +859,9 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
     Examples:
       cvtsim report
       cvtsim report my_car.toml --ratios 7.5,8.5 --out review
+      cvtsim report --sweep-ratios 6:11 --out review
+      cvtsim report my_car.toml --log run3.csv --out review
+      cvtsim report my_car.toml --log run3.csv --fit-free engagement_speed,shift_speed
     """
     from . import report as report_module  # noqa: PLC0415 - matplotlib: only here
 
@@ -854,15 +869,24 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
 
     solver = check_solver(solver)
     extra = None if ratios is None else _parse_ratios_option(ratios)
+    if sweep_ratios is not None:
+        from . import study  # noqa: PLC0415
+
+        try:
+            sweep_ratios = study.parse_sweep_ratios(sweep_ratios)
+        except ParameterError as error:
+            raise CliError(f"--sweep-ratios = {sweep_ratios}: {error.allowed}") from None
     loaded = load(vehicle, sets=sets)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
+    logs, fit_free = report_logs(logs, channel, unit, window, fit_free)
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise CliError(f"--out = {out_dir}: exists and is not a folder")
     try:
         report_module.check_out_dir(out_dir)
     except ParameterError as error:
         raise CliError(f"--out = {out_dir!r}: {error.allowed}") from None
-    existing = [name for name in report_module.planned_files()
+    existing = [name for name in report_module.planned_files(logs is not None,
+                                                             fit_free is not None)
                 if os.path.exists(os.path.join(out_dir, name))]
     if existing and not force:
         first = os.path.join(out_dir, existing[0])
@@ -882,7 +906,8 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
             result = report_module.write_report(
                 loaded.vehicle, settings, extra, out_dir, solver, overwrite=True,
                 title=f"cvtsim report: {loaded.name}", source=source,
-                progress=progress if bar.is_shown else None)
+                progress=progress if bar.is_shown else None, sweep_ratios=sweep_ratios,
+                logs=logs, fit_free=fit_free, name=loaded.name)
     except OSError as error:
         raise CliError(f"--out = {out_dir}: cannot write ({error.strerror or error})") from None
     click.echo(f"report written to {result.html}")

@@ -9,12 +9,17 @@ Files (in ``out_dir``):
   ``fig9_speed_diagram``, ``sweep_traversal_time``, ``traction_margin``
   (eq 15 against eq 28 over speed: why the ratio is limited) - each as
   ``.png`` and ``.svg``;
-* ``sweep.csv`` - the sweep behind the last figure (the coarse sweep of the
-  least-time search: its runs stop at twice the best time known, so the top
-  speed figures of the milder ratios may be blank);
+* ``sweep.csv`` - the sweep behind the traversal-time figure
+  (:func:`cvtsim.study.sweep_ratios`: the least-time search's range, or the
+  user's, spaced geometrically, and ratios close either side of the slip
+  onset and the least-time ratio);
 * ``optimum.json`` - what ``cvtsim optimize --json`` prints;
 * ``report.html`` - all of the above on one page, figures embedded as base64
-  PNG, so it can be mailed on its own.
+  PNG, so it can be mailed on its own;
+* with logged runs (``logs``), the section of :mod:`cvtsim.report_log`: the
+  logs against the model (``log_*`` figures, ``log_comparison.json``) and,
+  with ``fit_free``, the fit's table (``fit.json``); the report is then of
+  the calibrated vehicle.
 
 Existing files are never replaced unless ``overwrite=True``.
 """
@@ -37,7 +42,7 @@ from pathlib import Path
 from . import __version__, plots
 from .results import RunResult, json_ready
 from .simulate import default_solver, simulate
-from .study import OptimumResult, as_ratios, optimize
+from .study import OptimumResult, as_ratios, optimize, parse_sweep_ratios, sweep, sweep_ratios
 from .traction_curves import traction_curves
 from .vehicle import ParameterError, RunSettings, Vehicle
 
@@ -72,6 +77,8 @@ class ReportResult:
     runs: tuple = field(repr=False)
     labels: tuple = ()
     table: tuple = field(default=(), repr=False)  #: Table I rows, as dicts
+    sweep: object = field(default=None, repr=False)  #: the traversal-time sweep (SweepResult)
+    logs: object = field(default=None, repr=False)  #: the report_log.LogSection, with logs
 
     @property
     def html(self) -> Path:
@@ -90,11 +97,24 @@ class ReportResult:
         return {name: plots.figure_of(ax) for name, ax in axes.items()}
 
 
-def planned_files() -> list[str]:
-    """The names of every file a report writes, in writing order."""
+def planned_files(logs: bool = False, fit: bool = False) -> list[str]:
+    """The names of every file a report writes, in writing order (``logs``:
+    with logged runs; ``fit``: with inputs fitted to them)."""
     names = ["table1.md", "table1.csv", "sweep.csv", "optimum.json"]
-    names += [f"{fig}.{ext}" for fig in FIGURES for ext in FIGURE_FORMATS]
+    names += [f"{fig}.{ext}" for fig in _figure_names(logs) for ext in FIGURE_FORMATS]
+    if logs:
+        from .report_log import planned_files as log_files  # noqa: PLC0415
+
+        names += log_files(fit)
     return names + ["report.html"]
+
+
+def _figure_names(logs: bool) -> tuple[str, ...]:
+    if not logs:
+        return FIGURES
+    from .report_log import LOG_FIGURES  # noqa: PLC0415
+
+    return FIGURES + LOG_FIGURES
 
 
 def check_out_dir(out_dir) -> Path:
@@ -117,7 +137,9 @@ def check_out_dir(out_dir) -> Path:
 def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=None,
                  out_dir="cvtsim-report", solver: str | None = None,
                  overwrite: bool = False, *, title: str | None = None,
-                 source: str | None = None, progress=None) -> ReportResult:
+                 source: str | None = None, progress=None,
+                 sweep_ratios=None, logs=None, fit_free=None,
+                 name: str | None = None) -> ReportResult:
     """Write the report for ``vehicle`` into ``out_dir`` (created if missing).
 
     ``ratios`` are gearbox ratios to show beside the analytical and
@@ -131,13 +153,36 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
     ``out_dir`` appears whole or not at all, and in an existing one each file
     is replaced whole (its other files are left alone). ``source`` names the vehicle file on the page;
     ``progress``, if given, is called with ``(done, total)`` steps as the
-    report is made.
+    report is made. ``sweep_ratios`` sets the traversal-time sweep's ratios
+    (text as :func:`cvtsim.study.parse_sweep_ratios`: ``"START:STOP"``,
+    ``"START:STOP:STEP"`` or a list; or numbers); ratios close to the slip
+    onset and the least-time ratio are added within their range
+    (:func:`cvtsim.study.sweep_ratios`).
+
+    ``logs`` (:class:`cvtsim.logs.Log` objects or paths) adds the logged runs
+    against the model (:mod:`cvtsim.report_log`); ``fit_free`` (vehicle
+    input names, or a comma list) fits those inputs to the logs first, and
+    the report is then of the calibrated vehicle. Logs are read and checked
+    before anything is computed or written; ``name`` labels the vehicle in
+    their figures.
     """
     settings = settings or RunSettings()
     solver = solver or default_solver()
     extra = [] if ratios is None else [float(r) for r in as_ratios(ratios)]
+    if isinstance(sweep_ratios, str):
+        sweep_ratios = parse_sweep_ratios(sweep_ratios)
+    elif sweep_ratios is not None:
+        sweep_ratios = as_ratios(sweep_ratios)
+    label = name or "vehicle"  # (``name`` is reused below)
+    if fit_free is not None and logs is None:
+        raise ParameterError("fit_free", fit_free, "fits inputs to logged runs: give the logs too")
+    log_inputs = None
+    if logs is not None:
+        from . import report_log  # noqa: PLC0415
+
+        log_inputs = (report_log.as_logs(logs), report_log.check_fit_free(fit_free))
     out = check_out_dir(out_dir)
-    names = planned_files()
+    names = planned_files(logs=log_inputs is not None, fit=fit_free is not None)
     paths = {name: out / name for name in names}
     if not overwrite:
         for name in names:
@@ -145,7 +190,9 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
                 raise FileExistsError(
                     f"{paths[name]} already exists; pass overwrite=True (cvtsim report "
                     "--force) to replace the report's files, or choose another out_dir")
-    total = 2 + len(extra) + len(FIGURES) * len(FIGURE_FORMATS) + 1
+    figure_names = _figure_names(log_inputs is not None)
+    total = (2 + SWEEP_STEPS + len(extra) + len(figure_names) * len(FIGURE_FORMATS) + 1
+             + (log_inputs is not None))
     done = [0]
 
     def step():
@@ -155,6 +202,12 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
 
     if progress is not None:
         progress(0, total)
+    section = None
+    if log_inputs is not None:
+        section = report_log.log_section(vehicle, log_inputs[0], log_inputs[1],
+                                         name=label, distance=settings.distance)
+        vehicle = section.vehicle  # the calibrated one after a fit
+        step()
     optimum = optimize(vehicle, settings, solver)
     step()
     labels = ["analytical (eq 8)"]
@@ -167,12 +220,15 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
         runs.append(simulate(vehicle, ratio, settings, solver))
         step()
 
+    ratio_sweep = _report_sweep(vehicle, settings, solver, optimum, sweep_ratios, step)
     rows = [_table_row(label, run) for label, run in zip(labels, runs)]
     heading = _distance_heading(settings.distance)
     axes = plots.plot_figures(runs, labels=labels)
-    axes["sweep_traversal_time"] = plots.plot_sweep(optimum.sweep, optimum=optimum)
+    axes["sweep_traversal_time"] = plots.plot_sweep(ratio_sweep, optimum=optimum)
     axes["traction_margin"] = plots.plot_traction(traction_curves(
         vehicle, [run.gearbox_ratio for run in runs], labels=labels))
+    if section is not None:
+        axes.update(section.figures())
     step()
 
     # Stage inside an existing folder (the same file system, and writable if
@@ -185,11 +241,13 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
         staged = {name: staging / name for name in names}
         _write_text(staged["table1.md"], _table_markdown(rows, heading))
         _write_text(staged["table1.csv"], _table_csv(rows))
-        _write_text(staged["sweep.csv"], optimum.sweep.to_csv())
+        _write_text(staged["sweep.csv"], ratio_sweep.to_csv())
         _write_text(staged["optimum.json"], optimum.to_json() + "\n")
+        for name, text in ({} if section is None else section.texts()).items():
+            _write_text(staged[name], text)
         embedded = {}
-        for name in FIGURES:
-            fig = axes[name].figure
+        for name in figure_names:
+            fig = plots.figure_of(axes[name])
             for ext in FIGURE_FORMATS:
                 buffer = io.BytesIO()
                 fig.savefig(buffer, format=ext, dpi=PNG_DPI)
@@ -198,13 +256,37 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
                     embedded[name] = base64.b64encode(buffer.getvalue()).decode("ascii")
                 step()
         page = _html_page(title or "cvtsim report: gearbox ratio", vehicle, settings, solver,
-                          optimum, rows, heading, embedded, source)
+                          optimum, rows, heading, embedded, source,
+                          log_section="" if section is None else section.html(embedded))
         _write_text(staged["report.html"], page)
         _move_into_place(staging, out, names, overwrite)
     finally:
         shutil.rmtree(staging, ignore_errors=True)  # gone already when renamed whole
     step()
-    return ReportResult(out, paths, optimum, tuple(runs), tuple(labels), tuple(rows))
+    return ReportResult(out, paths, optimum, tuple(runs), tuple(labels), tuple(rows),
+                        sweep=ratio_sweep, logs=section)
+
+
+#: Progress steps the report's sweep counts for (its runs are the report's
+#: longest work with the stepping solver).
+SWEEP_STEPS = 10
+
+
+def _report_sweep(vehicle, settings, solver, optimum, ratios, step):
+    """The traversal-time sweep of the report (:func:`cvtsim.study.sweep_ratios`),
+    run with the report's settings; ``step()`` called :data:`SWEEP_STEPS`
+    times as its runs finish."""
+    grid = sweep_ratios(optimum, ratios)
+    shown = [0]
+
+    def advance(count):
+        while shown[0] < min(SWEEP_STEPS, SWEEP_STEPS * count // len(grid)):
+            shown[0] += 1
+            step()
+
+    result = sweep(vehicle, grid, settings, solver, progress=advance)
+    advance(len(grid))
+    return result
 
 
 def _move_into_place(staging: Path, out: Path, names, overwrite: bool) -> None:
@@ -293,12 +375,16 @@ def _table_csv(rows) -> str:
 # -- the page ----------------------------------------------------------------------
 
 CAPTIONS = {
-    "fig6_acceleration": "Acceleration against time (paper fig. 6)",
-    "fig7_velocity": "Velocity against time (paper fig. 7)",
-    "fig8_displacement": "Displacement against time (paper fig. 8)",
+    "fig6_acceleration": "Acceleration against time (paper fig. 6); each ratio's traction "
+                         "limit (eq 28) dashed in its colour",
+    "fig7_velocity": "Velocity against time (paper fig. 7); a diamond where each ratio covers "
+                     "the run's distance",
+    "fig8_displacement": "Displacement against time (paper fig. 8); a diamond where each ratio "
+                         "covers the run's distance",
     "fig9_speed_diagram": "Speed diagram: engine speed against vehicle speed (paper fig. 9)",
-    "sweep_traversal_time": "Traversal time against gearbox ratio; wheel slip shaded, "
-                            "the three optima marked",
+    "sweep_traversal_time": "Traversal time against gearbox ratio; the ratios whose runs "
+                            "slip shaded (from the traction-limited ratio, where the tyres "
+                            "begin to slip), the three optima marked",
     "traction_margin": "Why the ratio is limited: power-limited acceleration (eq 15) against "
                        "the traction limit (eq 28) over speed; a curve above the limit spins "
                        "the tyres",
@@ -332,7 +418,7 @@ def _input_rows(vehicle, settings, solver) -> list[list[str]]:
 
 
 def _html_page(title, vehicle, settings, solver, optimum, rows, heading, embedded,
-               source=None) -> str:
+               source=None, log_section: str = "") -> str:
     esc = html.escape
     o = optimum
     optimum_rows = [
@@ -377,7 +463,7 @@ figcaption {{ font-style: italic; }}
 wheel slip, after Verulkar, Sakat, Patil and Dhaneshwar, IJRASET 6(XI), 2018.
 Made by cvtsim {esc(__version__)} with the {esc(solver)} solver on {esc(made)}.
 {vehicle_file}</p>
-
+{log_section}
 <h2>Optimum</h2>
 {_html_table(["", "gearbox ratio [-]", heading], optimum_rows)}
 <p>Improvement of the traction-limited ratio over the analytical one:
