@@ -144,10 +144,19 @@ class Model:
 
     def take(self, rows, column: bool = False) -> "Model":
         """The model of the designs ``rows`` (an index array or a slice); with
-        ``column``, every per-design array shaped ``(k, 1)``."""
+        ``column``, every per-design array shaped ``(k, 1)``.
+
+        A batch of one design answers any slice and any index array that is
+        not empty (its one row, repeated or not) with itself, or with its
+        column form, shape ``(1, 1)``: its arrays broadcast against any
+        number of rows, and a single run's root scans and quadrature take
+        rows (of its phases) often."""
         if not self.per_design and column:
             return self
         whole = type(rows) is slice and rows == _ALL
+        if self.n == 1 and not whole and (type(rows) is slice or (
+                np.count_nonzero(rows) if np.asarray(rows).dtype == bool else np.size(rows))):
+            rows, whole = _ALL, True
         if whole:  # (the solvers ask for every row often: the answer is kept)
             if not column:
                 return self
