@@ -23,8 +23,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import phases
+from .accuracy import DEFAULT_ACCURACY
 from .cvt import GOVERNED, OVERDRIVE
 from .model import INPUTS, Model
+from .solvers.exact.dop853 import dense
 from .results import RunResult, json_ready
 from .simulate import simulate, simulate_batch
 from .vehicle import ParameterError, RunSettings, Vehicle
@@ -34,6 +36,9 @@ from .vehicle import ParameterError, RunSettings, Vehicle
 STALL_SPEED = 1e-3
 #: Grade resolution of :func:`steepest_grade` [rad] (0.01 deg).
 GRADE_TOLERANCE = math.radians(0.01)
+#: Eq 15 must be this far back within the traction limit for sliding tyres to
+#: grip again [m/s^2] (the exact solver's margin).
+DEFAULT_REGRIP = DEFAULT_ACCURACY.regrip_margin
 
 
 def hill_run(vehicle: Vehicle, grade: float, gearbox_ratio: float | None = None,
@@ -233,6 +238,16 @@ def sled_pull(vehicle: Vehicle, gearbox_ratio: float | None = None,
         return onset(t, y) - DEFAULT_REGRIP
     settle.terminal, settle.direction = True, -1
 
+    # The top speed: where the car's acceleration turns negative (not an end).
+    def grip_peak(t, y):
+        return grip_rhs(t, y)[0]
+    grip_peak.direction = -1
+
+    def slide_peak(t, y):
+        return slide_rhs(t, y)[0]
+    slide_peak.direction = -1
+    peaks = []
+
     ts, ss, vs, ws, slipping = [0.0], [0.0], [0.0], [0.0], [False]
     t, y, sliding, slid, stalled = 0.0, np.zeros(3), False, False, False
     message = ""
@@ -247,9 +262,11 @@ def sled_pull(vehicle: Vehicle, gearbox_ratio: float | None = None,
     for _ in range(10_000):
         if stalled or t >= t_end:
             break
-        events = ([settle if locked[0] else regrip, stall] if sliding else [onset, stall])
+        events = ([settle if locked[0] else regrip, stall, slide_peak] if sliding
+                  else [onset, stall, grip_peak])
         sol = solve_ivp(slide_rhs if sliding else grip_rhs, (t, t_end), y, events=events,
                         rtol=rtol, atol=atol, max_step=0.05)
+        peaks.extend(np.asarray(sol.y_events[2]).reshape(-1, 3)[:, 0])
         ts.extend(sol.t[1:])
         ss.extend(sol.y[2, 1:])
         vs.extend(sol.y[0, 1:])
@@ -284,10 +301,532 @@ def sled_pull(vehicle: Vehicle, gearbox_ratio: float | None = None,
     series = {"time": np.asarray(ts), "distance": np.asarray(ss), "speed": np.asarray(vs),
               "wheel_speed": np.asarray(ws), "wheel_slip": np.asarray(slipping),
               "hitch_force": f0 + k * np.asarray(ss)}
-    return SledPull(ratio, s_final, t, float(np.max(vs)), stalled, bool(slid or any(slipping)),
+    return SledPull(ratio, s_final, t, float(max(np.max(vs), max(peaks, default=0.0))), stalled, bool(slid or any(slipping)),
                     f0 + k * s_final, message, series)
 
 
-DEFAULT_REGRIP = 1e-8  # m/s^2: as accuracy.regrip_margin
 
-__all__ = ["HillClimb", "SledPull", "hill_run", "steepest_grade", "sled_pull", "STALL_SPEED"]
+# -- sled pull over a batch of designs --------------------------------------------------
+
+#: The batch sled pull's integration (DOP853, each design with its own step):
+#: relative and absolute tolerances on (speed, surface speed, distance), the
+#: first and the longest step [s].
+BATCH_RTOL = 1e-9
+BATCH_ATOL = 1e-10
+BATCH_FIRST_STEP = 1e-4
+BATCH_MAX_STEP = 0.5
+#: A batch stops after this many steps of its slowest design (none has come
+#: near it; a design still running then is reported as not stalled).
+BATCH_MAX_ITERATIONS = 200_000
+
+#: The tyres of a design in the batch sled pull: gripping, sliding (the surface
+#: speed by eq 29), sliding with no sliding speed (the wheels follow the car),
+#: sliding with the surface speed held on a CVT phase boundary, gripping with
+#: the speed held on one.
+_GRIP, _SLIDE, _LOCKED, _HELD, _GRIP_HELD = 0, 1, 2, 3, 4
+
+#: Per-design columns of :class:`SledPullBatch` after the varied inputs.
+SLED_COLUMNS = (
+    ("distance_pulled", "m"),
+    ("time", "s"),
+    ("top_speed", "m/s"),
+    ("stalled", "-"),
+    ("wheel_slip", "-"),
+    ("final_hitch_force", "N"),
+    ("cannot_start", "-"),
+)
+
+
+@dataclass(frozen=True)
+class SledPullBatch:
+    """:func:`sled_pull` for every design of a batch, one array entry a
+    design: ``distance_pulled`` [m], ``time`` [s] (to the stall, or
+    ``max_time``), ``top_speed`` [m/s], ``stalled``, ``wheel_slip``,
+    ``final_hitch_force`` [N] and ``cannot_start`` (the car does not move
+    off: eq 15 not positive at rest, or spinning tyres that cannot move it);
+    ``inputs`` holds the inputs that vary (name -> array), the gearbox ratio
+    always among them."""
+
+    distance_pulled: np.ndarray
+    time: np.ndarray
+    top_speed: np.ndarray
+    stalled: np.ndarray
+    wheel_slip: np.ndarray
+    final_hitch_force: np.ndarray
+    cannot_start: np.ndarray
+    inputs: dict
+    settings: RunSettings
+
+    def __len__(self):
+        return len(self.distance_pulled)
+
+    @property
+    def gearbox_ratio(self) -> np.ndarray:
+        return self.inputs["gearbox_ratio"]
+
+    def headings(self) -> tuple[tuple[str, str], ...]:
+        """(name, unit) of each column: the varied inputs, then :data:`SLED_COLUMNS`."""
+        from .vehicle import field_info  # noqa: PLC0415
+
+        return tuple((k, field_info(k).unit) for k in self.inputs) + SLED_COLUMNS
+
+    def columns(self) -> dict:
+        out = dict(self.inputs)
+        out.update((name, getattr(self, name)) for name, _ in SLED_COLUMNS)
+        return out
+
+    def rows(self) -> list[dict]:
+        """One JSON-ready dict a design (engine speeds keyed ``_rpm``)."""
+        from .vehicle import ENGINE_SPEED_FIELDS  # noqa: PLC0415
+
+        cols = self.columns()
+        keys = [k + "_rpm" if k in ENGINE_SPEED_FIELDS else k for k, _ in self.headings()]
+        lists = [np.asarray(cols[k]).tolist() for k, _ in self.headings()]
+        return [json_ready(dict(zip(keys, row))) for row in zip(*lists)]
+
+    def to_json(self, indent: int | None = 2) -> str:
+        return json.dumps({"distance_limit": None, "max_time": self.settings.max_time,
+                           "pulls": self.rows()}, indent=indent)
+
+    def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
+        """One row a design, header ``name [unit]``. Returns the text when
+        ``path`` is None; else writes the file whole (refusing an existing
+        one unless ``overwrite``)."""
+        import csv  # noqa: PLC0415
+        import io  # noqa: PLC0415
+
+        from .results import write_or_return  # noqa: PLC0415
+
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        heads = self.headings()
+        writer.writerow([f"{k} [{u}]" for k, u in heads])
+        cols = self.columns()
+        lists = [np.asarray(cols[k]).tolist() for k, _ in heads]
+        for row in zip(*lists):
+            writer.writerow([_cell(x) for x in row])
+        return write_or_return(buffer.getvalue(), path, overwrite)
+
+
+def _cell(x) -> str:
+    if isinstance(x, bool):
+        return "true" if x else "false"
+    if isinstance(x, float):
+        return f"{x:.10g}" if math.isfinite(x) else ""
+    return str(x)
+
+
+class _Pull:
+    """The designs still being pulled: their inputs (one entry a design where
+    they vary), and their model at any distances, refolded by :class:`Model`
+    with the hitch's pull ``R_hx + k s`` there."""
+
+    def __init__(self, vehicle: Vehicle, columns: dict):
+        base = Model.of(vehicle, designs=columns)
+        self.vehicle = vehicle
+        self.values = {name: getattr(base, name) for name in INPUTS}
+        self.rowwise = [k for k in base.varying() if isinstance(self.values[k], np.ndarray)]
+        self.pull0 = base.column("hitch_force_longitudinal").copy()
+        self.growth = base.column("hitch_force_growth").copy()
+
+    def keep(self, keep):
+        for k in self.rowwise:
+            self.values[k] = self.values[k][keep]
+        self.pull0, self.growth = self.pull0[keep], self.growth[keep]
+
+    def pull(self, s, rows=None):
+        f0, k = ((self.pull0, self.growth) if rows is None
+                 else (self.pull0[rows], self.growth[rows]))
+        return f0 + k * np.maximum(s, 0.0)
+
+    def model(self, s, rows=None) -> Model:
+        values = self.values if rows is None else {
+            k: (v[rows] if k in self.rowwise else v) for k, v in self.values.items()}
+        values = dict(values)
+        values["hitch_force_longitudinal"] = self.pull(s, rows)
+        return Model(self.vehicle, values, len(values["hitch_force_longitudinal"]))
+
+
+def _groups(key):
+    """(index, key value) of each group of equal ``key``."""
+    first = int(key[0]) if key.size else 0
+    if key.size == 0 or (key == first).all():
+        return [(slice(None), first)] if key.size else []
+    return [(np.nonzero(key == p)[0], int(p)) for p in np.unique(key)]
+
+
+def _rates(m: Model, mode, y, out=None, q=None):
+    """The pulled car's rates (vehicle speed, tyre surface speed, distance)
+    at states ``y`` (shape (3, k)), each design gripping, sliding, sliding
+    with no sliding speed, or sliding with its surface speed held at a phase
+    boundary (``mode``; ``q``, the phase below the boundary, for those):
+    :func:`phases.grip` (the governor holding the speed) and
+    :func:`phases.slide` with the governor's hold, as :func:`sled_pull` has them."""
+    out = np.empty_like(y) if out is None else out
+    v, u = y[0], y[1]
+    x = np.maximum(v, 0.0)
+    key = np.where(mode == _GRIP, phases.phase_at(m, x), 10 * mode + phases.phase_at(m, u))
+    if q is not None:  # gripping and sliding: the (surface) speed's phase is the step's
+        key = np.where(mode == _GRIP, q, np.where(mode == _LOCKED, key, 10 * mode + q))
+    for k, p in _groups(np.asarray(key, dtype=int)):
+        sub = m if isinstance(k, slice) else m.take(k)
+        if p < 10:
+            a = phases.grip(sub, OVERDRIVE if p == GOVERNED else p, x[k], margin=False)
+            if p == GOVERNED:
+                a = np.minimum(a, 0.0)
+            out[0, k] = a
+            out[1, k] = a
+        elif p // 10 == _GRIP_HELD:
+            out[0, k] = 0.0
+            out[1, k] = 0.0
+        else:
+            ph = p % 10
+            a, rate = phases.slide(sub, ph, v[k], u[k])
+            out[0, k] = a
+            out[1, k] = (a if p // 10 == _LOCKED else 0.0 if p // 10 == _HELD
+                         else phases.governor_hold(ph, rate))
+    out[2] = v
+    return out
+
+
+def _side_rate(m: Model, v, u, p, gripping):
+    """The rate of the speed a boundary holds, in phase ``p`` (one a design):
+    eq 15 where ``gripping`` (the governor holding the speed), else r times
+    eq 29 at vehicle speed ``v`` and surface speed ``u`` with the governor's
+    hold."""
+    mode = np.where(gripping, _GRIP, _SLIDE)
+    out = _rates(m, mode, np.stack([v, u, np.zeros_like(v)]), q=np.asarray(p, dtype=int))
+    return np.where(gripping, out[0], out[1])
+
+
+def _margins(m: Model, v):
+    """Eq 15 less the traction limit with gripping tyres at vehicle speeds
+    ``v`` (the overdrive's at the governed speed), as :func:`sled_pull`'s onset."""
+    x = np.maximum(v, 0.0)
+    out = np.empty_like(x)
+    key = np.minimum(np.asarray(phases.phase_at(m, x), dtype=int), OVERDRIVE)
+    for k, p in _groups(key):
+        sub = m if isinstance(k, slice) else m.take(k)
+        out[k] = phases.grip(sub, p, x[k])[1]
+    return out
+
+
+def _crossed(g0, g1, sense):
+    """Sign changes as scipy's solve_ivp reads them (a zero at either end
+    counts), rising (sense 1) or falling (-1)."""
+    return ((g0 <= 0.0) & (g1 >= 0.0)) if sense > 0 else ((g0 >= 0.0) & (g1 <= 0.0))
+
+
+def sled_pull_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None = None, *,
+                    rtol: float = BATCH_RTOL, atol: float = BATCH_ATOL) -> SledPullBatch:
+    """:func:`sled_pull` for a batch of designs at once (``designs`` as in
+    :func:`cvtsim.simulate.simulate_batch`: an array of gearbox ratios, or a
+    mapping of any inputs, ``hitch_force_longitudinal`` and
+    ``hitch_force_growth`` among them, to arrays).
+
+    The same model and the same events as :func:`sled_pull` (gripping,
+    sliding and sliding with no sliding speed in turn; the slip onset, the
+    grip again, the stall), integrated for every design at once by DOP853
+    (:mod:`cvtsim.solvers.exact.dop853`: its tableau, error estimate, step
+    control and continuous extension), each design with its own step size,
+    the model refolded at every stage with each design's hitch force at its
+    own distance. Events are located on the continuous extension, and so is
+    each design's top speed (where its acceleration turns negative).
+
+    While the tyres slide, each step keeps the surface speed's CVT phase
+    (so that the rates are smooth within it) and a phase boundary ends it.
+    Sliding wheels that reach a boundary eq 29 cannot cross (positive below
+    it, not above: the CVT's efficiency drops there, or the governor) are
+    held on it, as the exact solver holds them, until eq 29 lets them go
+    (:func:`sled_pull`'s step control chatters across it instead, to the
+    same motion, in many small steps).
+    """
+    from .limits import illinois  # noqa: PLC0415
+    from .simulate import designs_of  # noqa: PLC0415
+    from .solvers.exact import dop853 as dop  # noqa: PLC0415
+    from .vehicle import check_settings, check_vehicle  # noqa: PLC0415
+
+    vehicle = check_vehicle(vehicle)
+    settings = RunSettings() if settings is None else check_settings(settings)
+    columns = designs_of(vehicle, designs)
+    n = len(next(iter(columns.values())))
+    inputs = {"gearbox_ratio": np.asarray(columns.get(
+        "gearbox_ratio", np.full(n, float(vehicle.gearbox_ratio))), dtype=float)}
+    inputs.update((k, np.asarray(v, dtype=float)) for k, v in columns.items())
+    if "gearbox_ratio" not in columns:
+        columns = {"gearbox_ratio": inputs["gearbox_ratio"], **columns}
+    pull = _Pull(vehicle, columns)
+    final0 = pull.pull(0.0).copy()
+    growth = pull.growth.copy()
+    t_end = float(settings.max_time)
+
+    s_out, t_out, top = np.zeros(n), np.zeros(n), np.zeros(n)
+    stalled = np.zeros(n, dtype=bool)
+    slid = np.zeros(n, dtype=bool)
+
+    # At rest: eq 15 against the pull; tyres that slip at rest slide.
+    y = np.zeros((3, n))
+    m0 = pull.model(y[2])
+    a0 = _rates(m0, np.full(n, _GRIP), y)[0]
+    marg = _margins(m0, y[0])
+    mode = np.where(marg > 0.0, _SLIDE, _GRIP)
+    f = _rates(m0, mode, y)
+    no_start = (a0 <= 0.0) | ((mode == _SLIDE) & (f[0] <= 0.0))
+    mode[(mode == _SLIDE) & (f[1] < f[0])] = _LOCKED
+    f = _rates(m0, mode, y)
+    slid[:] = (mode != _GRIP) & ~no_start
+    stalled[:] = no_start
+
+    rows = np.nonzero(~no_start)[0]
+    pull.keep(rows)
+    y, f, marg, mode = y[:, rows], f[:, rows], marg[rows], mode[rows]
+    bounds = Model.of(vehicle, designs=columns).bounds()[rows]  # (k, 5)
+    q = np.asarray(phases.phase_at(pull.model(y[2]), y[1]), dtype=int)
+    raw_lo = np.zeros(rows.size)  # r eq 29 below and above a held row's boundary
+    raw_hi = np.zeros(rows.size)
+    t = np.zeros(rows.size)
+    h = np.full(rows.size, BATCH_FIRST_STEP)
+    rejected = np.zeros(rows.size, dtype=bool)
+    A, B = dop.A[:dop.N_STAGES, :dop.N_STAGES], dop.B
+    A_EXTRA = dop.A[dop.N_STAGES + 1:]
+    n_stages, n_all = dop.N_STAGES, dop.N_STAGES_EXTENDED
+    interior = np.arange(1, 5)  # ve, shifting's start and end, the governed speed in bounds()
+
+    iterations = 0
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        while rows.size and iterations < BATCH_MAX_ITERATIONS:
+            iterations += 1
+            k = rows.size
+            hs = np.minimum(np.minimum(h, BATCH_MAX_STEP), t_end - t)
+            K = np.empty((n_all, 3, k))
+            K[0] = f
+            flat = K.reshape(n_all, 3 * k)
+            for s in range(1, n_stages):
+                z = (A[s, :s] @ flat[:s]).reshape(3, k) * hs + y
+                _rates(pull.model(z[2]), mode, z, out=K[s], q=q)
+            y1 = (B @ flat[:n_stages]).reshape(3, k) * hs + y
+            m1 = pull.model(y1[2])
+            _rates(m1, mode, y1, out=K[n_stages], q=q)
+            scale = atol + np.maximum(np.abs(y), np.abs(y1)) * rtol
+            e5 = (dop.E5 @ flat[:n_stages + 1]).reshape(3, k) / scale
+            e3 = (dop.E3 @ flat[:n_stages + 1]).reshape(3, k) / scale
+            n5, n3 = (e5 * e5).sum(axis=0), (e3 * e3).sum(axis=0)
+            den = n5 + 0.01 * n3
+            err = np.where(den > 0.0, hs * n5 / np.sqrt(den * 3.0), 0.0)
+            err[~np.isfinite(den) | ~np.isfinite(y1).all(axis=0)] = np.inf
+            factor = np.where(err == 0.0, dop.MAX_FACTOR,
+                              np.minimum(dop.MAX_FACTOR, dop.SAFETY * err ** dop.ERROR_EXPONENT))
+            ok = err < 1.0
+            if not ok.all():
+                bad = ~ok
+                h[bad] = hs[bad] * np.maximum(dop.MIN_FACTOR,
+                                              dop.SAFETY * err[bad] ** dop.ERROR_EXPONENT)
+                rejected |= bad
+                if not ok.any():
+                    continue
+            a = np.nonzero(ok)[0]
+            grow = np.where(rejected[a], np.minimum(1.0, factor[a]), factor[a])
+            rejected[a] = False
+            f1 = K[n_stages]
+            marg1 = _margins(m1, y1[0])
+            ya, y1a, ma, qa, ha = y[:, a], y1[:, a], mode[a], q[a], hs[a]
+            held_a = np.nonzero((ma == _HELD) | (ma == _GRIP_HELD))[0]
+            lo1, hi1 = raw_lo[a].copy(), raw_hi[a].copy()
+            if held_a.size:
+                mh = m1.take(a[held_a])
+                vb = y1a[0, held_a]
+                ub = y1a[1, held_a]
+                gh = ma[held_a] == _GRIP_HELD
+                lo1[held_a] = _side_rate(mh, vb, ub, qa[held_a], gh)
+                hi1[held_a] = _side_rate(mh, vb, ub, qa[held_a] + 1, gh)
+            # The boundaries of a sliding surface speed's phase.
+            bq = bounds[a]
+            up_b = np.where(np.isin(qa + 1, interior), bq[np.arange(a.size), np.minimum(qa + 1, 4)],
+                            np.inf)
+            down_b = np.where(np.isin(qa, interior), bq[np.arange(a.size), qa], -np.inf)
+            sliding = ma == _SLIDE
+            moving = sliding | (ma == _GRIP)
+            held = (ma == _HELD) | (ma == _GRIP_HELD)
+            # (event: g at the start, g at the end, rising or falling, whose)
+            g = {
+                0: (ya[0] - STALL_SPEED, y1a[0] - STALL_SPEED, -1, None),
+                1: (marg[a], marg1[a], 1, (ma == _GRIP) | (ma == _GRIP_HELD)),
+                2: (ya[1] - ya[0], y1a[1] - y1a[0], -1, sliding | (ma == _HELD)),
+                3: (marg[a] - DEFAULT_REGRIP, marg1[a] - DEFAULT_REGRIP, -1, ma == _LOCKED),
+                4: (raw_lo[a], lo1, -1, held),
+                5: (raw_hi[a], hi1, 1, held),
+                6: (ya[1] - up_b, y1a[1] - up_b, 1, moving),
+                7: (ya[1] - down_b, y1a[1] - down_b, -1, moving),
+            }
+            cross = {}
+            for e, (g0, g1, sense, whose) in g.items():
+                c = _crossed(g0, g1, sense)
+                if e == 5:  # released upwards only once eq 29 above turns positive
+                    c = (g0 <= 0.0) & (g1 > 0.0)
+                elif e == 6:  # from below the boundary
+                    c = (g0 < 0.0) & (g1 >= 0.0)
+                elif e == 7:  # from above it, to below
+                    c = (g0 >= 0.0) & (g1 < 0.0)
+                cross[e] = c if whose is None else c & whose
+            peak = (f[0, a] > 0.0) & (f1[0, a] <= 0.0)
+            need = peak.copy()
+            for c in cross.values():
+                need |= c
+            x_end = np.ones(a.size)
+            which = np.full(a.size, -1)
+            y_next = y1a.copy()
+            if need.any():
+                e_ = np.nonzero(need)[0]
+                ae = a[e_]
+                Kc = K[:, :, ae]
+                he = ha[e_]
+                Ye = ya[:, e_]
+                for s, coeffs in enumerate(A_EXTRA, start=n_stages + 1):
+                    z = (coeffs[:s] @ Kc[:s].reshape(s, -1)).reshape(3, -1) * he + Ye
+                    _rates(pull.model(z[2], ae), ma[e_], z, out=Kc[s], q=qa[e_])
+                Ke = Kc.transpose(0, 2, 1)
+                dy = (y1a[:, e_] - Ye).T
+                hc = he[:, None]
+                Fe = np.empty((dop.INTERPOLATOR_POWER, e_.size, 3))
+                Fe[0] = dy
+                Fe[1] = hc * Ke[0] - dy
+                Fe[2] = 2.0 * dy - hc * (Ke[n_stages] + Ke[0])
+                Fe[3:] = ((dop.D @ Kc.reshape(n_all, -1)).reshape(-1, 3, e_.size)
+                          .transpose(0, 2, 1) * hc)
+                Yt = Ye.T
+
+                def at(x, r, Yt=Yt, Fe=Fe):
+                    """States (3, len(r)) on the extension of rows r (of e_) at x."""
+                    return dense(Yt[r], Fe[:, r], x).T
+
+                def locate(ev, x, r, e_=e_, ae=ae):
+                    z = at(x, r)
+                    if ev == 0:
+                        return z[0] - STALL_SPEED
+                    if ev == 2:
+                        return z[1] - z[0]
+                    if ev == 6:
+                        return z[1] - up_b[e_[r]]
+                    if ev == 7:
+                        return z[1] - down_b[e_[r]]
+                    mz = pull.model(z[2], ae[r])
+                    if ev in (1, 3):
+                        return _margins(mz, z[0]) - (0.0 if ev == 1 else DEFAULT_REGRIP)
+                    return _side_rate(mz, z[0], z[1], qa[e_[r]] + (ev == 5),
+                                      ma[e_[r]] == _GRIP_HELD)
+
+                for ev, c in cross.items():
+                    r = np.nonzero(c[e_])[0]
+                    if r.size == 0:
+                        continue
+                    g0, g1 = g[ev][0][e_][r], g[ev][1][e_][r]
+                    x = illinois(lambda x, r=r, ev=ev: locate(ev, x, r), g0, g1)
+                    first = x < x_end[e_[r]]
+                    x_end[e_[r[first]]] = x[first]
+                    which[e_[r[first]]] = ev
+                # The top speed: where the acceleration turns negative in the step.
+                r = np.nonzero(peak[e_])[0]
+                if r.size:
+                    def accel_at(x, r=r, ae=ae, e_=e_):
+                        z = at(x, r)
+                        return _rates(pull.model(z[2], ae[r]), ma[e_[r]], z, q=qa[e_[r]])[0]
+                    xp = np.minimum(illinois(accel_at, f[0, ae[r]], f1[0, ae[r]]), x_end[e_[r]])
+                    rr = rows[ae[r]]
+                    top[rr] = np.maximum(top[rr], at(xp, r)[0])
+                ev_rows = np.nonzero(which >= 0)[0]
+                if ev_rows.size:
+                    y_next[:, ev_rows] = at(x_end[ev_rows], np.searchsorted(e_, ev_rows))
+            else:
+                ev_rows = np.zeros(0, dtype=int)
+            t_next = t[a] + x_end * ha
+            top[rows[a]] = np.maximum(top[rows[a]], y_next[0])
+            mode_next, q_next = ma.copy(), qa.copy()
+            done = np.zeros(a.size, dtype=bool)
+            f_next = f1[:, a].copy()
+            marg_next = marg1[a].copy()
+            lo_next, hi_next = lo1, hi1
+            if ev_rows.size:
+                w = which[ev_rows]
+                done[ev_rows[w == 0]] = True
+                stalled[rows[a[ev_rows[w == 0]]]] = True
+                change = ev_rows[w > 0]
+                if change.size:
+                    wc = which[change]
+                    yc = y_next[:, change]
+                    mc = pull.model(yc[2], a[change])
+                    mg = _margins(mc, yc[0])
+                    new, qn = mode_next[change].copy(), qa[change].copy()
+                    # Grip events: the wheels at the car's speed.
+                    gripping = np.isin(wc, (1, 2, 3))
+                    yc[1, gripping] = yc[0, gripping]
+                    slide = (wc == 1) | ((wc == 2) & (mg > DEFAULT_REGRIP))
+                    new[gripping] = np.where(slide[gripping], _SLIDE, _GRIP)
+                    # Boundary events: the (surface) speed on the boundary.
+                    bc = bounds[a[change]]
+                    on_b = np.isin(wc, (6, 7))
+                    idx = np.arange(change.size)
+                    yc[1, wc == 6] = bc[idx[wc == 6], qa[change][wc == 6] + 1]
+                    yc[1, wc == 7] = bc[idx[wc == 7], qa[change][wc == 7]]
+                    grip_b = on_b & (new == _GRIP)
+                    yc[0, grip_b] = yc[1, grip_b]
+                    below = np.where(wc == 6, qa[change], qa[change] - 1)
+                    lo_c = np.zeros(change.size)
+                    hi_c = np.zeros(change.size)
+                    if on_b.any():
+                        r = np.nonzero(on_b)[0]
+                        sub = mc.take(r)
+                        gr = new[r] == _GRIP
+                        lo_c[r] = _side_rate(sub, yc[0, r], yc[1, r], below[r], gr)
+                        hi_c[r] = _side_rate(sub, yc[0, r], yc[1, r], below[r] + 1, gr)
+                    hold = on_b & (lo_c > 0.0) & (hi_c <= 0.0)
+                    new[hold] = np.where(new[hold] == _GRIP, _GRIP_HELD, _HELD)
+                    qn[hold] = below[hold]
+                    qn[on_b & ~hold] = np.where(wc[on_b & ~hold] == 6, below[on_b & ~hold] + 1,
+                                                below[on_b & ~hold])
+                    # Released: moving on, below (4) or above (5) the boundary.
+                    off = (wc == 4) | (wc == 5)
+                    new[off] = np.where(new[off] == _GRIP_HELD, _GRIP, _SLIDE)
+                    qn[wc == 5] = qa[change][wc == 5] + 1
+                    # Sliding anew: with no sliding speed where eq 29 would
+                    # slow the wheels below the car.
+                    fresh = gripping & (new == _SLIDE)
+                    qn[gripping] = np.asarray(phases.phase_at(mc, yc[1]), dtype=int)[gripping]
+                    fs = _rates(mc, new, yc, q=qn)
+                    lock = fresh & (fs[1] < fs[0])
+                    if lock.any():
+                        new[lock] = _LOCKED
+                        fs = _rates(mc, new, yc, q=qn)
+                    y_next[:, change] = yc
+                    mode_next[change], q_next[change] = new, qn
+                    f_next[:, change] = fs
+                    marg_next[change] = mg
+                    lo_next, hi_next = lo_next.copy(), hi_next.copy()
+                    lo_next[change], hi_next[change] = lo_c, hi_c
+                    slid[rows[a[change]]] |= new != _GRIP
+            y[:, a] = y_next
+            t[a] = t_next
+            mode[a], q[a] = mode_next, q_next
+            f[:, a] = f_next
+            marg[a] = marg_next
+            raw_lo[a], raw_hi[a] = lo_next, hi_next
+            h[a] = ha * grow
+            done |= t_next >= t_end
+            if done.any():
+                gone = np.zeros(k, dtype=bool)
+                gone[a[done]] = True
+                fin = rows[gone]
+                s_out[fin], t_out[fin] = y[2, gone], t[gone]
+                keep = ~gone
+                rows, y, t, mode, q, f = (rows[keep], y[:, keep], t[keep], mode[keep], q[keep],
+                                          f[:, keep])
+                marg, h, rejected = marg[keep], h[keep], rejected[keep]
+                raw_lo, raw_hi, bounds = raw_lo[keep], raw_hi[keep], bounds[keep]
+                pull.keep(keep)
+    if rows.size:  # out of iterations: where they got to
+        s_out[rows], t_out[rows] = y[2], t
+    return SledPullBatch(s_out, t_out, top, stalled, slid, final0 + growth * s_out, no_start,
+                         inputs, settings)
+
+
+__all__ = ["HillClimb", "SledPull", "SledPullBatch", "hill_run", "steepest_grade", "sled_pull",
+           "sled_pull_batch", "STALL_SPEED"]
