@@ -385,7 +385,7 @@ class SledPullBatch:
         return [json_ready(dict(zip(keys, row))) for row in zip(*lists)]
 
     def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps({"distance_limit": None, "max_time": self.settings.max_time,
+        return json.dumps({"max_time": self.settings.max_time,
                            "pulls": self.rows()}, indent=indent)
 
     def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
