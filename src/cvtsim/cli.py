@@ -942,3 +942,8 @@ _register_vehicle_commands(cli)
 from .cli_log import register as _register_log_commands  # noqa: E402
 
 _register_log_commands(cli)
+
+# The events (sled, hill) are in cli_events.
+from .cli_events import register as _register_event_commands  # noqa: E402
+
+_register_event_commands(cli)

@@ -59,13 +59,14 @@ class HillClimb:
     distance: float
     message: str
     run: RunResult | None = None
+    traversal_time: float | None = None  #: [s] up the steepest grade
 
     def summary(self) -> dict:
         return json_ready({
             "gearbox_ratio": self.gearbox_ratio, "grade": self.grade,
             "grade_deg": None if self.grade is None else math.degrees(self.grade),
             "tolerance": self.tolerance, "distance": self.distance, "message": self.message,
-            "traversal_time": None if self.run is None else self.run.traversal_time,
+            "traversal_time": self.traversal_time,
         })
 
     def to_json(self, indent: int | None = 2) -> str:
@@ -74,7 +75,11 @@ class HillClimb:
 
 def _climbs(vehicle, ratio, grades, settings):
     """Whether the car covers the distance on each of ``grades``, and the
-    grades that the vehicle's checks accept."""
+    grades that the vehicle's checks accept.
+
+    Integrated as a pull (:func:`_pull_batch`, the hitch's own constant
+    pull) to the distance: a car that stalls on the grade ends there, where
+    a run (:func:`simulate`) would stand still until ``max_time``."""
     ok = []
     for g in grades:
         try:
@@ -85,51 +90,63 @@ def _climbs(vehicle, ratio, grades, settings):
     if not ok:
         return np.zeros(0, dtype=bool), np.zeros(0)
     grades = np.asarray(ok)
-    batch = simulate_batch(vehicle, {"gearbox_ratio": np.full(grades.size, ratio),
-                                     "grade": grades}, settings)
-    return np.asarray(batch.status) == "completed", grades
+    pulls, reached = _pull_batch(vehicle, {"gearbox_ratio": np.full(grades.size, ratio),
+                                           "grade": grades}, settings,
+                                 distance=settings.distance)
+    return reached, grades, pulls.time
 
 
 def steepest_grade(vehicle: Vehicle, gearbox_ratio: float | None = None,
                    settings: RunSettings | None = None, *, max_grade: float = math.radians(60.0),
-                   tolerance: float = GRADE_TOLERANCE, samples: int = 61) -> HillClimb:
+                   tolerance: float = GRADE_TOLERANCE, samples: int = 13,
+                   with_run: bool = True) -> HillClimb:
     """The steepest grade (from level ground up to ``max_grade``) on which the
     car at ``gearbox_ratio`` starts and climbs ``settings.distance``.
 
-    ``samples`` grades at once by the exact batch solver, then bisection
-    between the last that climbs and the first that does not, to
-    ``tolerance``. Assumes what climbs a grade climbs every gentler one.
+    ``samples`` grades at once (the batch pull of :func:`sled_pull_batch`,
+    to the distance), then rounds of 7 grades at once between the last that
+    climbs and the first that does not, to ``tolerance``; the run up the
+    steepest by :func:`hill_run` (skipped without ``with_run``: the exact
+    solver takes seconds over a slow climb with the tyres sliding), its time
+    ``traversal_time`` from the pull. Assumes what climbs a grade climbs
+    every gentler one.
     """
+    from .simulate import _check_constant_hitch  # noqa: PLC0415
+
     settings = settings or RunSettings()
+    _check_constant_hitch(vehicle)
     ratio = float(vehicle.gearbox_ratio if gearbox_ratio is None else gearbox_ratio)
     grid = np.linspace(0.0, max_grade, samples)
-    climbs, grid = _climbs(vehicle, ratio, grid, settings)
+    climbs, grid, times = _climbs(vehicle, ratio, grid, settings)
     if climbs.size == 0 or not climbs[0]:
         run = hill_run(vehicle, 0.0, ratio, settings)
         return HillClimb(ratio, None, tolerance, settings.distance,
                          f"the car does not climb even level ground: {run.status}: "
                          f"{run.message}", run)
     last = int(np.nonzero(climbs)[0][-1]) if climbs.all() else int(np.argmin(climbs)) - 1
-    lo = float(grid[last])
+    lo, time = float(grid[last]), float(times[last])
     if last == grid.size - 1:
         hi = None
     else:
         hi = float(grid[last + 1])
         while hi - lo > tolerance:
             mid = np.linspace(lo, hi, 9)[1:-1]
-            ok, checked = _climbs(vehicle, ratio, mid, settings)
+            ok, checked, mid_times = _climbs(vehicle, ratio, mid, settings)
             ok = np.concatenate([ok, np.zeros(mid.size - checked.size, dtype=bool)])
             k = int(np.argmin(ok)) if not ok.all() else mid.size
-            lo = float(mid[k - 1]) if k > 0 else lo
+            if k > 0:
+                lo, time = float(mid[k - 1]), float(mid_times[k - 1])
             hi = float(mid[k]) if k < mid.size else hi
-    run = hill_run(vehicle, lo, ratio, settings)
+    run = hill_run(vehicle, lo, ratio, settings) if with_run else None
+    if run is not None and run.completed:
+        time = run.traversal_time
     if hi is None:
         message = (f"climbs every grade up to {math.degrees(lo):.2f} deg, the steepest "
                    "the vehicle's checks accept or max_grade")
     else:
-        message = (f"climbs {math.degrees(lo):.2f} deg in {run.traversal_time:.4g} s; "
+        message = (f"climbs {math.degrees(lo):.2f} deg in {time:.4g} s; "
                    f"not {math.degrees(hi):.2f} deg")
-    return HillClimb(ratio, lo, tolerance, settings.distance, message, run)
+    return HillClimb(ratio, lo, tolerance, settings.distance, message, run, time)
 
 
 # -- sled pull --------------------------------------------------------------------------
@@ -541,6 +558,12 @@ def sled_pull_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None
     (:func:`sled_pull`'s step control chatters across it instead, to the
     same motion, in many small steps).
     """
+    return _pull_batch(vehicle, designs, settings, rtol, atol)[0]
+
+
+def _pull_batch(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=None):
+    """:func:`sled_pull_batch`, and whether each design covered ``distance``
+    (a run to it: each design ends there, if it gets there before it stalls)."""
     from .limits import illinois  # noqa: PLC0415
     from .simulate import designs_of  # noqa: PLC0415
     from .solvers.exact import dop853 as dop  # noqa: PLC0415
@@ -563,6 +586,8 @@ def sled_pull_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None
     s_out, t_out, top = np.zeros(n), np.zeros(n), np.zeros(n)
     stalled = np.zeros(n, dtype=bool)
     slid = np.zeros(n, dtype=bool)
+    reached = np.zeros(n, dtype=bool)
+    goal = np.inf if distance is None else float(distance)
 
     # At rest: eq 15 against the pull; tyres that slip at rest slide.
     y = np.zeros((3, n))
@@ -657,6 +682,7 @@ def sled_pull_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None
                 5: (raw_hi[a], hi1, 1, held),
                 6: (ya[1] - up_b, y1a[1] - up_b, 1, moving),
                 7: (ya[1] - down_b, y1a[1] - down_b, -1, moving),
+                8: (ya[2] - goal, y1a[2] - goal, 1, None),
             }
             cross = {}
             for e, (g0, g1, sense, whose) in g.items():
@@ -709,6 +735,8 @@ def sled_pull_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None
                         return z[1] - up_b[e_[r]]
                     if ev == 7:
                         return z[1] - down_b[e_[r]]
+                    if ev == 8:
+                        return z[2] - goal
                     mz = pull.model(z[2], ae[r])
                     if ev in (1, 3):
                         return _margins(mz, z[0]) - (0.0 if ev == 1 else DEFAULT_REGRIP)
@@ -749,7 +777,9 @@ def sled_pull_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None
                 w = which[ev_rows]
                 done[ev_rows[w == 0]] = True
                 stalled[rows[a[ev_rows[w == 0]]]] = True
-                change = ev_rows[w > 0]
+                done[ev_rows[w == 8]] = True
+                reached[rows[a[ev_rows[w == 8]]]] = True
+                change = ev_rows[(w > 0) & (w < 8)]
                 if change.size:
                     wc = which[change]
                     yc = y_next[:, change]
@@ -825,7 +855,7 @@ def sled_pull_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None
     if rows.size:  # out of iterations: where they got to
         s_out[rows], t_out[rows] = y[2], t
     return SledPullBatch(s_out, t_out, top, stalled, slid, final0 + growth * s_out, no_start,
-                         inputs, settings)
+                         inputs, settings), reached
 
 
 __all__ = ["HillClimb", "SledPull", "SledPullBatch", "hill_run", "steepest_grade", "sled_pull",
