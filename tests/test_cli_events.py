@@ -69,3 +69,9 @@ def test_hill_json(capsys):
 ])
 def test_errors_are_one_line(capsys, args, said):
     assert said in user_error(capsys, *args)
+
+
+def test_report_on_bad_input_writes_nothing(capsys, tmp_path):
+    out_dir = tmp_path / "review"
+    user_error(capsys, "report", "--set", "grade=steep", "--out", str(out_dir))
+    assert not out_dir.exists()

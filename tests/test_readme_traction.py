@@ -22,3 +22,12 @@ def test_readme_table_of_the_traction_checks_is_the_models():
     values = traction_checks.figures()
     assert values["15 deg", "force", "paper"][0] < values["15 deg", "paper", "paper"][0]
     assert re.search(r"cannot start", section)
+
+
+def test_readme_table_of_the_measured_inertias_is_the_models():
+    import measured_inertias  # noqa: PLC0415
+
+    readme = (ROOT / "README.md").read_text()
+    start = readme.index("| traction_check | inertia_model | traction-limited ratio")
+    shown = readme[start:].split("\n\n")[0].splitlines()
+    assert shown == measured_inertias.table().splitlines()
