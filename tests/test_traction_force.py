@@ -89,10 +89,10 @@ def test_half_a_percent_above_the_traction_limited_ratio_slips(reference):
         assert simulate(car, limit.ratio * 1.005).wheel_slip
 
 
-@pytest.mark.xfail(strict=True, reason="open: the bisection assumes every ratio above the "
-                   "onset slips; this random car (found by the test above) slips only in "
-                   "a narrow band, and 0.5 % above the ratio found it grips again")
 def test_a_narrow_slip_band_is_not_the_traction_limit():
+    """This random car (found by the test above) slips only in a narrow band
+    of ratios and grips again above it: the search passes the band over and
+    returns the onset of the slip that persists (0.5 % above it slips)."""
     from cvtsim.vehicle import Vehicle
 
     car = Vehicle(

@@ -67,6 +67,12 @@ BRACKET_GROWTH = 1.25
 #: (either way): a gearbox ratio 64 times (or 1/64 of) eq 8's is no longer a
 #: design candidate for the same car, so "never slips" is stated up to there.
 BRACKET_SPAN = 64.0
+#: How far above the slip onset [fraction of the ratio] the traction-limited
+#: ratio search checks that the runs go on slipping (10 ratios): a narrower
+#: slip band, the runs gripping again above it, is passed over; at most
+#: MAX_BANDS of them.
+BAND_CHECK = 0.01
+MAX_BANDS = 8
 
 #: The coarse sweep of :func:`min_time_ratio`: this many ratios spaced
 #: geometrically over [centre / span, centre * span]. With 33 points over a
@@ -504,6 +510,38 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
             hi = mid
         else:
             lo = mid
+    # The onset predicate counts a slip anywhere below the top speed; a run
+    # ends at the distance. Where the runs slip only in a band narrower than
+    # BAND_CHECK above the onset and grip again beyond it (the onset moving
+    # past the distance), that band is not the traction limit: bracket and
+    # bisect on runs (the exact solver's batch) from the ratio that grips
+    # beyond it, while the search range lasts.
+    def run_slips(ratios):  # (a run that cannot start does not grip either)
+        batch = simulate_batch(vehicle, np.asarray(ratios, dtype=float), settings)
+        return (np.asarray(batch.wheel_slip, dtype=bool)
+                | (np.asarray(batch.status) == "cannot_start"))
+
+    for _ in range(MAX_BANDS):
+        probes = lo * (1.0 + BAND_CHECK * np.arange(1, 11) / 10.0)
+        probes = probes[(probes > hi) & (probes <= hi_bound)]
+        grips = ~run_slips(probes) if probes.size else np.zeros(0, dtype=bool)
+        if not grips.any():
+            break
+        lower = upper = float(probes[np.argmax(grips)])
+        while upper < hi_bound:
+            upper = min(upper * BRACKET_GROWTH, hi_bound)
+            if run_slips([upper])[0]:
+                break
+            lower = upper
+        else:
+            break  # no run slips above the band within the range: keep its onset
+        while upper - lower > (ratio_tolerance(lower) if relative else tolerance):
+            mid = 0.5 * (lower + upper)
+            if run_slips([mid])[0]:
+                upper = mid
+            else:
+                lower = mid
+        lo, hi = lower, upper
 
     # -- verify with a simulation --------------------------------------------------
     # The predicate is the model's exact statement; a solver samples the run,
