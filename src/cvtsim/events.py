@@ -12,6 +12,8 @@
   (adaptive Runge-Kutta, tolerances below) over the gripping and sliding
   system of :func:`cvtsim.phases.grip` and :func:`cvtsim.phases.slide`, with
   the hitch force at the current distance.
+* :func:`sled_pull_batch`: the sled pull for a batch of designs at once
+  (vectorised DOP853, each design with its own step and its own pull).
 """
 
 from __future__ import annotations
@@ -208,8 +210,9 @@ def sled_pull(vehicle: Vehicle, gearbox_ratio: float | None = None,
     (:func:`phases.grip`) and sliding (:func:`phases.slide`, with the
     governor's hold) in turn, the model rebuilt with the hitch force at the
     current distance at every evaluation; the slip onset (eq 15 above the
-    traction limit), the grip again (surface speed back to the vehicle's)
-    and the stall are located events. Phase changes are not events: the
+    traction limit), the grip again (surface speed back to the vehicle's),
+    the stall and the top speed (the acceleration turning negative) are
+    located events. Phase changes are not events: the
     step-size control resolves their kinks.
     """
     from scipy.integrate import solve_ivp  # noqa: PLC0415
@@ -318,7 +321,8 @@ def sled_pull(vehicle: Vehicle, gearbox_ratio: float | None = None,
     series = {"time": np.asarray(ts), "distance": np.asarray(ss), "speed": np.asarray(vs),
               "wheel_speed": np.asarray(ws), "wheel_slip": np.asarray(slipping),
               "hitch_force": f0 + k * np.asarray(ss)}
-    return SledPull(ratio, s_final, t, float(max(np.max(vs), max(peaks, default=0.0))), stalled, bool(slid or any(slipping)),
+    top = float(max(np.max(vs), max(peaks, default=0.0)))
+    return SledPull(ratio, s_final, t, top, stalled, bool(slid or any(slipping)),
                     f0 + k * s_final, message, series)
 
 
