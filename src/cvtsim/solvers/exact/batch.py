@@ -62,9 +62,13 @@ def solve(model, settings, acc, record=False) -> Outcome:
     while idx.size:
         # A gripping stretch may end (and a slide begin) past max_time: the
         # run is over there.
-        late = ~(t < max_time)
+        # So may one that begins once the run is over: the distance covered
+        # and the top speed reached (or never reached in finite time).
+        pending_top = is_one_of(seg.top_kind[idx], GOVERNOR, HOLD) & np.isnan(t_top[idx])
+        late = ~(t < max_time) | (~np.isnan(traversal[idx]) & ~pending_top)
         if late.any():
             idx, t, s, v = idx[~late], t[~late], s[~late], v[~late]
+            pending_top = pending_top[~late]
             if idx.size == 0:
                 break
         slides += 1
@@ -72,7 +76,8 @@ def solve(model, settings, acc, record=False) -> Outcome:
             # A guard, never met in the tests: a run is never left to hang.
             unresolved[idx] = True
             break
-        run = slide_batch(model.take(idx), t, s, v, distance, max_time, acc, record)
+        run = slide_batch(model.take(idx), t, s, v, distance, max_time, acc, record,
+                          ends_at_distance=~pending_top)
         slides_at.append((idx, t, run.t_end))
         new = np.isnan(traversal[idx]) & ~np.isnan(run.traversal)
         traversal[idx[new]] = run.traversal[new]

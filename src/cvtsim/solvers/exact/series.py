@@ -153,6 +153,20 @@ def build_series(model, parts, out, settings, acc, samples):
             start(0, 0.0, 0.0, 0.0)
     if not starts:
         start(0, 0.0, 0.0, 0.0)
+    tr = float(out.traversal[0])
+    if tr == tr and tr <= end and not any((c[0] == tr).any() for c in chunks):
+        # The row at the distance, wherever the run covers it (in a slide
+        # that ends the run there, or in a gripping stretch that goes on to
+        # a slip): the phase and slip tables end on it.
+        vd = float(out.speed_at_distance[0])
+        state = None
+        for kind, *what in parts:
+            if kind == "slip" and what[0].t0 <= tr <= what[0].t_end:
+                state = _sliding_at(what[0], tr)
+        if state is None:
+            add(tr, settings.distance, vd, vd, int(phases.phase_at(model, vd)), False)
+        else:
+            add(tr, settings.distance, vd, state[1], state[0], True)
     cols = [np.concatenate([c[k] for c in chunks]) for k in range(6)]
     order = np.argsort(cols[0], kind="stable")
     cols = [c[order] for c in cols]

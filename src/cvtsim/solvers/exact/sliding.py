@@ -37,11 +37,12 @@ B = dop.B
 A_EXTRA = dop.A[dop.N_STAGES + 1:]
 
 
-def sliding_rates(model, q, held=None, locked=None):
+def sliding_rates(model, q, held=None, locked=None, parked=None):
     """The right-hand side of the sliding system (eq 28 with mu_k, r times
     eq 29, ds/dt = v) for rows with tyre-surface phases ``q``, the surface
     speed held (rate zero) where ``held`` and moving with the vehicle speed
-    where ``locked``: a function ``rates(z, out=None) -> (out, raw)`` of
+    where ``locked``, the car standing (vehicle speed and distance held)
+    where ``parked``: a function ``rates(z, out=None) -> (out, raw)`` of
     states ``z`` (shape (3, n): vehicle speed, tyre surface speed, distance),
     with ``raw`` r times eq 29 itself (whose sign ends the governor's hold).
     Rows are taken phase by phase, so that each phase's formula is evaluated
@@ -56,6 +57,7 @@ def sliding_rates(model, q, held=None, locked=None):
                 groups.append((k, model.take(k), p))
     held = held if held is not None and held.any() else None
     locked = locked if locked is not None and locked.any() else None
+    parked = parked if parked is not None and parked.any() else None
 
     def rates(z, out=None):
         out = np.empty_like(z) if out is None else out
@@ -69,6 +71,9 @@ def sliding_rates(model, q, held=None, locked=None):
                 out[:, k] = part
         if held is not None:
             out[1, held] = 0.0
+        if parked is not None:
+            out[0, parked] = 0.0
+            out[2, parked] = 0.0
         if locked is not None:
             out[1, locked] = out[0, locked]
         return out, raw
@@ -127,14 +132,16 @@ class SlipBatch:
     steps: list | None  #: per row: (phase, t_old, h, x_end, y_old, F) of each step
 
 
-def slide_batch(model, t0, s0, v0, distance, max_time, acc, record=False):
+def slide_batch(model, t0, s0, v0, distance, max_time, acc, record=False, ends_at_distance=None):
     """:func:`_slide_batch`, quietly: a trial step that overflows is rejected
     (its error estimate is not finite), not reported."""
     with np.errstate(over="ignore", invalid="ignore"):
-        return _slide_batch(model, t0, s0, v0, distance, max_time, acc, record)
+        return _slide_batch(model, t0, s0, v0, distance, max_time, acc, record,
+                            ends_at_distance)
 
 
-def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
+def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
+                 ends_at_distance=None):
     """Integrate the sliding tyres of many designs at once from their onsets
     (t0, s0, v0) until they grip again (or max_time).
 
@@ -144,7 +151,12 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
     vehicle speed (grip), the surface speed crossing a phase boundary (the
     right-hand side then changes formula, so a step never straddles one), the
     governor releasing the wheels, and the distance (recorded, not terminal).
-    The arrays hold only the designs still sliding.
+    The arrays hold only the designs still sliding. The rows of
+    ``ends_at_distance`` (a mask, by row) stop at the step that covers the
+    distance, as if timed out: their run is over there (their top speed is
+    not reached in finite time), and what the slide does after it is no
+    part of the run (a slide to ``max_time`` at the longest step would cost
+    thousands of steps).
     """
     m = len(full)
     bounds_all = full.bounds()
@@ -163,8 +175,14 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
     q = np.asarray(full.phase(y[:, 1]), dtype=int).reshape(m)
     model = full
     held = np.zeros(m, dtype=bool)  # surface speed held at the boundary above phase q
+    # The car standing, its tyres spinning: sliding friction that cannot move
+    # it (eq 28 with mu_k <= 0 at rest) holds it at rest rather than driving
+    # it backwards (the stepping solver's speed stops at zero too). At rest
+    # eq 28 depends on nothing that changes, so the car stands for good.
     f, raw = _slide(model, y.T, q)
     f = f.T  # (rows, 3), as y
+    parked = (y[:, 0] <= 0.0) & (f[:, 0] <= 0.0)
+    f[parked, 0] = f[parked, 2] = 0.0
     # Where eq 29 would slow the wheels below the vehicle at the onset (the
     # sliding drive is weaker than the gripping one: in the clutching phase the
     # clutch locks, eq 24 gives way to eq 16 at the fixed-ratio efficiency),
@@ -178,6 +196,8 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
     h = np.full(m, acc.first_step)
     rejected = np.zeros(m, dtype=bool)
     reached = s0 >= distance
+    ends = np.zeros(m, dtype=bool) if ends_at_distance is None else np.array(ends_at_distance,
+                                                                                dtype=bool)
     rtol, atol = acc.rtol, acc.atol
     n_stages, n_all = dop.N_STAGES, dop.N_STAGES_EXTENDED
     # The stages, components first (stage, component, row) so that each
@@ -198,7 +218,7 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
             z += Y
             return z
 
-        rates = sliding_rates(model, q, held, locked)
+        rates = sliding_rates(model, q, held, locked, parked)
         for s in range(1, n_stages):
             rates(state(A[s, :s], s), out=K[s])
         Y1 = state(B, n_stages)
@@ -234,7 +254,8 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
         gap0, gap1 = ya[:, 1] - ya[:, 0], y1a[:, 1] - y1a[:, 0]
         ha_ = held[a]
         la_ = locked[a]
-        cross = np.zeros((len(a), 8), dtype=bool)
+        pa_ = parked[a]
+        cross = np.zeros((len(a), 9), dtype=bool)
         # Grip: the surface speed back down to the vehicle speed (from a gap
         # of zero too: wheels that stop spinning up as soon as they start).
         cross[:, 0] = ~la_ & (((gap0 >= 0.0) & (gap1 < 0.0)) | ((gap0 > 0.0) & (gap1 == 0.0)))
@@ -267,6 +288,9 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
             spin0, spin1 = raw[a] - f[a, 0], raw1[a] - f1[a, 0]
             cross[lr, 6] = (margin0[lr] > 0.0) & (margin1[lr] <= 0.0)
             cross[lr, 7] = (spin0[lr] <= 0.0) & (spin1[lr] > 0.0)
+        # The car comes to rest (eq 28 with mu_k braking it: too little grip
+        # against the resistances).
+        cross[:, 8] = ~pa_ & (ya[:, 0] > 0.0) & (y1a[:, 0] <= 0.0)
         hit = ~reached[a] & (ya[:, 2] < distance) & (y1a[:, 2] >= distance)
         x_end = np.ones(len(a))
         which = np.full(len(a), -1)
@@ -282,7 +306,7 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
             he = ha[e]
             Ye = np.ascontiguousarray(ya[e].T)
             me = model if e.size == k else model.take(a[e])
-            rates_e = sliding_rates(me, qa[e], held[a[e]], locked[a[e]])
+            rates_e = sliding_rates(me, qa[e], held[a[e]], locked[a[e]], parked[a[e]])
             for s, coeffs in enumerate(A_EXTRA, start=n_stages + 1):
                 z = (coeffs[:s] @ Kc[:s].reshape(s, -1)).reshape(3, -1)
                 z *= he
@@ -303,6 +327,7 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
                 0: lambda r: (gap0[r], F[:, r, 1] - F[:, r, 0]),
                 1: lambda r: (ya[r, 1] - hi_b[r], F[:, r, 1]),
                 2: lambda r: (ya[r, 1] - lo_b[r], F[:, r, 1]),
+                8: lambda r: (ya[r, 0], F[:, r, 0]),
             }
             targets = [
                 (0, None, gap0, gap1),
@@ -317,6 +342,7 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
                 (6, lambda z, r: _margin_at(model.take(a[r]), z[:, 0], qa[r]),
                  margin0, margin1),
                 (7, lambda z, r: _spin(model.take(a[r]), z, qa[r]), spin0, spin1),
+                (8, None, ya[:, 0], y1a[:, 0]),
             ]
             for col, gfun, g0, g1 in targets:
                 r = np.nonzero(cross[:, col])[0]
@@ -387,6 +413,14 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
         held_next[off_down | off_up] = False
         q_next[off_up] += 1
         locked_next = la_ & (which != 7)
+        parked_next = pa_.copy()
+        stop = which == 8
+        if stop.any():
+            r = np.nonzero(stop)[0]
+            y_next[r, 0] = 0.0
+            at_rest = phases.slide(model.take(a[r]), 0, np.zeros(r.size), np.zeros(r.size))[0]
+            parked_next[r] = at_rest <= 0.0
+            locked_next[r] &= ~parked_next[r]
         # A phase change of a locked row changes eq 15, eq 28 and eq 29's
         # formulas: it may grip there (eq 15 within eq 28) or spin up at once.
         moved = locked_next & ((which == 1) | (which == 2))
@@ -417,18 +451,27 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
         q[a] = q_next
         held[a] = held_next
         locked[a] = locked_next
+        parked[a] = parked_next
         f[a], raw[a] = f1[a], raw1[a]
         if ev.any():
             r = np.nonzero(ev)[0]
             mr = model if r.size == k else model.take(a[r])
             out, raw[a[r]] = sliding_rates(mr, q_next[r], held_next[r],
-                                           locked_next[r])(y_next[r].T)
+                                           locked_next[r], parked_next[r])(y_next[r].T)
             f[a[r]] = out.T
         h[a] = ha * grow
         gripped = np.zeros(k, dtype=bool)
         gripped[a] = (which == 0) | (which == 6)
         gone = gripped.copy()
-        gone[a] |= t[a] >= max_time
+        # A standing car whose wheels no longer change (held by the governor or
+        # at a boundary, or with no sliding speed, or settled where eq 29 is
+        # zero to within regrip_margin) or speed up (eq 29 of the surface
+        # speed alone, at rest: they never come back down to grip) stands so
+        # until max_time.
+        still = parked[a] & ((q[a] == GOVERNED) | held[a] | locked[a]
+                             | (raw[a] > -acc.regrip_margin))
+        t[a[still]] = max_time
+        gone[a] |= (t[a] >= max_time) | (ends[a] & reached[a])
         if gone.any():
             done = np.nonzero(gone)[0]
             t_out[rows[done]] = t[done]
@@ -437,8 +480,8 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False):
             keep = ~gone
             rows, bounds = rows[keep], bounds[keep]
             t, y, q, f, raw = t[keep], y[keep], q[keep], f[keep], raw[keep]
-            h, rejected, reached = h[keep], rejected[keep], reached[keep]
-            held, locked = held[keep], locked[keep]
+            h, rejected, reached, ends = h[keep], rejected[keep], reached[keep], ends[keep]
+            held, locked, parked = held[keep], locked[keep], parked[keep]
             if rows.size:
                 model = model.take(keep)
     return SlipBatch(t_out, y_out[:, 2].copy(), y_out[:, 0].copy(), traversal, v_dist,
