@@ -378,8 +378,13 @@ def test_optimize_gives_the_three_ratios_and_the_improvement():
     assert data == json.loads(json.dumps(result.summary()))
     assert result.analytic_ratio == pytest.approx(analytic_ratio(car), rel=1e-12)
     alone = study.traction_limited_ratio(car, FAST, SOLVER)
-    assert result.traction_limited_ratio == alone.ratio
-    assert result.traction_limited_traversal_time == alone.run.traversal_time
+    # The stepping solver's steps (5 ms) pass over the shortest slides: its
+    # own grip/slip pair lies at or above the model's (issue 10, item 7).
+    assert result.traction_limited_ratio >= alone.ratio
+    assert not simulate(car, result.traction_limited_ratio, FAST, SOLVER).wheel_slip
+    assert simulate(car, result.traction.slipping_ratio, FAST, SOLVER).wheel_slip
+    assert result.traction_limited_traversal_time == simulate(
+        car, result.traction_limited_ratio, FAST, SOLVER).traversal_time
     assert result.analytic_traversal_time == simulate(
         car, result.analytic_ratio, FAST, SOLVER).traversal_time
     t_a, t_t = result.analytic_traversal_time, result.traction_limited_traversal_time

@@ -358,15 +358,29 @@ SLIPS_AT_EVERY_RATIO = "slips_at_every_ratio"
 CANNOT_START_AT_ANY_RATIO = "cannot_start_at_any_ratio"
 
 
-def slips(vehicle: Vehicle, gearbox_ratio: float) -> bool:
-    """Whether a run at ``gearbox_ratio`` slips anywhere below its top speed
-    (eq 15's acceleration exceeds eq 28's limit), or its tyres spin at rest
-    on grip that cannot move the car (it cannot start for slip); no
-    simulation needed."""
+def slips(vehicle: Vehicle, gearbox_ratio: float, settings: RunSettings | None = None) -> bool:
+    """Whether a run at ``gearbox_ratio`` slips (eq 15's acceleration exceeds
+    eq 28's limit) before it ends, or its tyres spin at rest on grip that
+    cannot move the car (it cannot start for slip). A run ends at the
+    distance of ``settings`` or at its top speed, whichever comes last: a car
+    whose top speed is never reached (eq 15 falls smoothly to zero) and that
+    covers the distance before the onset does not slip in its run, as the
+    run itself shows (issue 10, item 4). Only the gripping stretch up to the
+    onset is integrated (no slide)."""
     model = Model.of(vehicle, float(gearbox_ratio))
-    if slip_onset(model) is not None:
-        return True
-    return top_speed(model)[1] == "none" and float(phases.grip(model, 0, 0.0)[1]) > 0.0
+    onset = slip_onset(model)
+    if onset is None:
+        return top_speed(model)[1] == "none" and float(phases.grip(model, 0, 0.0)[1]) > 0.0
+    from .limits import GOVERNOR, HOLD, ONSET, _batch_of_one  # noqa: PLC0415
+    from .accuracy import DEFAULT_ACCURACY  # noqa: PLC0415
+    from .solvers.exact.quadrature import grip  # noqa: PLC0415
+
+    settings = settings or RunSettings()
+    zero = np.zeros(1)
+    seg = grip(_batch_of_one(model), zero, zero, zero, settings.distance, DEFAULT_ACCURACY)
+    if int(seg.kind[0]) != ONSET or not seg.t_end[0] < settings.max_time:
+        return False
+    return bool(np.isnan(seg.traversal[0]) or int(seg.top_kind[0]) in (GOVERNOR, HOLD))
 
 
 @dataclass(frozen=True)
@@ -453,7 +467,7 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     def predicate(g):
         nonlocal count
         count += 1
-        return slips(vehicle, g)
+        return slips(vehicle, g, settings)
 
     def outcome(status, message, ratio=None, slipping=None, run=None):
         onset_speed = onset_phase = None
@@ -534,6 +548,73 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     return outcome(FOUND,
                    f"no wheel slip at {lo:.6g}; slip from {hi:.6g} on{note}",
                    ratio=float(lo), slipping=float(hi), run=run)
+
+
+def _solver_traction_limit(vehicle: Vehicle, settings: RunSettings,
+                           traction: TractionLimit, progress=None,
+                           grips_at: float | None = None,
+                           model_slipping: float | None = None) -> TractionLimit:
+    """The traction limit as the stepping solver sees it, from the model's.
+
+    The model's onset (the predicate of :func:`traction_limited_ratio`) is
+    exact; the stepping solver samples the run and can step over a slip
+    shorter than a step, so just above the model's onset its runs may show
+    no slip, and a search of least time with it would find ratios above "slip
+    from" that do not slip. Here the grip/slip pair is moved up to where the
+    stepping runs themselves start to slip (doubling steps from the model's
+    pair, then bisection to the same tolerance, on the stepping runs' own
+    wheel slip), so that optimize's two searches use one solver and agree;
+    the onset named is where that run's first slide begins, and ``run`` the
+    recorded run at the grip end. Unchanged when the stepping run at the
+    model's slipping ratio slips, or when no pair was found. ``grips_at``: a
+    ratio above the pair whose stepping run does not slip, to search up from
+    (``model_slipping``: the model's own slipping ratio, for the message).
+    """
+    from .solvers.stepping import simulate_stepping  # noqa: PLC0415
+
+    if not traction.found:
+        return traction
+    model_onset_ratio = traction.slipping_ratio if model_slipping is None else model_slipping
+    count = 0
+
+    def stepping_run(g):
+        nonlocal count
+        count += 1
+        run = simulate_stepping(vehicle, g, settings, record=False)
+        if progress is not None:
+            progress(count)
+        return run
+
+    lo, hi = float(traction.ratio), float(traction.slipping_ratio)
+    if grips_at is not None:
+        lo, hi = grips_at, grips_at + traction.tolerance
+    top = traction.search_range[1]
+    slipping = stepping_run(hi)
+    if slipping.wheel_slip and grips_at is None:
+        return replace(traction, evaluations=traction.evaluations + count)
+    step = traction.tolerance
+    while not slipping.wheel_slip:
+        if hi >= top:
+            return traction  # (the model slips up there, so cannot be reached)
+        lo, hi = hi, min(hi + step, top)
+        step *= 2.0
+        slipping = stepping_run(hi)
+    while hi - lo > traction.tolerance:
+        mid = 0.5 * (lo + hi)
+        run = stepping_run(mid)
+        if run.wheel_slip:
+            hi, slipping = mid, run
+        else:
+            lo = mid
+    first = slipping.slips[0]
+    model = Model.of(vehicle, hi)
+    return replace(
+        traction, ratio=lo, slipping_ratio=hi, onset_speed=float(first.start_speed),
+        onset_phase=limits_onset_phase(model, first.start_speed),
+        evaluations=traction.evaluations + count, run=simulate(vehicle, lo, settings, "stepping"),
+        message=(f"no wheel slip at {lo:.6g}; slip from {hi:.6g} on, in the stepping "
+                 f"solver's runs (its steps pass over the shortest slides: the model's onset, "
+                 f"eq 15 against eq 28, lies lower, at {model_onset_ratio:.6g})"))
 
 
 # -- the ratio of least traversal time ----------------------------------------------
@@ -815,7 +896,25 @@ def optimize(vehicle: Vehicle, settings: RunSettings | None = None,
     analytic = _analytic_ratio(vehicle)
     analytic_run = simulate(vehicle, analytic, settings, solver)
     traction = traction_limited_ratio(vehicle, settings, solver)
+    model_slipping = traction.slipping_ratio
+    if solver == "stepping":
+        # One solver for both searches (see _solver_traction_limit).
+        traction = _solver_traction_limit(vehicle, settings, traction, progress)
     minimum = min_time_ratio(vehicle, settings, solver, traction=traction, progress=progress)
+    if solver == "stepping" and traction.found and minimum.wheel_slip is False \
+            and minimum.ratio > traction.ratio:
+        # A stepping run without slip above the grip/slip pair (the stepping
+        # runs' slip need not be monotonic in the ratio): the traction limit
+        # is searched again from there, so that no ratio the least-time
+        # search ran without slip lies above it.
+        traction = _solver_traction_limit(vehicle, settings, traction, progress,
+                                          grips_at=minimum.ratio,
+                                          model_slipping=model_slipping)
+        t_run = traction.run.traversal_time if traction.run is not None else None
+        if t_run is not None and (minimum.traversal_time is None
+                                  or t_run < minimum.traversal_time):
+            minimum = replace(minimum, ratio=traction.ratio, traversal_time=t_run,
+                              wheel_slip=False, message="least traversal time found")
     t_analytic = analytic_run.traversal_time
     t_traction = traction.run.traversal_time if traction.found else None
     improvement = None

@@ -270,13 +270,23 @@ def _phase_spans(model: Model, series) -> tuple[PhaseSpan, ...]:
     bounds = (0.0,) + tuple(float(x) for x in model.boundaries)
     changes = np.nonzero(np.diff(phase))[0]
     starts = [(int(phase[0]), float(t[0]), float(s[0]), float(v[0]))]
+    a, sliding = series["acceleration"], series["wheel_slip"]
     for k in changes:
         new = int(phase[k + 1])
         target = bounds[max(new, int(phase[k]))]
+        dt = t[k + 1] - t[k]
+        if not sliding[k] and a[k] > 0.0 and v[k] <= target:
+            # Gripping, the step moved at its acceleration a[k] (eqs 9, 10) up
+            # to the boundary (then held there, at the governor): the same
+            # crossing as the run's time to its top speed.
+            tau = min((target - v[k]) / a[k], dt)
+            starts.append((new, float(t[k] + tau), float(s[k] + v[k] * tau + 0.5 * a[k] * tau * tau),
+                           float(v[k] + a[k] * tau)))
+            continue
         span = vw[k + 1] - vw[k]
         frac = (target - vw[k]) / span if span != 0 else 1.0
         frac = min(max(frac, 0.0), 1.0)
-        starts.append((new, float(t[k] + frac * (t[k + 1] - t[k])),
+        starts.append((new, float(t[k] + frac * dt),
                        float(s[k] + frac * (s[k + 1] - s[k])),
                        float(v[k] + frac * (v[k + 1] - v[k]))))
     end = (float(t[-1]), float(s[-1]), float(v[-1]))

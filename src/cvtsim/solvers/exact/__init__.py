@@ -62,6 +62,7 @@ def summarize_model(model: Model, settings: RunSettings | None = None,
      status) = solve_summary(model, settings, accuracy, pool)
     inputs = {"gearbox_ratio": model.column("gearbox_ratio")}
     inputs.update((name, model.column(name)) for name in model.varying())
+    wheel_slip = (slip_time > 0.0) | _spins_at_rest(model, status)
     return BatchSummary(
         gearbox_ratio=model.column("gearbox_ratio"),
         traversal_time=traversal,
@@ -69,7 +70,7 @@ def summarize_model(model: Model, settings: RunSettings | None = None,
         top_speed=top,
         time_to_top_speed=t_top,
         distance_to_top_speed=s_top,
-        wheel_slip=slip_time > 0.0,
+        wheel_slip=wheel_slip,
         slip_time=slip_time,
         status=status,
         top_speed_limit=_limit_names(top_kind),
@@ -95,6 +96,17 @@ def summarize_exact(vehicle: Vehicle, ratios=None, settings: RunSettings | None 
         ratios = np.atleast_1d(np.asarray(ratios, dtype=float)).ravel()
     model = Model.of(vehicle, ratios, designs=dict(designs or {}))
     return summarize_model(model, settings, accuracy, workers, executor)
+
+
+def _spins_at_rest(model, status):
+    """Which designs cannot start because their tyres slip at rest (the
+    wheels spin, the car stands): a slip of no length, as the stepping
+    solver lists it."""
+    out = np.zeros(len(model), dtype=bool)
+    k = np.nonzero(np.asarray(status) == CANNOT_START)[0]
+    if k.size:
+        out[k] = phases.grip(model.take(k), 0, np.zeros(k.size))[1] > 0.0
+    return out
 
 
 def _opt(x):
@@ -130,6 +142,8 @@ def simulate_exact(vehicle: Vehicle, gearbox_ratio: float | None = None,
     # speed if later) is the run's.
     starts = [st for k, st in enumerate(starts) if k == 0 or st[1] < end]
     slips = [s for s in slips if s.start_time < end]
+    if status == CANNOT_START and _spins_at_rest(batch, out.status)[0]:
+        slips = [SlipSpan(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)]
     if slips and slips[-1].end_time > end:
         last = slips[-1]
         slips[-1] = SlipSpan(last.start_time, end, last.start_distance,

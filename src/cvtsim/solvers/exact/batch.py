@@ -133,6 +133,9 @@ def solve(model, settings, acc, record=False) -> Outcome:
     top_speed = np.where(cannot, 0.0, seg.top_speed)
     end = np.fmax(traversal, t_top)
     end = np.where(np.isnan(end), np.where(cannot, 0.0, max_time), end)
+    # A top speed reached in finite time but not reached (a slide that lasts
+    # to max_time): the run goes on to max_time, as the stepping solver's.
+    end[is_one_of(seg.top_kind, GOVERNOR, HOLD) & np.isnan(t_top) & ~cannot] = max_time
     end = np.minimum(end, max_time)
     # The run ends at the distance or the top speed, whichever comes last: a
     # slide still going on then counts up to there.
