@@ -78,6 +78,16 @@ COARSE_SPAN = 3.0
 #: a factor of ``COARSE_SPAN`` that way, at most this many times.
 COARSE_EXTENSIONS = 3
 
+#: The exact solver's dense sweep of the slip region before the refinement:
+#: this many ratios spaced geometrically from the first slipping ratio to the
+#: coarse sweep's upper end. Past the onset the traversal time is not smooth
+#: (it jumps where the slide ends in another phase), so a minimum there can
+#: sit between coarse points that are all slower (issue 10, item 5: a
+#: 400-point sweep of the whole range beat the refined coarse minimum by up
+#: to 1.4 %). A batch's cost is in its slides: a car whose runs slide for
+#: tens of seconds takes seconds for these 400.
+DENSE_POINTS = 400
+
 #: Points of each level of the refinement around the coarse minimum: every
 #: level narrows the bracket to the best point's neighbours, a fifth of its
 #: width, until neighbours are at most the ratio tolerance apart.
@@ -720,6 +730,14 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
         coarse = _merge(coarse, more)
         grid = coarse.gearbox_ratio
     sweep_result = SweepResult.from_batch(coarse, vehicle, search, solver)
+    if solver == "exact":
+        # The slip region, searched globally (see DENSE_POINTS); the
+        # refinement then starts from the best point of both sweeps.
+        start_dense = traction.slipping_ratio if traction.found else float(grid[0])
+        if start_dense < float(grid[-1]):
+            dense = batch(np.geomspace(start_dense, float(grid[-1]), DENSE_POINTS))
+            coarse = _merge(coarse, dense)
+            grid = coarse.gearbox_ratio
 
     candidates = list(known)
     candidates += [(float(g), float(t), bool(s)) for g, t, s in
@@ -897,17 +915,31 @@ def optimize(vehicle: Vehicle, settings: RunSettings | None = None,
     analytic_run = simulate(vehicle, analytic, settings, solver)
     traction = traction_limited_ratio(vehicle, settings, solver)
     model_slipping = traction.slipping_ratio
+    runs = 0  # the runs of the searches before the least-time one, for progress
+
+    def counted(count):
+        nonlocal runs
+        runs = max(runs, count)
+        if progress is not None:
+            progress(count)
+
     if solver == "stepping":
         # One solver for both searches (see _solver_traction_limit).
-        traction = _solver_traction_limit(vehicle, settings, traction, progress)
-    minimum = min_time_ratio(vehicle, settings, solver, traction=traction, progress=progress)
+        traction = _solver_traction_limit(vehicle, settings, traction, counted)
+    done = runs
+    minimum = min_time_ratio(vehicle, settings, solver, traction=traction,
+                             progress=None if progress is None else
+                             (lambda count: progress(done + count)))
     if solver == "stepping" and traction.found and minimum.wheel_slip is False \
             and minimum.ratio > traction.ratio:
         # A stepping run without slip above the grip/slip pair (the stepping
         # runs' slip need not be monotonic in the ratio): the traction limit
         # is searched again from there, so that no ratio the least-time
         # search ran without slip lies above it.
-        traction = _solver_traction_limit(vehicle, settings, traction, progress,
+        done = runs + minimum.evaluations
+        traction = _solver_traction_limit(vehicle, settings, traction,
+                                          None if progress is None else
+                                          (lambda count: progress(done + count)),
                                           grips_at=minimum.ratio,
                                           model_slipping=model_slipping)
         t_run = traction.run.traversal_time if traction.run is not None else None
