@@ -28,6 +28,22 @@ def _sliding_at(rec, time):
     return None
 
 
+def _grip_to(model, cols, end):
+    """The row at time ``end`` of a gripping run from its last row of
+    ``cols``: dv/dt = eq 15, ds/dt = v, integrated to rounding."""
+    from scipy.integrate import solve_ivp  # noqa: PLC0415
+
+    t0, s0, v0 = float(cols[0][-1]), float(cols[1][-1]), float(cols[2][-1])
+
+    def rates(_, z):
+        p = int(phases.phase_at(model, z[0]))
+        return [float(phases.grip(model, p, z[0], margin=False)) if p < 4 else 0.0, z[0]]
+
+    sol = solve_ivp(rates, (t0, end), [v0, s0], method="DOP853", rtol=1e-12, atol=1e-12)
+    v, s = float(sol.y[0, -1]), float(sol.y[1, -1])
+    return end, s, v, v, int(phases.phase_at(model, v)), False
+
+
 def build_series(model, parts, out, settings, acc, samples):
     """Rows (t, s, v, vw, phase, slipping) along the run, as arrays in time
     order, the slip spans and the phase starts (name, t, s, v)."""
@@ -170,6 +186,14 @@ def build_series(model, parts, out, settings, acc, samples):
     cols = [np.concatenate([c[k] for c in chunks]) for k in range(6)]
     order = np.argsort(cols[0], kind="stable")
     cols = [c[order] for c in cols]
+    k = int(np.searchsorted(cols[0], end, side="right"))
+    if 0 < k < cols[0].size and cols[0][k - 1] < end and not cols[5][k - 1] \
+            and cols[2][k - 1] > 0.0:
+        # A gripping run that ends (at max_time) between two of its samples,
+        # still short of its top speed: its last row is carried to the end
+        # on eq 15 itself (a short stretch, well within one panel).
+        cols = [c[:k] for c in cols]
+        cols = [np.append(c, x) for c, x in zip(cols, _grip_to(model, cols, end))]
     # Adjacent panels share an end: keep one row of it (a phase change keeps
     # both sides, with their own phase).
     t, phase, slipping = cols[0], cols[4], cols[5]
