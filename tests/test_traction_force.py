@@ -89,10 +89,10 @@ def test_half_a_percent_above_the_traction_limited_ratio_slips(reference):
         assert simulate(car, limit.ratio * 1.005).wheel_slip
 
 
-@pytest.mark.xfail(strict=True, reason="open: the bisection assumes every ratio above the "
-                   "onset slips; this random car (found by the test above) slips only in "
-                   "a narrow band, and 0.5 % above the ratio found it grips again")
 def test_a_narrow_slip_band_is_not_the_traction_limit():
+    # Its "band" was a slip after the run is over: below ratio 1.337 the onset
+    # comes after the distance, at a top speed the car only approaches, so the
+    # run never slips; the slip predicate is now the run's (issue 10, item 4).
     from cvtsim.vehicle import Vehicle
 
     car = Vehicle(

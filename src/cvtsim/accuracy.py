@@ -98,6 +98,14 @@ class Accuracy:
     #: the wheels slide with no sliding speed the solution is so smooth that
     #: steps would otherwise grow to seconds.
     max_step: float = 0.05
+    #: ... except where every event of a sliding row is linear in the state
+    #: (grip, the surface speed's phase boundaries, the car at rest): there a
+    #: step may reach this share of the time each would take to reach zero at
+    #: its present rate (to come and go within the step, an event's function
+    #: would have to more than double its rate of approach and turn back),
+    #: up to ``max_free_step`` [s].
+    event_reach: float = 0.25
+    max_free_step: float = 5.0
     #: The most slides (each followed by gripping again) one run may have
     #: before it is stopped as not covering the distance. Real runs have one
     #: or two; a guard, so that no run is left to hang.

@@ -115,6 +115,36 @@ def _raw_at(model, v, speed, phase):
     return _slide(model, z, phase)[1]
 
 
+def _step_cap(y, f, q, bounds, held, locked, parked, acc):
+    """The longest step each row may take so that no event can come and go
+    within it: ``acc.max_step``, or, for a row whose events are all linear in
+    the state (sliding proper below the governor: grip, the phase boundaries
+    of the surface speed, the car coming to rest), up to
+    ``acc.event_reach`` times the time each of those would take to reach
+    zero at its present rate. A slide settling slowly towards a steady state
+    (the wheels far from every boundary) then takes long steps instead of
+    thousands of ``max_step`` ones (a slide to max_time = 600 s took 11,482)."""
+    cap = np.full(len(q), acc.max_step)
+    free = ~held & ~locked & ~parked & (q < GOVERNED)
+    if not free.any():
+        return cap
+    r = np.nonzero(free)[0]
+    v, w = y[r, 0], y[r, 1]
+    dv, dw = np.abs(f[r, 0]), np.abs(f[r, 1])
+    lo = bounds[r, q[r]]
+    hi = bounds[r, q[r] + 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        reach = np.minimum.reduce([
+            np.abs(w - v) / (np.abs(f[r, 1] - f[r, 0])),  # grip
+            np.where(q[r] > 0, (w - lo) / dw, np.inf),  # down a phase
+            (hi - w) / dw,  # up a phase
+            v / dv,  # to rest
+        ])
+    reach = np.where(np.isnan(reach), 0.0, reach)
+    cap[r] = np.maximum(acc.max_step, np.minimum(acc.event_reach * reach, acc.max_free_step))
+    return cap
+
+
 def _on_dense(gfun, y_old, F, rows):
     """``x -> gfun(z(x), rows)`` with ``z`` the continuous extension of the
     steps of ``rows`` (their states and coefficients taken once)."""
@@ -205,7 +235,8 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
     buffer = np.empty(n_all * 3 * m)
     while rows.size:
         k = rows.size
-        hs = np.minimum(np.minimum(h, acc.max_step), max_time - t)
+        hs = np.minimum(np.minimum(h, _step_cap(y, f, q, bounds, held, locked, parked, acc)),
+                        max_time - t)
         K = buffer[:n_all * 3 * k].reshape(n_all, 3, k)
         flat = K.reshape(n_all, 3 * k)
         Y = np.ascontiguousarray(y.T)
