@@ -115,31 +115,42 @@ def _raw_at(model, v, speed, phase):
     return _slide(model, z, phase)[1]
 
 
-def _step_cap(y, f, q, bounds, held, locked, parked, acc):
+def _step_cap(model, y, f, raw, q, bounds, held, locked, parked, acc):
     """The longest step each row may take so that no event can come and go
-    within it: ``acc.max_step``, or, for a row whose events are all linear in
-    the state (sliding proper below the governor: grip, the phase boundaries
-    of the surface speed, the car coming to rest), up to
-    ``acc.event_reach`` times the time each of those would take to reach
-    zero at its present rate. A slide settling slowly towards a steady state
-    (the wheels far from every boundary) then takes long steps instead of
-    thousands of ``max_step`` ones (a slide to max_time = 600 s took 11,482)."""
+    within it: ``acc.max_step``, or, for a row sliding proper (neither held
+    at a boundary, nor with no sliding speed, nor standing), up to
+    ``acc.event_reach`` times the time each of its events would take to
+    reach zero at its present rate: grip (the sliding speed), the surface
+    speed's phase boundaries, the car at rest, and at the governor the
+    release of the wheels (eq 29 there, whose rate is its slope in the
+    vehicle speed times the car's acceleration). A slide settling slowly
+    towards a steady state then takes long steps instead of thousands of
+    ``max_step`` ones (a slide to max_time = 600 s took 11,842)."""
     cap = np.full(len(q), acc.max_step)
-    free = ~held & ~locked & ~parked & (q < GOVERNED)
+    free = ~held & ~locked & ~parked
     if not free.any():
         return cap
     r = np.nonzero(free)[0]
-    v, w = y[r, 0], y[r, 1]
+    v, w, qr = y[r, 0], y[r, 1], q[r]
     dv, dw = np.abs(f[r, 0]), np.abs(f[r, 1])
-    lo = bounds[r, q[r]]
-    hi = bounds[r, q[r] + 1]
-    with np.errstate(divide="ignore", invalid="ignore"):
+    below = qr < GOVERNED
+    lo = bounds[r, np.minimum(qr, 4)]
+    hi = bounds[r, np.minimum(qr + 1, 4)]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         reach = np.minimum.reduce([
-            np.abs(w - v) / (np.abs(f[r, 1] - f[r, 0])),  # grip
-            np.where(q[r] > 0, (w - lo) / dw, np.inf),  # down a phase
-            (hi - w) / dw,  # up a phase
+            np.abs(w - v) / np.abs(f[r, 1] - f[r, 0]),  # grip
+            np.where(below & (qr > 0), (w - lo) / dw, np.inf),  # down a phase
+            np.where(below, (hi - w) / dw, np.inf),  # up a phase
             v / dv,  # to rest
         ])
+        top = np.nonzero(~below)[0]
+        if top.size:
+            # The governor lets go where eq 29 at the governed speed turns
+            # negative: its rate from a difference in the vehicle speed.
+            k = r[top]
+            step = 1e-6 * np.maximum(v[top], 1.0)
+            slope = (_raw_at(model.take(k), v[top] + step, w[top], qr[top]) - raw[k]) / step
+            reach[top] = np.minimum(reach[top], np.abs(raw[k]) / np.abs(slope * f[k, 0]))
     reach = np.where(np.isnan(reach), 0.0, reach)
     cap[r] = np.maximum(acc.max_step, np.minimum(acc.event_reach * reach, acc.max_free_step))
     return cap
@@ -235,7 +246,8 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
     buffer = np.empty(n_all * 3 * m)
     while rows.size:
         k = rows.size
-        hs = np.minimum(np.minimum(h, _step_cap(y, f, q, bounds, held, locked, parked, acc)),
+        hs = np.minimum(np.minimum(h, _step_cap(model, y, f, raw, q, bounds, held, locked,
+                                                  parked, acc)),
                         max_time - t)
         K = buffer[:n_all * 3 * k].reshape(n_all, 3, k)
         flat = K.reshape(n_all, 3 * k)
