@@ -661,7 +661,9 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
     A coarse sweep of :data:`COARSE_POINTS` ratios spaced geometrically over a
     factor of :data:`COARSE_SPAN` either side of the traction-limited ratio
     (eq 8's if traction never limits), moved outward while its best point is at
-    an end; then a grid search between the best point's neighbours, narrowed
+    an end; with the exact solver, a dense sweep of :data:`DENSE_POINTS`
+    ratios over the slip region (from the first slipping ratio to the coarse
+    sweep's end); then a grid search between the best point's neighbours, narrowed
     level by level (:data:`ZOOM_POINTS` a level) to ``tolerance`` in ratio.
     The time is piecewise smooth in the ratio but may jump (at the slip onset,
     and inside the slip region where the slip ends in another phase), which
