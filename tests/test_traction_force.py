@@ -90,9 +90,13 @@ def test_half_a_percent_above_the_traction_limited_ratio_slips(reference):
 
 
 def test_a_narrow_slip_band_is_not_the_traction_limit():
-    """This random car (found by the test above) slips only in a narrow band
-    of ratios and grips again above it: the search passes the band over and
-    returns the onset of the slip that persists (0.5 % above it slips)."""
+    """This random car (found by the test above) seemed to slip only in a
+    narrow band of ratios and grip again above it: the traction limit is the
+    onset of the slip that persists (0.5 % above it slips)."""
+    # Its "band" was a slip after the run is over: below ratio 1.337 the onset
+    # comes after the distance, at a top speed the car only approaches, so the
+    # run never slips; the slip predicate is now the run's (issue 10, item 4),
+    # and the search checks the ratios just above its answer for a band.
     from cvtsim.vehicle import Vehicle
 
     car = Vehicle(

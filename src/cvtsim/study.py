@@ -84,6 +84,16 @@ COARSE_SPAN = 3.0
 #: a factor of ``COARSE_SPAN`` that way, at most this many times.
 COARSE_EXTENSIONS = 3
 
+#: The exact solver's dense sweep of the slip region before the refinement:
+#: this many ratios spaced geometrically from the first slipping ratio to the
+#: coarse sweep's upper end. Past the onset the traversal time is not smooth
+#: (it jumps where the slide ends in another phase), so a minimum there can
+#: sit between coarse points that are all slower (issue 10, item 5: a
+#: 400-point sweep of the whole range beat the refined coarse minimum by up
+#: to 1.4 %). A batch's cost is in its slides: a car whose runs slide for
+#: tens of seconds takes seconds for these 400.
+DENSE_POINTS = 400
+
 #: Points of each level of the refinement around the coarse minimum: every
 #: level narrows the bracket to the best point's neighbours, a fifth of its
 #: width, until neighbours are at most the ratio tolerance apart.
@@ -368,15 +378,29 @@ SLIPS_AT_EVERY_RATIO = "slips_at_every_ratio"
 CANNOT_START_AT_ANY_RATIO = "cannot_start_at_any_ratio"
 
 
-def slips(vehicle: Vehicle, gearbox_ratio: float) -> bool:
-    """Whether a run at ``gearbox_ratio`` slips anywhere below its top speed
-    (eq 15's acceleration exceeds eq 28's limit), or its tyres spin at rest
-    on grip that cannot move the car (it cannot start for slip); no
-    simulation needed."""
+def slips(vehicle: Vehicle, gearbox_ratio: float, settings: RunSettings | None = None) -> bool:
+    """Whether a run at ``gearbox_ratio`` slips (eq 15's acceleration exceeds
+    eq 28's limit) before it ends, or its tyres spin at rest on grip that
+    cannot move the car (it cannot start for slip). A run ends at the
+    distance of ``settings`` or at its top speed, whichever comes last: a car
+    whose top speed is never reached (eq 15 falls smoothly to zero) and that
+    covers the distance before the onset does not slip in its run, as the
+    run itself shows (issue 10, item 4). Only the gripping stretch up to the
+    onset is integrated (no slide)."""
     model = Model.of(vehicle, float(gearbox_ratio))
-    if slip_onset(model) is not None:
-        return True
-    return top_speed(model)[1] == "none" and float(phases.grip(model, 0, 0.0)[1]) > 0.0
+    onset = slip_onset(model)
+    if onset is None:
+        return top_speed(model)[1] == "none" and float(phases.grip(model, 0, 0.0)[1]) > 0.0
+    from .limits import GOVERNOR, HOLD, ONSET, _batch_of_one  # noqa: PLC0415
+    from .accuracy import DEFAULT_ACCURACY  # noqa: PLC0415
+    from .solvers.exact.quadrature import grip  # noqa: PLC0415
+
+    settings = settings or RunSettings()
+    zero = np.zeros(1)
+    seg = grip(_batch_of_one(model), zero, zero, zero, settings.distance, DEFAULT_ACCURACY)
+    if int(seg.kind[0]) != ONSET or not seg.t_end[0] < settings.max_time:
+        return False
+    return bool(np.isnan(seg.traversal[0]) or int(seg.top_kind[0]) in (GOVERNOR, HOLD))
 
 
 @dataclass(frozen=True)
@@ -436,7 +460,7 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     multiplied by :data:`BRACKET_SPAN`); bisection then narrows it to
     ``tolerance`` (default: :func:`ratio_tolerance` of the ratio). The
     predicate is the slip onset of the model
-    (:func:`cvtsim.solvers.common.slip_onset`), so no run is simulated until
+    (:func:`cvtsim.limits.slip_onset`), so no run is simulated until
     the end, where a simulation with ``settings`` and ``solver`` checks that
     the returned ratio does not slip. Bisection assumes that above the onset
     every ratio slips (more torque at the wheels), as it does for the paper's
@@ -463,7 +487,7 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     def predicate(g):
         nonlocal count
         count += 1
-        return slips(vehicle, g)
+        return slips(vehicle, g, settings)
 
     def outcome(status, message, ratio=None, slipping=None, run=None):
         onset_speed = onset_phase = None
@@ -578,6 +602,73 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
                    ratio=float(lo), slipping=float(hi), run=run)
 
 
+def _solver_traction_limit(vehicle: Vehicle, settings: RunSettings,
+                           traction: TractionLimit, progress=None,
+                           grips_at: float | None = None,
+                           model_slipping: float | None = None) -> TractionLimit:
+    """The traction limit as the stepping solver sees it, from the model's.
+
+    The model's onset (the predicate of :func:`traction_limited_ratio`) is
+    exact; the stepping solver samples the run and can step over a slip
+    shorter than a step, so just above the model's onset its runs may show
+    no slip, and a search of least time with it would find ratios above "slip
+    from" that do not slip. Here the grip/slip pair is moved up to where the
+    stepping runs themselves start to slip (doubling steps from the model's
+    pair, then bisection to the same tolerance, on the stepping runs' own
+    wheel slip), so that optimize's two searches use one solver and agree;
+    the onset named is where that run's first slide begins, and ``run`` the
+    recorded run at the grip end. Unchanged when the stepping run at the
+    model's slipping ratio slips, or when no pair was found. ``grips_at``: a
+    ratio above the pair whose stepping run does not slip, to search up from
+    (``model_slipping``: the model's own slipping ratio, for the message).
+    """
+    from .solvers.stepping import simulate_stepping  # noqa: PLC0415
+
+    if not traction.found:
+        return traction
+    model_onset_ratio = traction.slipping_ratio if model_slipping is None else model_slipping
+    count = 0
+
+    def stepping_run(g):
+        nonlocal count
+        count += 1
+        run = simulate_stepping(vehicle, g, settings, record=False)
+        if progress is not None:
+            progress(count)
+        return run
+
+    lo, hi = float(traction.ratio), float(traction.slipping_ratio)
+    if grips_at is not None:
+        lo, hi = grips_at, grips_at + traction.tolerance
+    top = traction.search_range[1]
+    slipping = stepping_run(hi)
+    if slipping.wheel_slip and grips_at is None:
+        return replace(traction, evaluations=traction.evaluations + count)
+    step = traction.tolerance
+    while not slipping.wheel_slip:
+        if hi >= top:
+            return traction  # (the model slips up there, so cannot be reached)
+        lo, hi = hi, min(hi + step, top)
+        step *= 2.0
+        slipping = stepping_run(hi)
+    while hi - lo > traction.tolerance:
+        mid = 0.5 * (lo + hi)
+        run = stepping_run(mid)
+        if run.wheel_slip:
+            hi, slipping = mid, run
+        else:
+            lo = mid
+    first = slipping.slips[0]
+    model = Model.of(vehicle, hi)
+    return replace(
+        traction, ratio=lo, slipping_ratio=hi, onset_speed=float(first.start_speed),
+        onset_phase=limits_onset_phase(model, first.start_speed),
+        evaluations=traction.evaluations + count, run=simulate(vehicle, lo, settings, "stepping"),
+        message=(f"no wheel slip at {lo:.6g}; slip from {hi:.6g} on, in the stepping "
+                 f"solver's runs (its steps pass over the shortest slides: the model's onset, "
+                 f"eq 15 against eq 28, lies lower, at {model_onset_ratio:.6g})"))
+
+
 # -- the ratio of least traversal time ----------------------------------------------
 
 @dataclass(frozen=True)
@@ -612,7 +703,9 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
     A coarse sweep of :data:`COARSE_POINTS` ratios spaced geometrically over a
     factor of :data:`COARSE_SPAN` either side of the traction-limited ratio
     (eq 8's if traction never limits), moved outward while its best point is at
-    an end; then a grid search between the best point's neighbours, narrowed
+    an end; with the exact solver, a dense sweep of :data:`DENSE_POINTS`
+    ratios over the slip region (from the first slipping ratio to the coarse
+    sweep's end); then a grid search between the best point's neighbours, narrowed
     level by level (:data:`ZOOM_POINTS` a level) to ``tolerance`` in ratio.
     The time is piecewise smooth in the ratio but may jump (at the slip onset,
     and inside the slip region where the slip ends in another phase), which
@@ -681,6 +774,14 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
         coarse = _merge(coarse, more)
         grid = coarse.gearbox_ratio
     sweep_result = SweepResult.from_batch(coarse, vehicle, search, solver)
+    if solver == "exact":
+        # The slip region, searched globally (see DENSE_POINTS); the
+        # refinement then starts from the best point of both sweeps.
+        start_dense = traction.slipping_ratio if traction.found else float(grid[0])
+        if start_dense < float(grid[-1]):
+            dense = batch(np.geomspace(start_dense, float(grid[-1]), DENSE_POINTS))
+            coarse = _merge(coarse, dense)
+            grid = coarse.gearbox_ratio
 
     candidates = list(known)
     candidates += [(float(g), float(t), bool(s)) for g, t, s in
@@ -857,7 +958,39 @@ def optimize(vehicle: Vehicle, settings: RunSettings | None = None,
     analytic = _analytic_ratio(vehicle)
     analytic_run = simulate(vehicle, analytic, settings, solver)
     traction = traction_limited_ratio(vehicle, settings, solver)
-    minimum = min_time_ratio(vehicle, settings, solver, traction=traction, progress=progress)
+    model_slipping = traction.slipping_ratio
+    runs = 0  # the runs of the searches before the least-time one, for progress
+
+    def counted(count):
+        nonlocal runs
+        runs = max(runs, count)
+        if progress is not None:
+            progress(count)
+
+    if solver == "stepping":
+        # One solver for both searches (see _solver_traction_limit).
+        traction = _solver_traction_limit(vehicle, settings, traction, counted)
+    done = runs
+    minimum = min_time_ratio(vehicle, settings, solver, traction=traction,
+                             progress=None if progress is None else
+                             (lambda count: progress(done + count)))
+    if solver == "stepping" and traction.found and minimum.wheel_slip is False \
+            and minimum.ratio > traction.ratio:
+        # A stepping run without slip above the grip/slip pair (the stepping
+        # runs' slip need not be monotonic in the ratio): the traction limit
+        # is searched again from there, so that no ratio the least-time
+        # search ran without slip lies above it.
+        done = runs + minimum.evaluations
+        traction = _solver_traction_limit(vehicle, settings, traction,
+                                          None if progress is None else
+                                          (lambda count: progress(done + count)),
+                                          grips_at=minimum.ratio,
+                                          model_slipping=model_slipping)
+        t_run = traction.run.traversal_time if traction.run is not None else None
+        if t_run is not None and (minimum.traversal_time is None
+                                  or t_run < minimum.traversal_time):
+            minimum = replace(minimum, ratio=traction.ratio, traversal_time=t_run,
+                              wheel_slip=False, message="least traversal time found")
     t_analytic = analytic_run.traversal_time
     t_traction = traction.run.traversal_time if traction.found else None
     improvement = None
