@@ -439,21 +439,19 @@ def _cell(x) -> str:
 
 class _Pull:
     """The designs still being pulled: their inputs (one entry a design where
-    they vary), and their model at any distances, refolded by :class:`Model`
-    with the hitch's pull ``R_hx + k s`` there."""
+    they vary), and their model at any distances, with the hitch's pull
+    ``R_hx + k s`` there (:meth:`Model.with_hitch_force`)."""
 
     def __init__(self, vehicle: Vehicle, columns: dict):
         base = Model.of(vehicle, designs=columns)
+        self.base = base
         self.vehicle = vehicle
-        self.values = {name: getattr(base, name) for name in INPUTS}
-        self.rowwise = [k for k in base.varying() if isinstance(self.values[k], np.ndarray)]
         self.pull0 = base.column("hitch_force_longitudinal").copy()
         self.growth = base.column("hitch_force_growth").copy()
 
     def keep(self, keep):
-        for k in self.rowwise:
-            self.values[k] = self.values[k][keep]
         self.pull0, self.growth = self.pull0[keep], self.growth[keep]
+        self.base = self.base.take(keep)
 
     def pull(self, s, rows=None):
         f0, k = ((self.pull0, self.growth) if rows is None
@@ -461,11 +459,8 @@ class _Pull:
         return f0 + k * np.maximum(s, 0.0)
 
     def model(self, s, rows=None) -> Model:
-        values = self.values if rows is None else {
-            k: (v[rows] if k in self.rowwise else v) for k, v in self.values.items()}
-        values = dict(values)
-        values["hitch_force_longitudinal"] = self.pull(s, rows)
-        return Model(self.vehicle, values, len(values["hitch_force_longitudinal"]))
+        base = self.base if rows is None else self.base.take(rows)
+        return base.with_hitch_force(self.pull(s, rows))
 
 
 def _groups(key):

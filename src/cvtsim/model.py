@@ -64,14 +64,7 @@ class Model:
         self.efficiency_clutching = _plain(cvt.phase_efficiency(CLUTCHING, self))
         self.efficiency_fixed = _plain(cvt.phase_efficiency(LOW, self))
         self.efficiency_shifting = _plain(cvt.phase_efficiency(SHIFTING, self))
-        self.rolling_force = _plain(resistance.rolling_resistance(
-            self.weight, self.rolling_resistance_coefficient, self.grade))
-        self.other_force = _plain(resistance.grade_resistance(self.weight, self.grade)
-                                  + self.hitch_force_longitudinal)
-        self.moment_at_rest = _plain(traction.moment_at_rest(
-            self.weight, self.cg_to_front_axle, self.grade, self.cg_height,
-            self.hitch_force_longitudinal, self.hitch_height, self.hitch_force_vertical,
-            self.hitch_to_rear_axle, self.wheelbase))
+        self._fold_loads()
         if self.inertia_model == "per_shaft":
             self.inertia_low, self.inertia_high, self.inertia_unlinked = (
                 dynamics.shaft_inertia(g, self.transmission_inertia, self.wheel_inertia,
@@ -96,6 +89,18 @@ class Model:
                                                     self.torque_polynomial)
         self.per_design = tuple(k for k, x in self.__dict__.items()
                                 if type(x) in (np.ndarray, tuple) and _per_row(x))
+
+    def _fold_loads(self):
+        """The parameters that the grade and the hitch forces enter: rolling
+        resistance (eq 12), grade and hitch resistance, eq 1's moment at rest."""
+        self.rolling_force = _plain(resistance.rolling_resistance(
+            self.weight, self.rolling_resistance_coefficient, self.grade))
+        self.other_force = _plain(resistance.grade_resistance(self.weight, self.grade)
+                                  + self.hitch_force_longitudinal)
+        self.moment_at_rest = _plain(traction.moment_at_rest(
+            self.weight, self.cg_to_front_axle, self.grade, self.cg_height,
+            self.hitch_force_longitudinal, self.hitch_height, self.hitch_force_vertical,
+            self.hitch_to_rear_axle, self.wheelbase))
 
     # -- building -------------------------------------------------------------
     @classmethod
@@ -177,6 +182,21 @@ class Model:
                      else int(np.count_nonzero(rows)) if rows.dtype == bool else rows.size)
         elif whole:
             self.__dict__["_column"] = out
+        return out
+
+    def with_hitch_force(self, force) -> "Model":
+        """The same designs with the hitch's longitudinal pull ``force`` [N] (a
+        float, or one value a design): only the parameters it enters are
+        folded again (a sled's pull changes along the run). An array needs
+        one value a design of this batch."""
+        out = object.__new__(Model)
+        state = self._state()
+        out.__dict__.update(state)
+        out.hitch_force_longitudinal = _plain(force)
+        out._fold_loads()
+        keys = ("hitch_force_longitudinal", "rolling_force", "other_force", "moment_at_rest")
+        out.per_design = (tuple(k for k in self.per_design if k not in keys)
+                          + tuple(k for k in keys if _per_row(out.__dict__[k])))
         return out
 
     def row(self, i: int) -> "Model":
