@@ -291,3 +291,41 @@ def sled_pull(vehicle: Vehicle, gearbox_ratio: float | None = None,
 DEFAULT_REGRIP = 1e-8  # m/s^2: as accuracy.regrip_margin
 
 __all__ = ["HillClimb", "SledPull", "hill_run", "steepest_grade", "sled_pull", "STALL_SPEED"]
+
+
+# -- sled pull over a batch (the simple version) ------------------------------------------
+
+@dataclass(frozen=True)
+class SledPullBatch:
+    """:func:`sled_pull` over a batch of designs: one array entry a design."""
+
+    distance_pulled: np.ndarray
+    time: np.ndarray
+    top_speed: np.ndarray
+    stalled: np.ndarray
+    wheel_slip: np.ndarray
+
+
+def sled_pull_batch(vehicle: Vehicle, designs=None,
+                    settings: RunSettings | None = None) -> SledPullBatch:
+    """:func:`sled_pull` for each design of a batch (``designs`` as for
+    :func:`cvtsim.simulate.simulate_batch`: ``{input name: array}``, the hitch
+    inputs among them if they vary). The simple version: one :func:`sled_pull`
+    a row, each with that row's inputs set by ``vehicle.replace``."""
+    from .simulate import designs_of  # noqa: PLC0415
+
+    settings = settings or RunSettings()
+    columns = designs_of(vehicle, designs)
+    n = len(next(iter(columns.values())))
+    out = {name: np.zeros(n) for name in ("distance_pulled", "time", "top_speed")}
+    flags = {name: np.zeros(n, dtype=bool) for name in ("stalled", "wheel_slip")}
+    for i in range(n):
+        changes = {k: float(v[i]) for k, v in columns.items() if k != "gearbox_ratio"}
+        car = vehicle.replace(**changes) if changes else vehicle
+        ratio = float(columns["gearbox_ratio"][i]) if "gearbox_ratio" in columns else None
+        pull = sled_pull(car, ratio, settings)
+        for name in out:
+            out[name][i] = getattr(pull, name)
+        for name in flags:
+            flags[name][i] = getattr(pull, name)
+    return SledPullBatch(**out, **flags)
