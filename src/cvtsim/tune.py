@@ -1,0 +1,619 @@
+"""Tuning the drivetrain for the events a Baja car is scored on: a study
+(:mod:`cvtsim.studyfile`) evaluated over the grid of all its design inputs'
+combinations, one batch an event (:func:`cvtsim.simulate.simulate_batch`,
+:func:`cvtsim.events.sled_pull_batch`), its best cells refined, and scored.
+
+* Each event's metric: the acceleration's traversal time, the hill climb's
+  time up the grade (a design that does not reach the distance scores no
+  points there; ``hill_climb_distance`` says how far it got), the sled pull's
+  distance pulled, the top speed.
+* Points: each metric normalised as the study says (:data:`NORMALISATIONS`):
+  ``"best"`` (the default) gives ``best / time`` or ``distance / best``, so the
+  best design in the study takes the event's whole weight, as competition
+  points read; ``"range"`` places it between the worst feasible design (0) and
+  the best. The score is the weighted sum; an infeasible design (an input
+  constraint broken, the tyres spinning where the study forbids it, or inputs
+  no vehicle can have) has none.
+* Refinement: from each of the best ``refine_cells`` grid designs, a bounded
+  coordinate (compass) search over the inputs given as ranges: every input
+  one step either way, all in one batch; the best move is taken, and when
+  none scores better the steps halve, down to each input's resolution. The
+  score is discontinuous where the tyres start to slip (and the best design
+  often sits right there), so the search compares scores and needs no
+  gradient; the points' references stay those of the grid while it runs.
+  It stops at a design no neighbour one resolution away beats.
+* The vehicle's current design is evaluated the same way, and is one of the
+  study's designs (so the best is never worse than it).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .results import json_ready, write_or_return
+from .studyfile import NORMALISATIONS, Event, Study
+from .vehicle import ParameterError, field_info
+
+#: The most steps of the compass search from one cell.
+MAX_REFINE_STEPS = 200
+#: A move must beat the current score by this much (relative) to be taken:
+#: well above the solvers' rounding (1e-12 s in a traversal time).
+MIN_GAIN = 1e-9
+
+
+# -- evaluating designs -----------------------------------------------------------------
+
+@dataclass
+class Evaluation:
+    """The designs ``inputs`` (name -> array) through every event of a study."""
+
+    inputs: dict
+    metrics: dict
+    wheel_slip: dict
+    completed: dict
+    extras: dict
+    feasible: np.ndarray
+    violation: np.ndarray
+
+    def __len__(self):
+        return len(self.feasible)
+
+    @classmethod
+    def concatenate(cls, parts) -> "Evaluation":
+        def join(name):
+            return {k: np.concatenate([getattr(p, name)[k] for p in parts])
+                    for k in getattr(parts[0], name)}
+        return cls(join("inputs"), join("metrics"), join("wheel_slip"), join("completed"),
+                   join("extras"), np.concatenate([p.feasible for p in parts]),
+                   np.concatenate([p.violation for p in parts]))
+
+
+def metric_name(event: Event) -> str:
+    """An event's metric as a column names it: ``acceleration_traversal_time``,
+    ``hill_climb_time``, ``sled_pull_distance_pulled``, ``top_speed``."""
+    return event.kind if event.metric == event.kind else f"{event.kind}_{event.metric}"
+
+
+def event_settings(study: Study, event: Event):
+    """The run settings of ``event``: the vehicle file's, at the event's distance."""
+    if event.distance is None:
+        return study.settings
+    return dataclasses.replace(study.settings, distance=event.distance)
+
+
+def _valid_rows(study: Study, columns: dict, n: int) -> np.ndarray:
+    """Why each design is invalid (a message) or "" : a vehicle's own checks
+    (one per distinct combination of the inputs other than the ratio) and
+    the study's input constraints."""
+    why = np.full(n, "", dtype=object)
+    vehicle = study.vehicle
+    others = [k for k in columns if k != "gearbox_ratio"]
+    if others:
+        table = np.stack([columns[k] for k in others], axis=1)
+        unique, inverse = np.unique(table, axis=0, return_inverse=True)
+        inverse = np.asarray(inverse).reshape(-1)
+        for u, row in enumerate(unique):
+            try:
+                vehicle.replace(**dict(zip(others, (float(x) for x in row))))
+            except ParameterError as error:
+                why[inverse == u] = f"invalid: {error}"
+    c = study.constraints
+
+    def col(name):
+        return columns.get(name, np.full(n, getattr(vehicle, name)))
+    if c.engagement_above_idle is not None:
+        bad = col("engagement_speed") < col("idle_speed") + c.engagement_above_idle
+        why[bad & (why == "")] = (f"engagement_speed below idle_speed + "
+                                  f"{c.engagement_above_idle:g} rpm")
+    if c.shift_below_governed is not None:
+        bad = col("shift_speed") > col("governed_speed") - c.shift_below_governed
+        why[bad & (why == "")] = (f"shift_speed above governed_speed - "
+                                  f"{c.shift_below_governed:g} rpm")
+    return why
+
+
+def evaluate(study: Study, inputs: dict, progress=None, workers=None,
+             executor=None) -> Evaluation:
+    """Every event of ``study`` for the designs ``inputs`` (``{name: 1-d
+    array}``, one entry a design; inputs not named keep the vehicle's
+    values). One batch an event, every input varying per row; the event's
+    road (grade, hitch) set on the vehicle. ``progress(done, total)`` is
+    called as pieces of the batches finish."""
+    from . import events as events_module  # noqa: PLC0415
+    from .simulate import simulate_batch  # noqa: PLC0415
+
+    columns = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in inputs.items()}
+    n = len(next(iter(columns.values())))
+    why = _valid_rows(study, columns, n)
+    ok = np.nonzero(why == "")[0]
+    rows = {k: v[ok] for k, v in columns.items()}
+    total, done = n * len(study.events), [0]
+
+    def tick(count, base):
+        if progress is not None:
+            progress(base + count, total)
+
+    metrics, slips, completed, extras = {}, {}, {}, {}
+    for k, event in enumerate(study.events):
+        base = k * n + (n - ok.size)
+        metric, slip, finished = np.full(n, np.nan), np.zeros(n, bool), np.zeros(n, bool)
+        car = study.vehicle.replace(**event.road)
+        settings = event_settings(study, event)
+        if ok.size and event.kind == "sled_pull":
+            designs = dict(rows)
+            designs.update({name: np.full(ok.size, value) for name, value in event.road.items()
+                            if name != "grade"})
+            pull = events_module.sled_pull_batch(car, designs, settings)
+            metric[ok] = pull.distance_pulled
+            slip[ok] = pull.wheel_slip
+            finished[ok] = True
+            stalled = np.zeros(n, bool)
+            stalled[ok] = pull.stalled
+            extras["sled_pull_stalled"] = stalled
+        elif ok.size:
+            batch = simulate_batch(car, rows or None, settings, progress=(
+                None if progress is None else (lambda c, b=base: tick(c, b))),
+                workers=workers, executor=executor)
+            status = np.asarray(batch.status)
+            slip[ok] = batch.wheel_slip
+            if event.kind == "top_speed":
+                metric[ok] = batch.top_speed
+                finished[ok] = status != "cannot_start"
+            else:
+                metric[ok] = batch.traversal_time
+                finished[ok] = status == "completed"
+            if event.kind == "hill_climb":
+                reached = np.full(n, np.nan)
+                reached[ok] = np.where(status == "completed", settings.distance,
+                                       np.where(status == "cannot_start", 0.0, np.nan))
+                extras["hill_climb_distance"] = reached
+        tick(n, k * n)
+        metrics[event.kind], slips[event.kind], completed[event.kind] = metric, slip, finished
+    for kind in study.constraints.no_wheel_slip:
+        why[(why == "") & slips[kind]] = f"wheel slip in {kind}"
+    return Evaluation(columns, metrics, slips, completed, extras, why == "", why)
+
+
+# -- scoring ------------------------------------------------------------------------------
+
+def references(study: Study, ev: Evaluation) -> dict:
+    """Each event's (best, worst) metric over the feasible designs that
+    finished it (None, None where none did)."""
+    out = {}
+    for e in study.events:
+        m = ev.metrics[e.kind][ev.feasible & ev.completed[e.kind]]
+        m = m[np.isfinite(m)]
+        if m.size == 0:
+            out[e.kind] = (None, None)
+        elif e.larger_is_better:
+            out[e.kind] = (float(m.max()), float(m.min()))
+        else:
+            out[e.kind] = (float(m.min()), float(m.max()))
+    return out
+
+
+def points(event: Event, metric, completed, reference, normalisation: str) -> np.ndarray:
+    """An event's points as a fraction of its weight (see :data:`NORMALISATIONS`);
+    0 for a design that did not finish it."""
+    best, worst = reference
+    metric = np.asarray(metric, dtype=float)
+    if best is None:
+        return np.zeros(metric.shape)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if normalisation == "range":
+            if best == worst:
+                p = np.where(metric == best, 1.0, 0.0)
+            elif event.larger_is_better:
+                p = (metric - worst) / (best - worst)
+            else:
+                p = (worst - metric) / (worst - best)
+        elif event.larger_is_better:
+            p = metric / best if best > 0 else np.where(metric >= best, 1.0, 0.0)
+        else:
+            p = best / metric
+    p = np.where(np.asarray(completed, bool) & np.isfinite(p), p, 0.0)
+    return np.maximum(p, 0.0)
+
+
+def score(study: Study, ev: Evaluation, refs: dict) -> tuple[dict, np.ndarray]:
+    """Each event's points (times its weight) and the score; NaN score where infeasible."""
+    pts = {e.kind: e.weight * points(e, ev.metrics[e.kind], ev.completed[e.kind],
+                                     refs[e.kind], study.normalisation)
+           for e in study.events}
+    total = np.sum([pts[e.kind] for e in study.events], axis=0)
+    return pts, np.where(ev.feasible, total, np.nan)
+
+
+def pareto_front(values: np.ndarray, chunk: int = 2048) -> np.ndarray:
+    """Rows of ``values`` (n designs x k objectives, larger better; NaN rows
+    left out) that no other row dominates (at least as good in every
+    objective and better in one). Duplicates: the first is kept."""
+    values = np.asarray(values, dtype=float)
+    rows = np.nonzero(np.all(np.isfinite(values), axis=1))[0]
+    if rows.size == 0:
+        return rows
+    v = values[rows]
+    _, first = np.unique(v, axis=0, return_index=True)
+    rows, v = rows[first], v[first]
+    order = np.lexsort(tuple(-v[:, j] for j in reversed(range(v.shape[1]))))
+    rows, v = rows[order], v[order]  # no row can dominate one before it
+    front = np.zeros((0, v.shape[1]))
+    kept = []
+    for start in range(0, len(v), chunk):
+        c, r = v[start:start + chunk], rows[start:start + chunk]
+        if len(front):
+            ge = np.all(front[None, :, :] >= c[:, None, :], axis=2)
+            alive = ~np.any(ge, axis=1)  # distinct rows: >= everywhere is domination
+            c, r = c[alive], r[alive]
+        if len(c):
+            ge = np.all(c[None, :, :] >= c[:, None, :], axis=2)
+            np.fill_diagonal(ge, False)
+            alive = ~np.any(ge, axis=1)
+            c, r = c[alive], r[alive]
+            front = np.concatenate([front, c])
+            kept.extend(r.tolist())
+    return np.asarray(sorted(kept), dtype=int)
+
+
+# -- the study ------------------------------------------------------------------------------
+
+def grid_inputs(study: Study) -> dict:
+    """Every combination of the inputs' values, one entry a design (the first
+    input varying slowest)."""
+    axes = np.meshgrid(*[np.asarray(i.values, dtype=float) for i in study.inputs],
+                       indexing="ij")
+    return {i.name: a.reshape(-1) for i, a in zip(study.inputs, axes)}
+
+
+def current_inputs(study: Study) -> dict:
+    """The vehicle's own values of the design inputs, as one design."""
+    return {i.name: np.array([float(getattr(study.vehicle, i.name))]) for i in study.inputs}
+
+
+def _snap(inp, value: float) -> float:
+    """``value`` within the input's bounds, on its resolution's lattice from the low end."""
+    value = min(max(value, inp.low), inp.high)
+    k = round((value - inp.low) / inp.resolution)
+    return float(f"{min(inp.low + k * inp.resolution, inp.high):.12g}")
+
+
+def _refine(study, start: dict, refs, run, limit=MAX_REFINE_STEPS):
+    """The compass search from the design ``start`` ({name: float}); ``run``
+    evaluates a list of designs. Returns the evaluations it made."""
+    movable = [i for i in study.inputs if i.resolution is not None and i.high > i.low]
+    if not movable:
+        return []
+    made, seen = [], {}
+
+    def key(x):
+        return tuple(x[i.name] for i in study.inputs)
+
+    def values_of(designs):
+        new = [d for d in designs if key(d) not in seen]
+        new = list({key(d): d for d in new}.values())
+        if new:
+            ev = run({name: np.array([d[name] for d in new]) for name in new[0]})
+            made.append(ev)
+            _, s = score(study, ev, refs)
+            for d, v in zip(new, s):
+                seen[key(d)] = -math.inf if not np.isfinite(v) else float(v)
+        return [seen[key(d)] for d in designs]
+
+    x = {i.name: float(start[i.name]) for i in study.inputs}
+    x.update({i.name: _snap(i, x[i.name]) for i in movable})
+    h = {i.name: max(i.step / 2, i.resolution) for i in movable}
+    here = values_of([x])[0]
+    for _ in range(limit):
+        trials = []
+        for i in movable:
+            for sign in (-1.0, 1.0):
+                y = dict(x)
+                y[i.name] = _snap(i, x[i.name] + sign * h[i.name])
+                if y[i.name] != x[i.name]:
+                    trials.append(y)
+        scores = values_of(trials)
+        best = int(np.argmax(scores)) if trials else -1
+        if trials and scores[best] > here + MIN_GAIN * max(abs(here), 1.0):
+            x, here = trials[best], scores[best]
+            continue
+        if all(h[i.name] <= i.resolution for i in movable):
+            break
+        h = {i.name: max(h[i.name] / 2, i.resolution) for i in movable}
+    return made
+
+
+def tune(study: Study, progress=None, workers=None, executor=None) -> "TuneResult":
+    """Evaluate ``study``: its grid, the vehicle's current design, then the
+    compass search from the best ``study.refine_cells`` grid designs; score
+    every design and find the best and the Pareto front. ``progress(done,
+    total)`` follows the grid's batches (the refinement's small batches
+    follow them)."""
+    grid = evaluate(study, grid_inputs(study), progress, workers, executor)
+    current = evaluate(study, current_inputs(study))
+    both = Evaluation.concatenate([grid, current])
+    refs = references(study, both)
+    _, s = score(study, both, refs)
+    parts, origin = [grid, current], ["grid"] * len(grid) + ["current"]
+    order = [int(k) for k in np.argsort(-np.where(np.isfinite(s[:len(grid)]),
+                                                  s[:len(grid)], -np.inf))
+             if np.isfinite(s[k])][:study.refine_cells]
+    for k in order:
+        start = {name: float(v[k]) for name, v in grid.inputs.items()}
+        for ev in _refine(study, start, refs, lambda d: evaluate(study, d, None, workers,
+                                                                  executor)):
+            parts.append(ev)
+            origin += ["refined"] * len(ev)
+    return TuneResult.of(study, Evaluation.concatenate(parts), np.array(origin, dtype=object),
+                         current=len(grid))
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """A tuning study's every design: its inputs (name -> array, the vehicle
+    file's units), each event's metric, slip flag and whether it finished,
+    the points and score, whether it is feasible (and why not), where it
+    came from (``origin``: "grid", "current", "refined"); the best design's
+    row (None if no design is feasible), the current design's row, the
+    Pareto front's rows (between the weighted events' points), each event's
+    (best, worst) reference metric, and the steepest grades (best and current
+    design) if the hill climb asks for them."""
+
+    study: Study
+    inputs: dict
+    metrics: dict
+    wheel_slip: dict
+    completed: dict
+    points: dict
+    score: np.ndarray
+    feasible: np.ndarray
+    violation: np.ndarray
+    origin: np.ndarray
+    best: int | None
+    current: int
+    pareto: np.ndarray
+    references: dict
+    extras: dict = field(default_factory=dict)
+    steepest_grades: dict = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, study: Study, ev: Evaluation, origin, current: int) -> "TuneResult":
+        refs = references(study, ev)
+        pts, s = score(study, ev, refs)
+        best = int(np.nanargmax(s)) if np.isfinite(s).any() else None
+        weighted = [e.kind for e in study.events if e.weight > 0]
+        values = np.stack([np.where(ev.feasible, pts[k], np.nan) for k in weighted], axis=1)
+        front = pareto_front(values)
+        result = cls(study, ev.inputs, ev.metrics, ev.wheel_slip, ev.completed, pts, s,
+                     ev.feasible, ev.violation, origin, best, current, front, refs, ev.extras)
+        hill = study.event("hill_climb")
+        if hill is not None and hill.steepest_grade:
+            object.__setattr__(result, "steepest_grades", result._steepest_grades(hill))
+        return result
+
+    def __len__(self):
+        return len(self.score)
+
+    # -- designs -------------------------------------------------------------------------
+    def design(self, row: int) -> dict:
+        """The inputs of design ``row`` ({name: float})."""
+        return {name: float(v[row]) for name, v in self.inputs.items()}
+
+    def vehicle_of(self, row: int, event: Event | None = None):
+        """The vehicle of design ``row`` (on ``event``'s road if given)."""
+        changes = self.design(row)
+        if event is not None:
+            changes.update(event.road)
+        return self.study.vehicle.replace(**changes)
+
+    def row_summary(self, row: int) -> dict:
+        """Design ``row``: its inputs, each event's metric, slip flag and points, its score."""
+        return {
+            "inputs": self.design(row),
+            "events": {e.kind: {e.metric: self.metrics[e.kind][row],
+                                "wheel_slip": bool(self.wheel_slip[e.kind][row]),
+                                "completed": bool(self.completed[e.kind][row]),
+                                "points": self.points[e.kind][row]}
+                       for e in self.study.events},
+            "score": self.score[row], "feasible": bool(self.feasible[row]),
+            "violation": self.violation[row], "origin": self.origin[row],
+        }
+
+    def rescore(self, **weights) -> "TuneResult":
+        """The same designs scored with some events' weights changed
+        (``rescore(sled_pull=150)``), the best and the front found again;
+        nothing is simulated again, and nothing refined."""
+        study = self.study.with_weights(**weights)
+        ev = Evaluation(self.inputs, self.metrics, self.wheel_slip, self.completed,
+                        self.extras, self.feasible, self.violation)
+        return TuneResult.of(study, ev, self.origin, self.current)
+
+    def _steepest_grades(self, hill: Event) -> dict:
+        from .events import steepest_grade  # noqa: PLC0415
+
+        out = {}
+        for label, row in (("best", self.best), ("current", self.current)):
+            if row is None:
+                continue
+            design = self.design(row)
+            ratio = design.pop("gearbox_ratio", None)
+            car = self.study.vehicle.replace(**design, grade=0.0, hitch_force_longitudinal=0.0,
+                                             hitch_force_growth=0.0)
+            climb = steepest_grade(car, ratio, event_settings(self.study, hill))
+            out[label] = climb.grade
+        return out
+
+    # -- export --------------------------------------------------------------------------
+    def columns(self) -> list[tuple[str, np.ndarray]]:
+        """Every per-design column, ``(header, values)``, header ``name [unit]``."""
+        cols = [(f"{name} [{field_info(name).unit}]", v) for name, v in self.inputs.items()]
+        for e in self.study.events:
+            cols.append((f"{metric_name(e)} [{e.unit}]", self.metrics[e.kind]))
+            cols.append((f"{e.kind}_wheel_slip [-]", self.wheel_slip[e.kind]))
+            cols.append((f"{e.kind}_points [-]", self.points[e.kind]))
+        for name, v in self.extras.items():
+            unit = "m" if name.endswith("distance") else "-"
+            cols.append((f"{name} [{unit}]", v))
+        cols += [("score [-]", self.score), ("feasible [-]", self.feasible),
+                 ("origin [-]", self.origin), ("violation [-]", self.violation)]
+        return cols
+
+    def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
+        """One row a design: its inputs, every event's metric, slip flag and
+        points, the score, feasible, origin and why not feasible. Returns the
+        text when ``path`` is None, else writes the file whole (an existing
+        one only with ``overwrite=True``)."""
+        cols = self.columns()
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        writer.writerow([h for h, _ in cols])
+        cells = []
+        for _, v in cols:
+            v = np.asarray(v)
+            if v.dtype == bool:
+                cells.append(np.where(v, "true", "false"))
+            elif v.dtype == object:
+                cells.append(v.astype(str))
+            else:
+                cells.append(np.array([f"{x:.10g}" if math.isfinite(x) else "" for x in v],
+                                      dtype=object))
+        writer.writerows(zip(*cells))
+        return write_or_return(buffer.getvalue(), path, overwrite)
+
+    def summary(self) -> dict:
+        s = self.study
+        return json_ready({
+            "study": s.name, "source": s.source, "vehicle": s.vehicle_name,
+            "normalisation": s.normalisation,
+            "inputs": {i.name: {"low": i.low, "high": i.high, "values": len(i.values),
+                                "resolution": i.resolution, "unit": field_info(i.name).unit}
+                       for i in s.inputs},
+            "events": {e.kind: {"weight": e.weight, "metric": e.metric, "unit": e.unit,
+                                "distance": e.distance, "grade": e.grade,
+                                "hitch_force_longitudinal": e.hitch_force_longitudinal,
+                                "hitch_force_growth": e.hitch_force_growth,
+                                "reference": dict(zip(("best", "worst"),
+                                                      self.references[e.kind]))}
+                       for e in s.events},
+            "designs": len(self), "grid_designs": int(np.sum(self.origin == "grid")),
+            "refined_designs": int(np.sum(self.origin == "refined")),
+            "feasible_designs": int(np.sum(self.feasible)),
+            "best": None if self.best is None else self.row_summary(self.best),
+            "current": self.row_summary(self.current),
+            "steepest_grade": self.steepest_grades or None,
+            "pareto_front": [self.row_summary(int(r)) for r in self.pareto],
+        })
+
+    def to_json(self, indent: int | None = 2) -> str:
+        return json.dumps(self.summary(), indent=indent, allow_nan=False)
+
+    # -- figures' data (drawn by cvtsim.plots) ------------------------------------------------
+    def map_data(self, x: str | None = None, y: str | None = None) -> dict:
+        """Each event's metric and slip flag over the grid of two design
+        inputs ``x`` and ``y`` (default: the first two ranges), the other
+        inputs at the grid values nearest the best design's: ``{"x": values,
+        "y": values, "metric": {event: (len(y), len(x)) array}, "slip":
+        {...}, "feasible": array, "best": (x, y), "current": (x, y)}``."""
+        ranged = [i for i in self.study.inputs if len(i.values) > 1]
+        names = [i.name for i in ranged]
+        x = x or (names[0] if names else None)
+        y = y or next((n for n in names if n != x), None)
+        if x is None or y is None or x not in names or y not in names or x == y:
+            raise ParameterError("map", f"{x} x {y}", "needs two different design inputs "
+                                 f"with several values each (the study's: {', '.join(names)})")
+        grid = self.origin == "grid"
+        anchor = self.best if self.best is not None else self.current
+        keep = grid.copy()
+        for i in self.study.inputs:
+            if i.name in (x, y):
+                continue
+            values = np.asarray(i.values)
+            near = values[np.argmin(np.abs(values - self.inputs[i.name][anchor]))]
+            keep &= self.inputs[i.name] == near
+        xs = np.asarray(self.study.inputs[names.index(x)].values)
+        ys = np.asarray(self.study.inputs[names.index(y)].values)
+        ix = np.searchsorted(xs, self.inputs[x][keep])
+        iy = np.searchsorted(ys, self.inputs[y][keep])
+
+        def grid_of(values, fill):
+            out = np.full((ys.size, xs.size), fill, dtype=np.asarray(values).dtype)
+            out[iy, ix] = np.asarray(values)[keep]
+            return out
+        return {
+            "x": xs, "y": ys, "x_name": x, "y_name": y,
+            "metric": {e.kind: grid_of(self.metrics[e.kind], np.nan) for e in self.study.events},
+            "slip": {e.kind: grid_of(self.wheel_slip[e.kind], False) for e in self.study.events},
+            "feasible": grid_of(self.feasible, False),
+            "events": self.study.events,
+            "best": None if self.best is None else (self.inputs[x][self.best],
+                                                    self.inputs[y][self.best]),
+            "current": (self.inputs[x][self.current], self.inputs[y][self.current]),
+        }
+
+    def event_runs(self) -> dict:
+        """For each event, the best and the current design's runs: ``{event:
+        [(label, RunResult or SledPull), ...]}``."""
+        from .events import sled_pull  # noqa: PLC0415
+        from .simulate import simulate  # noqa: PLC0415
+
+        out = {}
+        rows = [("best", self.best), ("current", self.current)]
+        for e in self.study.events:
+            runs = []
+            for label, row in rows:
+                if row is None:
+                    continue
+                design = self.design(row)
+                ratio = design.pop("gearbox_ratio", None)
+                car = self.study.vehicle.replace(**design, **e.road)
+                settings = event_settings(self.study, e)
+                if e.kind == "sled_pull":
+                    runs.append((label, sled_pull(car, ratio, settings)))
+                    continue
+                if e.kind == "top_speed":  # far enough to show the top speed reached
+                    reach = self.study.settings.distance
+                    probe = simulate(car, ratio, settings)
+                    if probe.distance_to_top_speed is not None:
+                        reach = max(reach, 1.1 * probe.distance_to_top_speed)
+                    settings = dataclasses.replace(settings, distance=reach)
+                runs.append((label, simulate(car, ratio, settings)))
+            out[e.kind] = runs
+        return out
+
+    def plot(self, kind: str = "map", **kwargs):
+        """A figure of the study (a matplotlib Figure): ``"map"`` (each event's
+        metric over two design inputs, slip hatched, the optimum marked;
+        ``x=``, ``y=`` name them), ``"pareto"`` (the front between two events,
+        ``events=(a, b)``) or ``"runs"`` (the best and current design's run in
+        each event)."""
+        from . import plots  # noqa: PLC0415
+
+        if kind == "map":
+            return plots.figure_of(plots.plot_tune_map(self.map_data(**kwargs)))
+        if kind == "pareto":
+            return plots.figure_of(plots.plot_tune_pareto(self.pareto_data(**kwargs)))
+        if kind == "runs":
+            return plots.figure_of(plots.plot_tune_runs(self.event_runs()))
+        raise ParameterError("kind", kind, "must be one of map, pareto, runs")
+
+    def pareto_data(self, events=None) -> dict:
+        """Two events' metrics over the feasible designs, the front's rows
+        among them, the best and current design: for the Pareto figure."""
+        weighted = [e for e in self.study.events if e.weight > 0]
+        chosen = [self.study.event(k) for k in events] if events else weighted[:2]
+        if len(chosen) < 2 or any(e is None for e in chosen):
+            raise ParameterError("events", events, "needs two of the study's events")
+        a, b = chosen
+        return {"events": (a, b), "x": self.metrics[a.kind], "y": self.metrics[b.kind],
+                "feasible": self.feasible, "front": self.pareto, "best": self.best,
+                "current": self.current}
+
+
+__all__ = ["Evaluation", "NORMALISATIONS", "TuneResult", "evaluate", "grid_inputs",
+           "pareto_front", "points", "references", "score", "tune"]
