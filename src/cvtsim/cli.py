@@ -942,3 +942,8 @@ _register_vehicle_commands(cli)
 from .cli_log import register as _register_log_commands  # noqa: E402
 
 _register_log_commands(cli)
+
+# The tuning command (tune) is in cli_tune.
+from .cli_tune import register as _register_tune_commands  # noqa: E402
+
+_register_tune_commands(cli)
