@@ -198,7 +198,11 @@ def load_study(path, *, overrides: dict | None = None) -> Study:
     """Read a study file; ``overrides`` (SI values by vehicle input, as
     ``--set`` gives them) change the vehicle it names."""
     source = str(path)
-    raw = _read_bytes(Path(path), source)
+    try:
+        raw = _read_bytes(Path(path), source)
+    except VehicleFileError as error:
+        raise StudyFileError(source, allowed=error.allowed.replace("vehicle file",
+                                                                   "study file")) from None
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as error:
@@ -207,7 +211,8 @@ def load_study(path, *, overrides: dict | None = None) -> Study:
     try:
         data = _parse_toml(text, source)
     except VehicleFileError as error:
-        raise StudyFileError(error.source, error.location, allowed=error.allowed) from None
+        raise StudyFileError(error.source, error.location,
+                             allowed=error.allowed.replace("vehicle file", "study file")) from None
     return parse_study(data, source, base=Path(path).parent, overrides=overrides)
 
 
@@ -344,7 +349,7 @@ def _inputs(table, vehicle, fail) -> tuple[DesignInput, ...]:
                 if "resolution" in spec:
                     resolution = _number(key, spec["resolution"], f"{location}.resolution",
                                          fail)
-                    if not 0 < resolution <= max(step, abs(stop - start)):
+                    if not 0 < resolution <= step:
                         raise fail(f"{location}.resolution", spec["resolution"],
                                    "must be greater than zero and at most the step")
                 else:
