@@ -176,7 +176,7 @@ def evaluate(study: Study, inputs: dict, progress=None, workers=None,
                 extras["hill_climb_distance"] = reached
         tick(n, k * n)
         metrics[event.kind], slips[event.kind], completed[event.kind] = metric, slip, finished
-    for kind in study.constraints.no_wheel_slip:
+    for kind in (k for k in study.constraints.no_wheel_slip if k in slips):
         why[(why == "") & slips[kind]] = f"wheel slip in {kind}"
     return Evaluation(columns, metrics, slips, completed, extras, why == "", why)
 
@@ -350,8 +350,12 @@ def tune(study: Study, progress=None, workers=None, executor=None) -> "TuneResul
                                                                   executor)):
             parts.append(ev)
             origin += ["refined"] * len(ev)
-    return TuneResult.of(study, Evaluation.concatenate(parts), np.array(origin, dtype=object),
-                         current=len(grid))
+    result = TuneResult.of(study, Evaluation.concatenate(parts), np.array(origin, dtype=object),
+                           current=len(grid))
+    hill = study.event("hill_climb")
+    if hill is not None and hill.steepest_grade:
+        result = dataclasses.replace(result, steepest_grades=result._steepest_grades(hill))
+    return result
 
 
 @dataclass(frozen=True)
@@ -390,12 +394,8 @@ class TuneResult:
         weighted = [e.kind for e in study.events if e.weight > 0]
         values = np.stack([np.where(ev.feasible, pts[k], np.nan) for k in weighted], axis=1)
         front = pareto_front(values)
-        result = cls(study, ev.inputs, ev.metrics, ev.wheel_slip, ev.completed, pts, s,
-                     ev.feasible, ev.violation, origin, best, current, front, refs, ev.extras)
-        hill = study.event("hill_climb")
-        if hill is not None and hill.steepest_grade:
-            object.__setattr__(result, "steepest_grades", result._steepest_grades(hill))
-        return result
+        return cls(study, ev.inputs, ev.metrics, ev.wheel_slip, ev.completed, pts, s,
+                   ev.feasible, ev.violation, origin, best, current, front, refs, ev.extras)
 
     def __len__(self):
         return len(self.score)
@@ -428,7 +428,7 @@ class TuneResult:
     def rescore(self, **weights) -> "TuneResult":
         """The same designs scored with some events' weights changed
         (``rescore(sled_pull=150)``), the best and the front found again;
-        nothing is simulated again, and nothing refined."""
+        nothing is simulated again, and nothing refined (nor the steepest grades)."""
         study = self.study.with_weights(**weights)
         ev = Evaluation(self.inputs, self.metrics, self.wheel_slip, self.completed,
                         self.extras, self.feasible, self.violation)
