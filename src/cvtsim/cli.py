@@ -836,8 +836,12 @@ def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force
 @run_settings_options
 @solver_option
 @click.option("--force", is_flag=True, help="Replace the report's files in DIR if they exist.")
+@click.option("--study", "study_path", default=None, metavar="STUDY.toml",
+              help="Add a tuning study (cvtsim tune) to the report: its figures and its best "
+                   "design beside the current one (the study's vehicle, without VEHICLE).")
 @set_option
-def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, force):
+def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, force,
+                   study_path=None):
     """Write a design-review report into DIR: the paper's Table I for the
     analytical and traction-limited ratios (and any in --ratios), its figures
     6-9, traversal time against ratio with the slip region shaded, each figure
@@ -854,6 +858,13 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
 
     solver = check_solver(solver)
     extra = None if ratios is None else _parse_ratios_option(ratios)
+    study = None
+    if study_path is not None:
+        from .studyfile import load_study  # noqa: PLC0415
+
+        study = load_study(study_path, overrides=parse_sets(sets) or None)
+        if vehicle is None:
+            vehicle = study.vehicle_source
     loaded = load(vehicle, sets=sets)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
@@ -863,6 +874,7 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
     except ParameterError as error:
         raise CliError(f"--out = {out_dir!r}: {error.allowed}") from None
     existing = [name for name in report_module.planned_files()
+                + (report_module.study_files() if study else [])
                 if os.path.exists(os.path.join(out_dir, name))]
     if existing and not force:
         first = os.path.join(out_dir, existing[0])
@@ -883,6 +895,10 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
                 loaded.vehicle, settings, extra, out_dir, solver, overwrite=True,
                 title=f"cvtsim report: {loaded.name}", source=source,
                 progress=progress if bar.is_shown else None)
+        if study is not None:
+            from .tune import tune  # noqa: PLC0415
+
+            result = report_module.add_study(result, tune(study), overwrite=True)
     except OSError as error:
         raise CliError(f"--out = {out_dir}: cannot write ({error.strerror or error})") from None
     click.echo(f"report written to {result.html}")

@@ -298,6 +298,102 @@ def plot_compare(compare, kind: str = "velocity", ax=None):
     return ax
 
 
+# -- tuning studies (cvtsim.tune computes; these draw) ------------------------------------
+
+def _event_axes(count: int):
+    """A Figure of ``count`` Axes side by side (two a row), and the Axes."""
+    cols = min(2, count)
+    rows = -(-count // cols)
+    fig = Figure(figsize=(FIGSIZE[0] * (0.75 if cols > 1 else 1) * cols,
+                          FIGSIZE[1] * 0.85 * rows), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = [fig.add_subplot(rows, cols, k + 1) for k in range(count)]
+    return fig, axes
+
+
+def _metric_label(event) -> str:
+    return f"{event.kind.replace('_', ' ')}: {event.metric.replace('_', ' ')} [{event.unit}]"
+
+
+def plot_tune_map(data):
+    """Each event's metric over two design inputs (a
+    :meth:`cvtsim.tune.TuneResult.map_data`): colour, the designs whose run
+    in that event spins the tyres hatched, the infeasible ones greyed, the
+    best design (star) and the current one (cross) marked. Returns the Figure."""
+    events = data["events"]
+    fig, axes = _event_axes(len(events))
+    x, y = data["x"], data["y"]
+    for ax, event in zip(axes, events):
+        metric = np.ma.masked_invalid(data["metric"][event.kind])
+        mesh = ax.pcolormesh(x, y, metric, shading="nearest", gid="metric",
+                             cmap="viridis" if event.larger_is_better else "viridis_r")
+        fig.colorbar(mesh, ax=ax, label=_metric_label(event))
+        slip = data["slip"][event.kind].astype(float)
+        if slip.any() and len(x) > 1 and len(y) > 1:
+            ax.contourf(x, y, slip, levels=[0.5, 1.5], colors="none", hatches=["///"],
+                        gid="slip")
+        ax.contour(x, y, data["feasible"].astype(float), levels=[0.5], colors="w",
+                   linewidths=1.0)
+        if data["best"] is not None:
+            ax.scatter(*data["best"], marker="*", s=160, color="C3", edgecolor="k", zorder=3,
+                       gid="best", label="best design")
+        ax.scatter(*data["current"], marker="X", s=80, color="w", edgecolor="k", zorder=3,
+                   gid="current", label="current design")
+        ax.set_xlabel(data["x_name"])
+        ax.set_ylabel(data["y_name"])
+        ax.set_title(f"{event.kind.replace('_', ' ')} (hatched: wheel slip)", fontsize="medium")
+        ax.legend(fontsize="small", loc="best")
+    return fig
+
+
+def plot_tune_pareto(data, ax=None):
+    """Two events' metrics over a study's feasible designs (a
+    :meth:`cvtsim.tune.TuneResult.pareto_data`), the Pareto front's designs
+    joined, the best and current designs marked. Returns the Axes."""
+    ax = new_axes() if ax is None else ax
+    a, b = data["events"]
+    x, y = np.asarray(data["x"]), np.asarray(data["y"])
+    feasible = np.asarray(data["feasible"], bool)
+    ax.scatter(x[feasible], y[feasible], s=8, color="0.7", gid="designs",
+               label="feasible designs")
+    front = np.asarray(data["front"], dtype=int)
+    order = front[np.argsort(x[front])]
+    ax.plot(x[order], y[order], marker="o", markersize=4, color="C0", gid="front",
+            label=f"Pareto front ({front.size} designs, all events)")
+    if data["best"] is not None:
+        ax.scatter([x[data["best"]]], [y[data["best"]]], marker="*", s=160, color="C3",
+                   edgecolor="k", zorder=3, gid="best", label="best design")
+    ax.scatter([x[data["current"]]], [y[data["current"]]], marker="X", s=80, color="w",
+               edgecolor="k", zorder=3, gid="current", label="current design")
+    ax.set_xlabel(_metric_label(a))
+    ax.set_ylabel(_metric_label(b))
+    ax.set_title("The designs between two events")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_tune_runs(runs):
+    """The best and the current design's run in each event (a
+    :meth:`cvtsim.tune.TuneResult.event_runs`): speed against distance,
+    solid for the best, dashed for the current. Returns the Figure."""
+    fig, axes = _event_axes(len(runs))
+    for ax, (kind, pairs) in zip(axes, runs.items()):
+        for k, (label, run) in enumerate(pairs):
+            series = run.series
+            ratio = run.gearbox_ratio
+            ax.plot(series["distance"], series["speed"], color=f"C{k}",
+                    linestyle="-" if label == "best" else "--", gid=f"run_{label}",
+                    label=f"{label} design (gearbox ratio {ratio:.3f})")
+        ax.set_xlabel("distance [m]")
+        ax.set_ylabel("speed [m/s]")
+        ax.set_title(kind.replace("_", " "), fontsize="medium")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small")
+    return fig
+
+
 __all__ = ["KINDS", "PAPER_FIGURES", "new_axes", "plot_acceleration",
            "plot_compare", "plot_displacement", "plot_figures", "plot_run", "plot_runs",
-           "plot_speed_diagram", "plot_sweep", "plot_velocity", "run_label"]
+           "plot_speed_diagram", "plot_sweep", "plot_tune_map", "plot_tune_pareto",
+           "plot_tune_runs", "plot_velocity", "run_label"]

@@ -400,3 +400,113 @@ Made by cvtsim {esc(__version__)} with the {esc(solver)} solver on {esc(made)}.
 def _write_text(path: Path, text: str) -> None:
     with open(path, "x", encoding="utf-8", newline="") as handle:
         handle.write(text)
+
+
+# -- a tuning study's section (cvtsim report --study) ---------------------------------------
+
+#: The study's figures, in the order the page shows them, and their captions.
+STUDY_FIGURES = {
+    "tune_map": "Each event's metric over two design inputs, the designs whose run spins "
+                "the tyres hatched (inside the white line: feasible), the best design "
+                "starred and the current one crossed",
+    "tune_pareto": "The designs between the first two events, the Pareto front between all "
+                   "the events joined",
+    "tune_runs": "Speed against distance in each event: the best design (solid) against "
+                 "the current one (dashed)",
+}
+
+
+def study_files() -> list[str]:
+    """The names of the files :func:`add_study` writes."""
+    return ["tune.csv", "tune.json"] + [f"{fig}.{ext}" for fig in STUDY_FIGURES
+                                         for ext in FIGURE_FORMATS]
+
+
+def add_study(report: ReportResult, result, overwrite: bool = False) -> ReportResult:
+    """Add a tuning study (a :class:`cvtsim.tune.TuneResult`) to a written
+    report: its designs (``tune.csv``, ``tune.json``), its figures (PNG and
+    SVG) and a section of ``report.html`` with the best design beside the
+    current one and the figures. Each file is written whole or not at all;
+    an existing one only with ``overwrite``."""
+    from .results import write_new_file  # noqa: PLC0415
+
+    out = report.out_dir
+    paths = dict(report.paths)
+    figures = {"tune_pareto": result.plot("pareto"), "tune_runs": result.plot("runs")}
+    try:
+        figures = {"tune_map": result.plot("map"), **figures}
+    except ParameterError:  # a study of one input has no map
+        pass
+    write_new_file(out / "tune.csv", result.to_csv(), overwrite)
+    write_new_file(out / "tune.json", result.to_json() + "\n", overwrite)
+    paths.update({"tune.csv": out / "tune.csv", "tune.json": out / "tune.json"})
+    embedded = {}
+    for name, fig in figures.items():
+        for ext in FIGURE_FORMATS:
+            buffer = io.BytesIO()
+            fig.savefig(buffer, format=ext, dpi=PNG_DPI)
+            path = out / f"{name}.{ext}"
+            _write_bytes_whole(path, buffer.getvalue(), overwrite)
+            paths[f"{name}.{ext}"] = path
+            if ext == "png":
+                embedded[name] = base64.b64encode(buffer.getvalue()).decode("ascii")
+    page = report.html.read_text(encoding="utf-8")
+    section = _study_section(result, embedded)
+    anchor = "<h2>Vehicle inputs</h2>"
+    page = page.replace(anchor, section + anchor, 1) if anchor in page else \
+        page.replace("</body>", section + "</body>", 1)
+    write_new_file(report.html, page, overwrite=True)
+    return ReportResult(out, paths, report.optimum, report.runs, report.labels, report.table)
+
+
+def _write_bytes_whole(path: Path, data: bytes, overwrite: bool) -> None:
+    if not overwrite and path.exists():
+        raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
+                                         dir=path.parent)
+    try:
+        with os.fdopen(handle, "wb") as out:
+            out.write(data)
+        os.replace(temporary, path)
+    except BaseException:
+        os.unlink(temporary)
+        raise
+
+
+def _study_section(result, embedded) -> str:
+    from .vehicle import field_info  # noqa: PLC0415
+
+    esc = html.escape
+    s = result.study
+    rows = []
+    for name in result.inputs:
+        unit = field_info(name).unit
+        best = "-" if result.best is None else f"{result.inputs[name][result.best]:.6g}"
+        rows.append([f"{name} [{unit}]", best, f"{result.inputs[name][result.current]:.6g}"])
+    for e in s.events:
+        for label, values, digits in ((f"{e.kind}: {e.metric} [{e.unit}]",
+                                       result.metrics[e.kind], 4),
+                                      (f"{e.kind}: points (of {e.weight:g})",
+                                       result.points[e.kind], 2)):
+            rows.append([label] + [_cell(None if k is None else values[k], digits)
+                                   for k in (result.best, result.current)])
+        rows.append([f"{e.kind}: wheel slip"] + [
+            "-" if k is None else ("yes" if result.wheel_slip[e.kind][k] else "no")
+            for k in (result.best, result.current)])
+    rows.append(["score"] + [_cell(None if k is None else result.score[k], 2)
+                             for k in (result.best, result.current)])
+    figures = "\n".join(
+        f'<figure id="{name}"><img alt="{esc(STUDY_FIGURES[name])}" '
+        f'src="data:image/png;base64,{data}">'
+        f"<figcaption>{esc(STUDY_FIGURES[name])}</figcaption></figure>"
+        for name, data in embedded.items())
+    counts = (f"{len(result)} designs ({int((result.origin == 'grid').sum())} on the grid, "
+              f"{int((result.origin == 'refined').sum())} refined, "
+              f"{int(result.feasible.sum())} feasible), points: {s.normalisation}; "
+              f"{len(result.pareto)} designs on the Pareto front (tune.csv, tune.json).")
+    return f"""<h2>Tuning study: {esc(s.name)}</h2>
+<p>Study file: <code>{esc(s.source)}</code>; vehicle: {esc(s.vehicle_name)}. {esc(counts)}</p>
+{_html_table(["", "best design", "current design"], rows)}
+{figures}
+
+"""

@@ -173,6 +173,7 @@ class Study:
     refine_cells: int = 3
     name: str = "study"
     source: str = "<study>"
+    vehicle_source: str = ""  #: the built-in's name or the vehicle file's path
 
     def event(self, kind: str) -> Event | None:
         return next((e for e in self.events if e.kind == kind), None)
@@ -233,7 +234,7 @@ def parse_study(data: dict, source: str = "<study>", *, base: Path | None = None
     if "vehicle" not in data:
         raise fail("vehicle", allowed="missing; give a built-in's name (reference, baja2025) "
                    "or a vehicle file's path")
-    loaded = _vehicle(data["vehicle"], base, overrides, fail)
+    loaded, vehicle_source = _vehicle(data["vehicle"], base, overrides, fail)
     vehicle = loaded.vehicle
     inputs = _inputs(_section(data, "inputs", fail, required=True), vehicle, fail)
     events = _events(_section(data, "events", fail, required=True), vehicle, loaded.settings,
@@ -257,7 +258,7 @@ def parse_study(data: dict, source: str = "<study>", *, base: Path | None = None
     if isinstance(cells, bool) or not isinstance(cells, int) or not 0 <= cells <= 100:
         raise fail("refine.cells", cells, "must be a whole number from 0 (no refinement) to 100")
     study = Study(vehicle, loaded.settings, loaded.name, inputs, events, constraints,
-                  normalisation, cells, name.strip(), source)
+                  normalisation, cells, name.strip(), source, vehicle_source)
     if study.grid_size > MAX_DESIGNS:
         raise fail("inputs", f"{study.grid_size} designs",
                    f"the grid may hold at most {MAX_DESIGNS:,} designs; take fewer values")
@@ -297,14 +298,14 @@ def _vehicle(value, base, overrides, fail):
         raise fail("vehicle", value, "must be a built-in's name (reference, baja2025) or a "
                    "vehicle file's path, as a string")
     if builtins.is_builtin(value):
-        return load_vehicle(value, overrides=overrides)
+        return load_vehicle(value, overrides=overrides), value
     path = Path(value)
     if not path.is_absolute() and base is not None:
         path = base / path
     if not path.exists():
         raise fail("vehicle", value, f"no such vehicle file ({path}) and not a built-in "
                    f"({', '.join(builtins.BUILTINS)})")
-    return load_vehicle(path, overrides=overrides)
+    return load_vehicle(path, overrides=overrides), str(path)
 
 
 def _number(key, value, location, fail):

@@ -546,7 +546,8 @@ class TuneResult:
             out[iy, ix] = np.asarray(values)[keep]
             return out
         return {
-            "x": xs, "y": ys, "x_name": x, "y_name": y,
+            "x": xs, "y": ys, "x_name": f"{x} [{field_info(x).unit}]",
+            "y_name": f"{y} [{field_info(y).unit}]",
             "metric": {e.kind: grid_of(self.metrics[e.kind], np.nan) for e in self.study.events},
             "slip": {e.kind: grid_of(self.wheel_slip[e.kind], False) for e in self.study.events},
             "feasible": grid_of(self.feasible, False),
