@@ -308,3 +308,38 @@ def test_set_reaches_the_study_vehicle(capsys):
     code, out, err = invoke(capsys, "tune", str(EXAMPLES / "tune-reference.toml"),
                             "--set", "mass=-1")
     assert code == 2 and err.strip() == "cvtsim: error: mass = -1: must be greater than zero"
+
+
+@pytest.mark.parametrize("car, grade", [("reference", 0.0), ("baja2025", 0.0),
+                                        ("baja2025", math.radians(12.0))])
+def test_the_slip_screen_agrees_with_the_runs(car, grade):
+    """A design ruled out for spinning its tyres is ruled out without its
+    run (the scanner's onset from rest): the same verdict as the full run's
+    wheel_slip, design by design, across the traction limit."""
+    from cvtsim.simulate import simulate_batch
+    from cvtsim.vehiclefile import load_vehicle
+
+    vehicle = load_vehicle(car).vehicle.replace(grade=grade)
+    ratios, shifts = np.meshgrid(np.linspace(4.0, 12.0, 41), [3000.0, 3400.0, 3800.0])
+    columns = {"gearbox_ratio": ratios.ravel(), "shift_speed": shifts.ravel()}
+    screened = tune.slips_from_rest(vehicle, columns)
+    runs = simulate_batch(vehicle, columns)
+    assert screened.any() and not screened.all()
+    assert np.array_equal(screened, runs.wheel_slip)
+
+
+def test_screening_changes_no_answer():
+    study = small_study(refine={"cells": 0})
+    screened = tune.tune(study)
+    full = tune.TuneResult.of(study, tune.evaluate(study, tune.grid_inputs(study),
+                                                   screen=False).__class__.concatenate(
+        [tune.evaluate(study, tune.grid_inputs(study), screen=False),
+         tune.evaluate(study, tune.current_inputs(study), screen=False)]),
+        screened.origin, screened.current)
+    assert screened.best == full.best
+    assert np.array_equal(screened.feasible, full.feasible)
+    np.testing.assert_array_equal(screened.score, full.score)
+    # the screened designs were not run in the other events
+    out = ~screened.feasible
+    assert np.all(np.isnan(screened.metrics["hill_climb"][out]))
+    assert np.all(np.isfinite(full.metrics["hill_climb"][out]))

@@ -45,7 +45,7 @@ def test_the_map_holds_each_events_grid_with_slip_and_the_optimum(result):
             for ix, x in enumerate(data["x"]):
                 row = np.nonzero(grid & (result.inputs["gearbox_ratio"] == x)
                                  & (result.inputs["engagement_speed"] == y))[0][0]
-                assert m[iy, ix] == result.metrics[e.kind][row]
+                np.testing.assert_equal(m[iy, ix], result.metrics[e.kind][row])
                 assert data["slip"][e.kind][iy, ix] == result.wheel_slip[e.kind][row]
     assert data["slip"]["acceleration"].any() and not data["slip"]["acceleration"].all()
     fig = result.plot("map")

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import io
 import json
 import math
@@ -119,19 +120,70 @@ def _valid_rows(study: Study, columns: dict, n: int) -> np.ndarray:
     return why
 
 
+def slips_from_rest(vehicle, columns: dict, workers=None, executor=None) -> np.ndarray:
+    """Whether each design's run from rest spins its tyres (the root
+    scanner's slip onset, :func:`cvtsim.limits.scan`, as the solvers find it
+    before they integrate the slide), without running it; ``columns`` as for
+    :func:`evaluate`, every row a valid vehicle."""
+    from .accuracy import DEFAULT_ACCURACY  # noqa: PLC0415
+
+    n = len(next(iter(columns.values())))
+    step = DEFAULT_ACCURACY.chunk
+    if n >= DEFAULT_ACCURACY.process_min or executor is not None:
+        from .executor import get_executor  # noqa: PLC0415
+
+        pool = get_executor(executor, workers=workers)
+        # Shares of at most a chunk, at least one a worker.
+        step = min(step, -(-n // max(1, pool.parallelism)))
+        pieces = [{k: v[s:s + step] for k, v in columns.items()} for s in range(0, n, step)]
+        return np.concatenate(pool.map(functools.partial(_slips_share, vehicle), pieces))
+    return _slips_share(vehicle, columns)
+
+
+def _slips_share(vehicle, columns: dict) -> np.ndarray:
+    """:func:`slips_from_rest` of some designs, in this process."""
+    from .limits import scan  # noqa: PLC0415
+    from .model import Model  # noqa: PLC0415
+
+    model = Model.of(vehicle, designs=columns)
+    return ~np.isnan(scan(model, np.zeros(len(model)))[2])
+
+
 def evaluate(study: Study, inputs: dict, progress=None, workers=None,
-             executor=None) -> Evaluation:
+             executor=None, screen: bool = True) -> Evaluation:
     """Every event of ``study`` for the designs ``inputs`` (``{name: 1-d
     array}``, one entry a design; inputs not named keep the vehicle's
     values). One batch an event, every input varying per row; the event's
     road (grade, hitch) set on the vehicle. ``progress(done, total)`` is
-    called as pieces of the batches finish."""
+    called as pieces of the batches finish.
+
+    With ``screen`` (the default), a design that breaks an input constraint,
+    or whose tyres spin in an event the constraints forbid it (found by
+    :func:`slips_from_rest`, which needs no run), is infeasible and is run in
+    no event: its metrics are NaN, and its slip flags False but in the event
+    that ruled it out. ``screen=False`` runs every valid design in every event.
+    """
     from . import events as events_module  # noqa: PLC0415
     from .simulate import simulate_batch  # noqa: PLC0415
 
     columns = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in inputs.items()}
     n = len(next(iter(columns.values())))
     why = _valid_rows(study, columns, n)
+    screened = {}
+    if screen:
+        for kind in study.constraints.no_wheel_slip:
+            event = study.event(kind)
+            if event is None or event.kind == "sled_pull":
+                continue  # (the sled's pull grows with distance: no scan from rest)
+            ok = np.nonzero(why == "")[0]
+            if ok.size == 0:
+                break
+            car = study.vehicle.replace(**event.road)
+            slips = np.zeros(n, dtype=bool)
+            slips[ok] = slips_from_rest(car, {k: v[ok] for k, v in columns.items()},
+                                        workers, executor)
+            why[slips] = f"wheel slip in {kind}"
+            screened[kind] = slips
     ok = np.nonzero(why == "")[0]
     rows = {k: v[ok] for k, v in columns.items()}
     total, done = n * len(study.events), [0]
@@ -146,6 +198,10 @@ def evaluate(study: Study, inputs: dict, progress=None, workers=None,
         metric, slip, finished = np.full(n, np.nan), np.zeros(n, bool), np.zeros(n, bool)
         car = study.vehicle.replace(**event.road)
         settings = event_settings(study, event)
+        if event.kind == "sled_pull":
+            extras["sled_pull_stalled"] = np.zeros(n, bool)
+        if event.kind == "hill_climb":
+            extras["hill_climb_distance"] = np.full(n, np.nan)
         if ok.size and event.kind == "sled_pull":
             designs = dict(rows)
             designs.update({name: np.full(ok.size, value) for name, value in event.road.items()
@@ -154,9 +210,7 @@ def evaluate(study: Study, inputs: dict, progress=None, workers=None,
             metric[ok] = pull.distance_pulled
             slip[ok] = pull.wheel_slip
             finished[ok] = True
-            stalled = np.zeros(n, bool)
-            stalled[ok] = pull.stalled
-            extras["sled_pull_stalled"] = stalled
+            extras["sled_pull_stalled"][ok] = pull.stalled
         elif ok.size:
             batch = simulate_batch(car, rows or None, settings, progress=(
                 None if progress is None else (lambda c, b=base: tick(c, b))),
@@ -170,11 +224,12 @@ def evaluate(study: Study, inputs: dict, progress=None, workers=None,
                 metric[ok] = batch.traversal_time
                 finished[ok] = status == "completed"
             if event.kind == "hill_climb":
-                reached = np.full(n, np.nan)
-                reached[ok] = np.where(status == "completed", settings.distance,
-                                       np.where(status == "cannot_start", 0.0, np.nan))
-                extras["hill_climb_distance"] = reached
+                extras["hill_climb_distance"][ok] = np.where(
+                    status == "completed", settings.distance,
+                    np.where(status == "cannot_start", 0.0, np.nan))
         tick(n, k * n)
+        if event.kind in screened:
+            slip |= screened[event.kind]
         metrics[event.kind], slips[event.kind], completed[event.kind] = metric, slip, finished
     for kind in (k for k in study.constraints.no_wheel_slip if k in slips):
         why[(why == "") & slips[kind]] = f"wheel slip in {kind}"
@@ -284,11 +339,13 @@ def _snap(inp, value: float) -> float:
     return float(f"{min(inp.low + k * inp.resolution, inp.high):.12g}")
 
 
-def _refine(study, start: dict, refs, run, limit=MAX_REFINE_STEPS):
-    """The compass search from the design ``start`` ({name: float}); ``run``
-    evaluates a list of designs. Returns the evaluations it made."""
+def _refine(study, starts: list, refs, run, limit=MAX_REFINE_STEPS):
+    """The compass search from each design of ``starts`` ({name: float}
+    each), all in step, so that one batch an event holds every search's
+    trial designs; ``run`` evaluates designs ({name: array}). Returns the
+    evaluations it made."""
     movable = [i for i in study.inputs if i.resolution is not None and i.high > i.low]
-    if not movable:
+    if not movable or not starts:
         return []
     made, seen = [], {}
 
@@ -296,36 +353,47 @@ def _refine(study, start: dict, refs, run, limit=MAX_REFINE_STEPS):
         return tuple(x[i.name] for i in study.inputs)
 
     def values_of(designs):
-        new = [d for d in designs if key(d) not in seen]
-        new = list({key(d): d for d in new}.values())
+        new = list({key(d): d for d in designs if key(d) not in seen}.values())
         if new:
             ev = run({name: np.array([d[name] for d in new]) for name in new[0]})
             made.append(ev)
             _, s = score(study, ev, refs)
             for d, v in zip(new, s):
-                seen[key(d)] = -math.inf if not np.isfinite(v) else float(v)
+                seen[key(d)] = float(v) if np.isfinite(v) else -math.inf
         return [seen[key(d)] for d in designs]
 
-    x = {i.name: float(start[i.name]) for i in study.inputs}
-    x.update({i.name: _snap(i, x[i.name]) for i in movable})
-    h = {i.name: max(i.step / 2, i.resolution) for i in movable}
-    here = values_of([x])[0]
+    xs = []
+    for start in starts:
+        x = {i.name: float(start[i.name]) for i in study.inputs}
+        x.update({i.name: _snap(i, x[i.name]) for i in movable})
+        xs.append(x)
+    hs = [{i.name: max(i.step / 2, i.resolution) for i in movable} for _ in xs]
+    here = values_of(xs)
+    active = list(range(len(xs)))
     for _ in range(limit):
-        trials = []
-        for i in movable:
-            for sign in (-1.0, 1.0):
-                y = dict(x)
-                y[i.name] = _snap(i, x[i.name] + sign * h[i.name])
-                if y[i.name] != x[i.name]:
-                    trials.append(y)
-        scores = values_of(trials)
-        best = int(np.argmax(scores)) if trials else -1
-        if trials and scores[best] > here + MIN_GAIN * max(abs(here), 1.0):
-            x, here = trials[best], scores[best]
-            continue
-        if all(h[i.name] <= i.resolution for i in movable):
+        if not active:
             break
-        h = {i.name: max(h[i.name] / 2, i.resolution) for i in movable}
+        trials, owner = [], []
+        for c in active:
+            for i in movable:
+                for sign in (-1.0, 1.0):
+                    y = dict(xs[c])
+                    y[i.name] = _snap(i, xs[c][i.name] + sign * hs[c][i.name])
+                    if y[i.name] != xs[c][i.name]:
+                        trials.append(y)
+                        owner.append(c)
+        scores = values_of(trials)
+        still = []
+        for c in active:
+            own = [j for j, o in enumerate(owner) if o == c]
+            j = max(own, key=lambda j: scores[j]) if own else None
+            if j is not None and scores[j] > here[c] + MIN_GAIN * max(abs(here[c]), 1.0):
+                xs[c], here[c] = trials[j], scores[j]
+                still.append(c)
+            elif any(hs[c][i.name] > i.resolution for i in movable):
+                hs[c] = {i.name: max(hs[c][i.name] / 2, i.resolution) for i in movable}
+                still.append(c)
+        active = still
     return made
 
 
@@ -344,12 +412,11 @@ def tune(study: Study, progress=None, workers=None, executor=None) -> "TuneResul
     order = [int(k) for k in np.argsort(-np.where(np.isfinite(s[:len(grid)]),
                                                   s[:len(grid)], -np.inf))
              if np.isfinite(s[k])][:study.refine_cells]
-    for k in order:
-        start = {name: float(v[k]) for name, v in grid.inputs.items()}
-        for ev in _refine(study, start, refs, lambda d: evaluate(study, d, None, workers,
-                                                                  executor)):
-            parts.append(ev)
-            origin += ["refined"] * len(ev)
+    starts = [{name: float(v[k]) for name, v in grid.inputs.items()} for k in order]
+    for ev in _refine(study, starts, refs,
+                      lambda d: evaluate(study, d, None, workers, executor)):
+        parts.append(ev)
+        origin += ["refined"] * len(ev)
     result = TuneResult.of(study, Evaluation.concatenate(parts), np.array(origin, dtype=object),
                            current=len(grid))
     hill = study.event("hill_climb")
