@@ -63,7 +63,7 @@ def simulate(vehicle: Vehicle, gearbox_ratio: float | None = None,
     return simulate_exact(vehicle, gearbox_ratio, settings)
 
 
-def designs_of(vehicle: Vehicle, designs) -> dict:
+def designs_of(vehicle: Vehicle, designs, check: bool = True) -> dict:
     """A batch's designs as ``{input name: 1-d array}``, one entry a design,
     every row checked as a vehicle would be.
 
@@ -75,7 +75,8 @@ def designs_of(vehicle: Vehicle, designs) -> dict:
     units (SI, rpm). Each distinct combination of the inputs that vary,
     other than the gearbox ratio, is validated as a :class:`Vehicle`; a bad
     one raises :class:`ParameterError` naming the input, the value and the
-    design's row.
+    design's row. ``check=False`` skips that validation (for a caller that
+    has validated every design already).
     """
     if designs is None:
         designs = {"gearbox_ratio": [vehicle.gearbox_ratio]}
@@ -105,7 +106,7 @@ def designs_of(vehicle: Vehicle, designs) -> dict:
         raise ParameterError("gearbox_ratio", float(ratio[i]),
                              f"must be greater than zero (design row {i})")
     others = [k for k in names if k != "gearbox_ratio"]
-    if others:
+    if others and check:
         table = np.stack([columns[k] for k in others], axis=1)
         unique, first = np.unique(table, axis=0, return_index=True)
         for row, i in zip(unique, first):
@@ -119,7 +120,7 @@ def designs_of(vehicle: Vehicle, designs) -> dict:
 
 def simulate_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None = None,
                    solver: str | None = None, progress=None, executor=None,
-                   workers: int | None = None) -> BatchSummary:
+                   workers: int | None = None, checked: bool = False) -> BatchSummary:
     """Summary figures for every design of a batch (see :func:`designs_of`:
     an array of gearbox ratios, or a mapping of any inputs to arrays).
 
@@ -129,13 +130,14 @@ def simulate_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None 
     client; see :func:`cvtsim.executor.get_executor`). ``progress``, if
     given, is called with the number of designs finished so far, as pieces of
     the batch finish. The stepping solver runs one design at a time and keeps
-    only its summary.
+    only its summary. ``checked=True`` says that the caller has validated
+    every design as a vehicle already (:func:`designs_of` with ``check``).
     """
     solver = _check_solver(solver)
     vehicle = check_vehicle(vehicle)
     _check_constant_hitch(vehicle, designs)
     settings = RunSettings() if settings is None else check_settings(settings)
-    columns = designs_of(vehicle, designs)
+    columns = designs_of(vehicle, designs, check=not checked)
     n = len(next(iter(columns.values())))
     if solver == "stepping":
         return _stepping_batch(vehicle, columns, n, settings, progress)

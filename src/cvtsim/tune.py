@@ -22,8 +22,9 @@ combinations, one batch an event (:func:`cvtsim.simulate.simulate_batch`,
   often sits right there), so the search compares scores and needs no
   gradient; the points' references stay those of the grid while it runs.
   It stops at a design no neighbour one resolution away beats.
-* The vehicle's current design is evaluated the same way, and is one of the
-  study's designs (so the best is never worse than it).
+* The vehicle's current design is evaluated the same way (but run in every
+  event even when it is infeasible, to be shown beside the best), and is one
+  of the study's designs (so the best is never worse than it).
 """
 
 from __future__ import annotations
@@ -89,10 +90,11 @@ def event_settings(study: Study, event: Event):
     return dataclasses.replace(study.settings, distance=event.distance)
 
 
-def _valid_rows(study: Study, columns: dict, n: int) -> np.ndarray:
+def _valid_rows(study: Study, columns: dict, n: int, workers=None, executor=None) -> np.ndarray:
     """Why each design is invalid (a message) or "" : a vehicle's own checks
-    (one per distinct combination of the inputs other than the ratio) and
-    the study's input constraints."""
+    (one per distinct combination of the inputs other than the ratio, on
+    each event's road; shared over the workers when there are many) and the
+    study's input constraints."""
     why = np.full(n, "", dtype=object)
     vehicle = study.vehicle
     others = [k for k in columns if k != "gearbox_ratio"]
@@ -100,11 +102,20 @@ def _valid_rows(study: Study, columns: dict, n: int) -> np.ndarray:
         table = np.stack([columns[k] for k in others], axis=1)
         unique, inverse = np.unique(table, axis=0, return_inverse=True)
         inverse = np.asarray(inverse).reshape(-1)
-        for u, row in enumerate(unique):
-            try:
-                vehicle.replace(**dict(zip(others, (float(x) for x in row))))
-            except ParameterError as error:
-                why[inverse == u] = f"invalid: {error}"
+        roads = list({tuple(sorted(e.road.items())): e.road for e in study.events}.values())
+        check = functools.partial(_check_share, vehicle, others, roads)
+        if len(unique) * len(roads) >= VALIDATE_PARALLEL:
+            from .executor import get_executor  # noqa: PLC0415
+
+            pool = get_executor(executor, workers=workers)
+            step = -(-len(unique) // max(1, pool.parallelism))
+            messages = [m for part in pool.map(check, [unique[i:i + step] for i in
+                                                       range(0, len(unique), step)])
+                        for m in part]
+        else:
+            messages = check(unique)
+        for u in np.nonzero(np.asarray(messages, dtype=object) != "")[0]:
+            why[inverse == u] = messages[u]
     c = study.constraints
 
     def col(name):
@@ -118,6 +129,28 @@ def _valid_rows(study: Study, columns: dict, n: int) -> np.ndarray:
         why[bad & (why == "")] = (f"shift_speed above governed_speed - "
                                   f"{c.shift_below_governed:g} rpm")
     return why
+
+
+#: Vehicle checks (distinct combinations x roads) from which they are shared
+#: over the workers: each takes a few hundred microseconds.
+VALIDATE_PARALLEL = 4096
+
+
+def _check_share(vehicle, names, roads, rows) -> list:
+    """For each row of values of ``names``, "" or why no vehicle has them
+    (on any of ``roads``)."""
+    out = []
+    for row in rows:
+        values = dict(zip(names, (float(x) for x in row)))
+        message = ""
+        for road in roads:
+            try:
+                vehicle.replace(**values, **road)
+            except ParameterError as error:
+                message = f"invalid: {error}"
+                break
+        out.append(message)
+    return out
 
 
 def slips_from_rest(vehicle, columns: dict, workers=None, executor=None) -> np.ndarray:
@@ -168,7 +201,7 @@ def evaluate(study: Study, inputs: dict, progress=None, workers=None,
 
     columns = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in inputs.items()}
     n = len(next(iter(columns.values())))
-    why = _valid_rows(study, columns, n)
+    why = _valid_rows(study, columns, n, workers, executor)
     screened = {}
     if screen:
         for kind in study.constraints.no_wheel_slip:
@@ -214,7 +247,7 @@ def evaluate(study: Study, inputs: dict, progress=None, workers=None,
         elif ok.size:
             batch = simulate_batch(car, rows or None, settings, progress=(
                 None if progress is None else (lambda c, b=base: tick(c, b))),
-                workers=workers, executor=executor)
+                workers=workers, executor=executor, checked=True)  # (_valid_rows did)
             status = np.asarray(batch.status)
             slip[ok] = batch.wheel_slip
             if event.kind == "top_speed":
@@ -404,7 +437,7 @@ def tune(study: Study, progress=None, workers=None, executor=None) -> "TuneResul
     total)`` follows the grid's batches (the refinement's small batches
     follow them)."""
     grid = evaluate(study, grid_inputs(study), progress, workers, executor)
-    current = evaluate(study, current_inputs(study))
+    current = evaluate(study, current_inputs(study), screen=False)  # every event shown
     both = Evaluation.concatenate([grid, current])
     refs = references(study, both)
     _, s = score(study, both, refs)
