@@ -898,7 +898,9 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
         if study is not None:
             from .tune import tune  # noqa: PLC0415
 
-            result = report_module.add_study(result, tune(study), overwrite=True)
+            # Every grid design in every event: the maps show the infeasible too.
+            result = report_module.add_study(result, tune(study, screen=False),
+                                             overwrite=True)
     except OSError as error:
         raise CliError(f"--out = {out_dir}: cannot write ({error.strerror or error})") from None
     click.echo(f"report written to {result.html}")

@@ -430,13 +430,16 @@ def _refine(study, starts: list, refs, run, limit=MAX_REFINE_STEPS):
     return made
 
 
-def tune(study: Study, progress=None, workers=None, executor=None) -> "TuneResult":
+def tune(study: Study, progress=None, workers=None, executor=None,
+         screen: bool = True) -> "TuneResult":
     """Evaluate ``study``: its grid, the vehicle's current design, then the
     compass search from the best ``study.refine_cells`` grid designs; score
     every design and find the best and the Pareto front. ``progress(done,
     total)`` follows the grid's batches (the refinement's small batches
-    follow them)."""
-    grid = evaluate(study, grid_inputs(study), progress, workers, executor)
+    follow them). ``screen=False`` runs the grid's infeasible designs in
+    every event too (see :func:`evaluate`; for the maps: the same answer,
+    slower)."""
+    grid = evaluate(study, grid_inputs(study), progress, workers, executor, screen)
     current = evaluate(study, current_inputs(study), screen=False)  # every event shown
     both = Evaluation.concatenate([grid, current])
     refs = references(study, both)
