@@ -273,7 +273,7 @@ def invoke(capsys, *args):
 
 
 def test_cli_tune_prints_best_beside_current_and_equals_cvtsim_run(capsys, tmp_path):
-    path = EXAMPLES / "tune-reference.toml"
+    path = EXAMPLES / "tune-baja2025.toml"  # (no sled pull: a second or two)
     csv_path = tmp_path / "designs.csv"
     code, out, err = invoke(capsys, "tune", str(path), "--json", "--csv", str(csv_path))
     assert code == 0, err
@@ -283,19 +283,19 @@ def test_cli_tune_prints_best_beside_current_and_equals_cvtsim_run(capsys, tmp_p
     assert len(csv_path.read_text().splitlines()) == data["designs"] + 1
     # cvtsim run --set ... with the best design's inputs gives its acceleration time
     sets = [f"--set={k}={v!r}" for k, v in best["inputs"].items()]
-    code, out, err = invoke(capsys, "run", "reference", *sets, "--distance", "150 ft",
+    code, out, err = invoke(capsys, "run", "baja2025", *sets, "--distance", "150 ft",
                             "--json")
     assert code == 0, err
     run = json.loads(out)
     assert run["traversal_time"] == pytest.approx(
         best["events"]["acceleration"]["traversal_time"], rel=SAME_RUN)
     hill = data["events"]["hill_climb"]
-    code, out, err = invoke(capsys, "run", "reference", *sets, f"--set=grade={hill['grade']!r}",
+    code, out, err = invoke(capsys, "run", "baja2025", *sets, f"--set=grade={hill['grade']!r}",
                             "--distance", repr(hill["distance"]), "--json")
     assert json.loads(out)["traversal_time"] == pytest.approx(
         best["events"]["hill_climb"]["time"], rel=SAME_RUN)
     # the text: the best and the current design, event by event, and the front
-    code, out, err = invoke(capsys, "tune", str(path), "--set", "mass=240 kg")
+    code, out, err = invoke(capsys, "tune", str(path), "--set", "mass=280 kg")
     assert code == 0, err
     assert "best" in out and "current" in out and "Pareto front" in out
     assert "acceleration: traversal time [s]" in out and "<- best" in out

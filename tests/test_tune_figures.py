@@ -1,8 +1,6 @@
 """A tuning study's figures (drawn by cvtsim.plots from what cvtsim.tune
 computes) and its section of the report (cvtsim report --study)."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -10,9 +8,6 @@ from cvtsim import tune
 from cvtsim.cli import main
 from cvtsim.studyfile import parse_study
 from cvtsim.vehicle import ParameterError
-
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-
 
 @pytest.fixture(scope="module")
 def result():
@@ -80,10 +75,27 @@ def test_a_study_of_one_input_has_no_map():
         one.map_data()
 
 
+STUDY = """\
+vehicle = "reference"
+[inputs]
+gearbox_ratio = {start = 7.0, stop = 9.0, step = 0.5, resolution = 0.01}
+engagement_speed = [1800, 2000]
+[constraints]
+no_wheel_slip = ["acceleration"]
+[events.acceleration]
+weight = 75
+[events.top_speed]
+weight = 25
+[refine]
+cells = 1
+"""
+
+
 def test_report_with_a_study_adds_its_figures_and_section(tmp_path, capsys):
     out = tmp_path / "review"
-    code = main(["report", "--study", str(EXAMPLES / "tune-reference.toml"), "--out",
-                 str(out)])
+    study = tmp_path / "study.toml"
+    study.write_text(STUDY)
+    code = main(["report", "--study", str(study), "--out", str(out)])
     text, err = capsys.readouterr()
     assert code == 0, err
     for name in ("tune.csv", "tune.json", "tune_map.png", "tune_pareto.svg", "tune_runs.png",
@@ -93,6 +105,5 @@ def test_report_with_a_study_adds_its_figures_and_section(tmp_path, capsys):
     assert "Tuning study" in page and page.index("Tuning study") < page.index("Vehicle inputs")
     assert page.count('id="tune_') == 3
     # a second time: refused, nothing replaced, unless --force
-    code = main(["report", "--study", str(EXAMPLES / "tune-reference.toml"), "--out",
-                 str(out)])
+    code = main(["report", "--study", str(study), "--out", str(out)])
     assert code == 2
