@@ -107,3 +107,20 @@ def test_report_with_a_study_adds_its_figures_and_section(tmp_path, capsys):
     # a second time: refused, nothing replaced, unless --force
     code = main(["report", "--study", str(study), "--out", str(out)])
     assert code == 2
+
+
+def test_a_study_of_one_input_and_one_event_reports_what_it_can(tmp_path):
+    from cvtsim import report
+
+    one = tune.tune(parse_study({
+        "vehicle": "reference", "inputs": {"gearbox_ratio": [7.0, 8.0]},
+        "events": {"acceleration": {"weight": 1}}, "refine": {"cells": 0}}, "<test>"))
+    with pytest.raises(ParameterError, match="two of the study's events"):
+        one.plot("pareto")
+    page = tmp_path / "report.html"  # a report's page, as write_report leaves it
+    page.write_text("<html><body><h2>Vehicle inputs</h2></body></html>")
+    written = report.ReportResult(tmp_path, {"report.html": page}, None, ())
+    written = report.add_study(written, one)
+    assert "tune_runs.png" in written.paths and "tune_map.png" not in written.paths
+    assert (tmp_path / "tune.csv").exists()
+    assert page.read_text().index("Tuning study") < page.read_text().index("Vehicle inputs")

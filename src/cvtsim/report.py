@@ -432,11 +432,12 @@ def add_study(report: ReportResult, result, overwrite: bool = False) -> ReportRe
 
     out = report.out_dir
     paths = dict(report.paths)
-    figures = {"tune_pareto": result.plot("pareto"), "tune_runs": result.plot("runs")}
-    try:
-        figures = {"tune_map": result.plot("map"), **figures}
-    except ParameterError:  # a study of one input has no map
-        pass
+    figures = {}
+    for name, kind in (("tune_map", "map"), ("tune_pareto", "pareto"), ("tune_runs", "runs")):
+        try:
+            figures[name] = result.plot(kind)
+        except ParameterError:  # no map of one input, no front of one event
+            pass
     write_new_file(out / "tune.csv", result.to_csv(), overwrite)
     write_new_file(out / "tune.json", result.to_json() + "\n", overwrite)
     paths.update({"tune.csv": out / "tune.csv", "tune.json": out / "tune.json"})

@@ -495,8 +495,10 @@ class TuneResult:
         pts, s = score(study, ev, refs)
         best = int(np.nanargmax(s)) if np.isfinite(s).any() else None
         weighted = [e.kind for e in study.events if e.weight > 0]
-        values = np.stack([np.where(ev.feasible, pts[k], np.nan) for k in weighted], axis=1)
-        front = pareto_front(values)
+        front = np.zeros(0, dtype=int)
+        if weighted:
+            front = pareto_front(np.stack([np.where(ev.feasible, pts[k], np.nan)
+                                           for k in weighted], axis=1))
         return cls(study, ev.inputs, ev.metrics, ev.wheel_slip, ev.completed, pts, s,
                    ev.feasible, ev.violation, origin, best, current, front, refs, ev.extras)
 
