@@ -13,6 +13,7 @@ from cvtsim import events, tune
 from cvtsim.cli import main
 from cvtsim.simulate import simulate
 from cvtsim.studyfile import load_study, parse_study
+from cvtsim.vehicle import ParameterError
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -209,6 +210,8 @@ def test_more_sled_weight_a_larger_reduction():
     assert np.all(np.diff(pulled[order][:4]) > 0), pulled  # more reduction, further
     alone = result.design(result.best)["gearbox_ratio"]
     heavy = result.rescore(sled_pull=300.0)
+    with pytest.raises(ParameterError, match="sledpull = 3: is not an event"):
+        result.rescore(sledpull=3)
     assert heavy.design(heavy.best)["gearbox_ratio"] > alone
     # each sled metric is the single pull's
     k = heavy.best

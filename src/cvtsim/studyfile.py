@@ -184,6 +184,14 @@ class Study:
 
     def with_weights(self, **weights) -> "Study":
         """A copy with some events' weights changed (0 keeps the event, unscored)."""
+        kinds = [e.kind for e in self.events]
+        for kind, weight in weights.items():
+            if kind not in kinds:
+                raise ParameterError(kind, weight, f"is not an event of the study "
+                                     f"({', '.join(kinds)})")
+            if isinstance(weight, bool) or not isinstance(weight, (int, float)) \
+                    or not math.isfinite(weight) or weight < 0:
+                raise ParameterError(kind, weight, "must be a weight: a number at least 0")
         events = tuple(dataclasses.replace(e, weight=float(weights.get(e.kind, e.weight)))
                        for e in self.events)
         return self.replace(events=events)
