@@ -346,3 +346,25 @@ def test_screening_changes_no_answer():
     out = ~screened.feasible
     assert np.all(np.isnan(screened.metrics["hill_climb"][out]))
     assert np.all(np.isfinite(full.metrics["hill_climb"][out]))
+
+
+def test_input_constraints_and_impossible_designs_are_infeasible_and_say_why():
+    study = parse_study({
+        "vehicle": "reference",  # idle 1600, engagement 1800, shift 3600, governed 3800 rpm
+        "inputs": {"gearbox_ratio": [8.0], "engagement_speed": [1700.0, 1900.0, 3700.0],
+                   "shift_speed": [3600.0, 3800.0]},
+        "constraints": {"engagement_above_idle": "200 rpm", "shift_below_governed": "100 rpm"},
+        "events": {"acceleration": {"weight": 1}},
+        "refine": {"cells": 0},
+    }, "<test>")
+    result = tune.tune(study)
+    why = {(e, s): v for e, s, v in zip(result.inputs["engagement_speed"],
+                                        result.inputs["shift_speed"], result.violation)}
+    assert why[(1700.0, 3600.0)] == "engagement_speed below idle_speed + 200 rpm"
+    assert why[(1900.0, 3800.0)] == "shift_speed above governed_speed - 100 rpm"
+    assert why[(3700.0, 3600.0)].startswith("invalid: shift_speed = 3600: must be above "
+                                            "engagement_speed")
+    assert why[(1900.0, 3600.0)] == ""
+    feasible = result.feasible & (result.origin == "grid")
+    assert feasible.sum() == 1 and np.isfinite(result.score[feasible]).all()
+    assert np.all(np.isnan(result.metrics["acceleration"][~result.feasible]))
