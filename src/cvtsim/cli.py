@@ -846,10 +846,13 @@ from .cli_log import report_log_options, report_logs  # noqa: E402
 @run_settings_options
 @solver_option
 @click.option("--force", is_flag=True, help="Replace the report's files in DIR if they exist.")
+@click.option("--study", "study_path", default=None, metavar="STUDY.toml",
+              help="Add a tuning study (cvtsim tune) to the report: its figures and its best "
+                   "design beside the current one (the study's vehicle, without VEHICLE).")
 @set_option
 @report_log_options
 def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, force,
-                   sweep_ratios, logs, channel, unit, window, fit_free):
+                   sweep_ratios, logs, channel, unit, window, fit_free, study_path=None):
     """Write a design-review report into DIR: the paper's Table I for the
     analytical and traction-limited ratios (and any in --ratios), its figures
     6-9, traversal time against ratio with the slip region shaded, each figure
@@ -870,12 +873,19 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
     solver = check_solver(solver)
     extra = None if ratios is None else _parse_ratios_option(ratios)
     if sweep_ratios is not None:
-        from . import study  # noqa: PLC0415
+        from .study import parse_sweep_ratios  # noqa: PLC0415
 
         try:
-            sweep_ratios = study.parse_sweep_ratios(sweep_ratios)
+            sweep_ratios = parse_sweep_ratios(sweep_ratios)
         except ParameterError as error:
             raise CliError(f"--sweep-ratios = {sweep_ratios}: {error.allowed}") from None
+    study = None
+    if study_path is not None:
+        from .studyfile import load_study  # noqa: PLC0415
+
+        study = load_study(study_path, overrides=parse_sets(sets) or None)
+        if vehicle is None:
+            vehicle = study.vehicle_source
     loaded = load(vehicle, sets=sets)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
     logs, fit_free = report_logs(logs, channel, unit, window, fit_free)
@@ -887,6 +897,7 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
         raise CliError(f"--out = {out_dir!r}: {error.allowed}") from None
     existing = [name for name in report_module.planned_files(logs is not None,
                                                              fit_free is not None)
+                + (report_module.study_files() if study else [])
                 if os.path.exists(os.path.join(out_dir, name))]
     if existing and not force:
         first = os.path.join(out_dir, existing[0])
@@ -908,6 +919,12 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
                 title=f"cvtsim report: {loaded.name}", source=source,
                 progress=progress if bar.is_shown else None, sweep_ratios=sweep_ratios,
                 logs=logs, fit_free=fit_free, name=loaded.name)
+        if study is not None:
+            from .tune import tune  # noqa: PLC0415
+
+            # Every grid design in every event: the maps show the infeasible too.
+            result = report_module.add_study(result, tune(study, screen=False),
+                                             overwrite=True)
     except OSError as error:
         raise CliError(f"--out = {out_dir}: cannot write ({error.strerror or error})") from None
     click.echo(f"report written to {result.html}")
@@ -972,3 +989,8 @@ _register_log_commands(cli)
 from .cli_events import register as _register_event_commands  # noqa: E402
 
 _register_event_commands(cli)
+
+# The tuning command (tune) is in cli_tune.
+from .cli_tune import register as _register_tune_commands  # noqa: E402
+
+_register_tune_commands(cli)
