@@ -907,6 +907,12 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
             raise CliError(f"--out = {out_dir}: {first} exists; use --force to replace the "
                            "report's files, or choose another folder")
     source = "the reference vehicle (packaged with cvtsim)" if vehicle is None else vehicle
+    tuned = None
+    if study is not None:
+        from .tune import tune  # noqa: PLC0415
+
+        # Every grid design in every event: the maps show the infeasible too.
+        tuned = tune(study, screen=False)
     bar = _bar(length=1, label="writing the report")
     try:
         with bar:
@@ -918,13 +924,7 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
                 loaded.vehicle, settings, extra, out_dir, solver, overwrite=True,
                 title=f"cvtsim report: {loaded.name}", source=source,
                 progress=progress if bar.is_shown else None, sweep_ratios=sweep_ratios,
-                logs=logs, fit_free=fit_free, name=loaded.name)
-        if study is not None:
-            from .tune import tune  # noqa: PLC0415
-
-            # Every grid design in every event: the maps show the infeasible too.
-            result = report_module.add_study(result, tune(study, screen=False),
-                                             overwrite=True)
+                logs=logs, fit_free=fit_free, name=loaded.name, study=tuned)
     except OSError as error:
         raise CliError(f"--out = {out_dir}: cannot write ({error.strerror or error})") from None
     click.echo(f"report written to {result.html}")

@@ -139,7 +139,7 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
                  overwrite: bool = False, *, title: str | None = None,
                  source: str | None = None, progress=None,
                  sweep_ratios=None, logs=None, fit_free=None,
-                 name: str | None = None) -> ReportResult:
+                 name: str | None = None, study=None) -> ReportResult:
     """Write the report for ``vehicle`` into ``out_dir`` (created if missing).
 
     ``ratios`` are gearbox ratios to show beside the analytical and
@@ -164,7 +164,9 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
     input names, or a comma list) fits those inputs to the logs first, and
     the report is then of the calibrated vehicle. Logs are read and checked
     before anything is computed or written; ``name`` labels the vehicle in
-    their figures.
+    their figures. ``study`` (a :class:`cvtsim.tune_result.TuneResult`) adds
+    the tuning study's section, figures and tables (:func:`add_study`), in
+    the same staged folder.
     """
     settings = settings or RunSettings()
     solver = solver or default_solver()
@@ -182,7 +184,8 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
 
         log_inputs = (report_log.as_logs(logs), report_log.check_fit_free(fit_free))
     out = check_out_dir(out_dir)
-    names = planned_files(logs=log_inputs is not None, fit=fit_free is not None)
+    names = (planned_files(logs=log_inputs is not None, fit=fit_free is not None)
+             + (study_files() if study is not None else []))
     paths = {name: out / name for name in names}
     if not overwrite:
         for name in names:
@@ -258,6 +261,11 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
         page = _html_page(title or "cvtsim report: gearbox ratio", vehicle, settings, solver,
                           optimum, rows, heading, embedded, source,
                           log_section="" if section is None else section.html(embedded))
+        if study is not None:
+            page = _with_study(page, study, staging)
+            # (a study of one input has no map, of one event no front)
+            names = [name for name in names if staged[name].exists() or name == "report.html"]
+            paths = {name: out / name for name in names}
         _write_text(staged["report.html"], page)
         _move_into_place(staging, out, names, overwrite)
     finally:
@@ -512,52 +520,53 @@ def add_study(report: ReportResult, result, overwrite: bool = False) -> ReportRe
     """Add a tuning study (a :class:`cvtsim.tune.TuneResult`) to a written
     report: its designs (``tune.csv``, ``tune.json``), its figures (PNG and
     SVG) and a section of ``report.html`` with the best design beside the
-    current one and the figures. Each file is written whole or not at all;
-    an existing one only with ``overwrite``."""
-    from .results import write_new_file  # noqa: PLC0415
-
+    current one and the figures. The files are staged in a temporary folder
+    inside the report's and each renamed into place; an existing one is
+    replaced only with ``overwrite``. (``write_report(..., study=)`` makes
+    the whole report with its study at once.)"""
     out = report.out_dir
+    if not overwrite:
+        for name in study_files():
+            if (out / name).exists():
+                raise FileExistsError(f"{out / name} already exists; pass overwrite=True "
+                                      "to replace it")
+    staging = Path(tempfile.mkdtemp(prefix=".study.", suffix=".tmp", dir=out))
+    try:
+        page = _with_study(report.html.read_text(encoding="utf-8"), result, staging)
+        _write_text(staging / "report.html", page)
+        for name in study_files() + ["report.html"]:
+            if (staging / name).exists():
+                os.replace(staging / name, out / name)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
     paths = dict(report.paths)
+    paths.update({name: out / name for name in study_files() if (out / name).exists()})
+    return ReportResult(out, paths, report.optimum, report.runs, report.labels, report.table)
+
+
+def _with_study(page: str, result, folder: Path) -> str:
+    """Write a tuning study's files into ``folder`` and return ``page`` with
+    its section, before the vehicle's inputs."""
     figures = {}
     for name, kind in (("tune_map", "map"), ("tune_pareto", "pareto"), ("tune_runs", "runs")):
         try:
             figures[name] = result.plot(kind)
         except ParameterError:  # no map of one input, no front of one event
             pass
-    write_new_file(out / "tune.csv", result.to_csv(), overwrite)
-    write_new_file(out / "tune.json", result.to_json() + "\n", overwrite)
-    paths.update({"tune.csv": out / "tune.csv", "tune.json": out / "tune.json"})
+    _write_text(folder / "tune.csv", result.to_csv())
+    _write_text(folder / "tune.json", result.to_json() + "\n")
     embedded = {}
     for name, fig in figures.items():
         for ext in FIGURE_FORMATS:
             buffer = io.BytesIO()
             fig.savefig(buffer, format=ext, dpi=PNG_DPI)
-            path = out / f"{name}.{ext}"
-            _write_bytes_whole(path, buffer.getvalue(), overwrite)
-            paths[f"{name}.{ext}"] = path
+            (folder / f"{name}.{ext}").write_bytes(buffer.getvalue())
             if ext == "png":
                 embedded[name] = base64.b64encode(buffer.getvalue()).decode("ascii")
-    page = report.html.read_text(encoding="utf-8")
     section = _study_section(result, embedded)
     anchor = "<h2>Vehicle inputs</h2>"
-    page = page.replace(anchor, section + anchor, 1) if anchor in page else \
-        page.replace("</body>", section + "</body>", 1)
-    write_new_file(report.html, page, overwrite=True)
-    return ReportResult(out, paths, report.optimum, report.runs, report.labels, report.table)
-
-
-def _write_bytes_whole(path: Path, data: bytes, overwrite: bool) -> None:
-    if not overwrite and path.exists():
-        raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
-                                         dir=path.parent)
-    try:
-        with os.fdopen(handle, "wb") as out:
-            out.write(data)
-        os.replace(temporary, path)
-    except BaseException:
-        os.unlink(temporary)
-        raise
+    return (page.replace(anchor, section + anchor, 1) if anchor in page
+            else page.replace("</body>", section + "</body>", 1))
 
 
 def _study_section(result, embedded) -> str:
