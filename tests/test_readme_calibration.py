@@ -46,6 +46,10 @@ def walkthrough(tmp_path_factory):
     code = make_log[len('python -c "'):].rstrip().rstrip('"')
     import os
 
+    import shutil
+
+    (folder / "examples").mkdir()
+    shutil.copy(README.parent / "examples" / "tune-reference.toml", folder / "examples")
     cwd = os.getcwd()
     os.chdir(folder)
     try:
@@ -63,7 +67,7 @@ def test_each_command_prints_what_the_readme_shows(walkthrough, capsys, monkeypa
     commands = [c.strip() for c, _ in blocks]
     kinds = [c.split()[1] for c in commands]
     # the walkthrough in its order: overlay, fit (twice), report, tune
-    assert kinds == ["compare-log", "fit", "fit", "report", "optimize"], kinds
+    assert kinds == ["compare-log", "fit", "fit", "report", "optimize", "tune"], kinds
     for command, output in blocks:
         code, out, err = invoke(capsys, *_args(command.strip()))
         assert code == 0, (command, err)

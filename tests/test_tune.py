@@ -22,6 +22,10 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 # value is a thousand times that, and far below any difference a design makes
 # (one resolution step of the ratio moves the time by about 1e-4 s).
 SAME_RUN = 1e-9
+# The tuning study's sled pulls are the batch pull (DOP853 at rtol 1e-9); the
+# single sled_pull integrates the same model by solve_ivp at rtol 1e-8, and the
+# two agree to about 3e-7 (tests/test_sled_batch.py holds them to 1e-6).
+SAME_PULL = 1e-6
 
 
 def small_study(**changes):
@@ -217,7 +221,7 @@ def test_more_sled_weight_a_larger_reduction():
     k = heavy.best
     single = events.sled_pull(study.vehicle.replace(**study.event("sled_pull").road),
                               result.inputs["gearbox_ratio"][k], study.settings)
-    assert pulled[k] == pytest.approx(single.distance_pulled, rel=SAME_RUN)
+    assert pulled[k] == pytest.approx(single.distance_pulled, rel=SAME_PULL)
 
 
 def test_the_shipped_examples_best_design_equals_single_runs():
@@ -311,6 +315,27 @@ def test_set_reaches_the_study_vehicle(capsys):
     code, out, err = invoke(capsys, "tune", str(EXAMPLES / "tune-reference.toml"),
                             "--set", "mass=-1")
     assert code == 2 and err.strip() == "cvtsim: error: mass = -1: must be greater than zero"
+
+
+def test_vehicle_replaces_the_studys_car(capsys, tmp_path):
+    """--vehicle tunes another car (a calibrated one) with the same study: its
+    current design is that car's, and a file that is not there is one line."""
+    path = EXAMPLES / "tune-baja2025.toml"
+    code, out, err = invoke(capsys, "tune", str(path), "--vehicle", "reference", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    from cvtsim.vehiclefile import reference_vehicle
+
+    ref = reference_vehicle()
+    assert data["current"]["inputs"]["gearbox_ratio"] == pytest.approx(ref.gearbox_ratio)
+    run = simulate(ref, ref.gearbox_ratio, tune.event_settings(
+        load_study(path, vehicle="reference"),
+        load_study(path, vehicle="reference").event("acceleration")))
+    assert data["current"]["events"]["acceleration"]["traversal_time"] == pytest.approx(
+        run.traversal_time, rel=SAME_RUN)
+    code, out, err = invoke(capsys, "tune", str(path), "--vehicle", str(tmp_path / "no.toml"))
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "--vehicle" in err and "no such vehicle file" in err
 
 
 @pytest.mark.parametrize("car, grade", [("reference", 0.0), ("baja2025", 0.0),

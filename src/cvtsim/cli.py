@@ -632,7 +632,9 @@ class _Bar:
         return None
 
 
-def _bar(length: int, label: str, enabled: bool = True) -> _Bar:
+def progress_bar(length: int, label: str, enabled: bool = True) -> _Bar:
+    """A progress bar on stderr (shown only where stderr is a terminal) for
+    the commands that take seconds; ``update`` it as the work goes."""
     return _Bar(length, label, enabled and sys.stderr is not None and sys.stderr.isatty())
 
 
@@ -641,7 +643,7 @@ def _progress(length: int, enabled: bool):
     when stderr is not a terminal, for JSON output or for a few runs."""
     if not enabled or length < 20 or not sys.stderr.isatty():
         return None, None
-    bar = _bar(length, "simulating")
+    bar = progress_bar(length, "simulating")
     return bar, lambda count: bar.update(count - bar.pos)
 
 
@@ -813,7 +815,7 @@ def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force
     check_csv(csv_path, force, as_json)
     # The stepping solver takes seconds: show the search move (its length is
     # not known in advance; about one coarse sweep and six levels of zoom).
-    bar = _bar(1 + study.COARSE_POINTS + 6 * study.ZOOM_POINTS, "searching",
+    bar = progress_bar(1 + study.COARSE_POINTS + 6 * study.ZOOM_POINTS, "searching",
                enabled=solver == "stepping" and not as_json)
 
     def progress(count):
@@ -913,7 +915,7 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
 
         # Every grid design in every event: the maps show the infeasible too.
         tuned = tune(study, screen=False)
-    bar = _bar(length=1, label="writing the report")
+    bar = progress_bar(length=1, label="writing the report")
     try:
         with bar:
             def progress(done, total):

@@ -20,10 +20,13 @@ PARETO_SHOWN = 15
 @click.option("--workers", type=click.IntRange(1, 256), default=None,
               help="Worker processes for large batches (default: one per CPU).")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+@click.option("--vehicle", "vehicle", metavar="VEHICLE", default=None,
+              help="Tune this vehicle (a file, or a built-in's name) instead of the one the "
+                   "study names, e.g. a car calibrated by cvtsim fit.")
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="Set any input of the study's vehicle, e.g. --set shift_speed=3400 or "
                    "--set 'mass=250 kg'; repeatable.")
-def tune_command(study_path, csv_path, force, workers, as_json, sets):
+def tune_command(study_path, csv_path, force, workers, as_json, vehicle, sets):
     """Tune the drivetrain for the events: evaluate every combination of the
     study's design inputs in every event, refine the best designs to each
     input's resolution, and print the best design beside the vehicle's
@@ -35,14 +38,23 @@ def tune_command(study_path, csv_path, force, workers, as_json, sets):
       cvtsim tune examples/tune-baja2025.toml
       cvtsim tune examples/tune-reference.toml --csv designs.csv
       cvtsim tune my_study.toml --set mass=260kg --json
+      cvtsim tune examples/tune-reference.toml --vehicle my_car_calibrated.toml
     """
     from . import cli  # noqa: PLC0415 (cli imports this module)
     from .studyfile import load_study  # noqa: PLC0415
     from .tune import tune  # noqa: PLC0415
 
     cli.check_csv(csv_path, force, as_json)
-    study = load_study(study_path, overrides=cli.parse_sets(sets) or None)
-    bar = cli._bar(length=max(1, study.grid_size * len(study.events)), label="tuning",
+    if vehicle is not None:
+        import os  # noqa: PLC0415
+
+        from .builtins import BUILTINS, is_builtin  # noqa: PLC0415
+
+        if not is_builtin(vehicle) and not os.path.isfile(vehicle):
+            raise cli.CliError(f"--vehicle = {vehicle}: no such vehicle file, and not a "
+                               f"built-in ({', '.join(BUILTINS)})")
+    study = load_study(study_path, overrides=cli.parse_sets(sets) or None, vehicle=vehicle)
+    bar = cli.progress_bar(length=max(1, study.grid_size * len(study.events)), label="tuning",
                    enabled=not as_json)
     with bar:
         def progress(done, total):

@@ -203,9 +203,10 @@ class Study:
 
 # -- reading -------------------------------------------------------------------------
 
-def load_study(path, *, overrides: dict | None = None) -> Study:
+def load_study(path, *, overrides: dict | None = None, vehicle=None) -> Study:
     """Read a study file; ``overrides`` (SI values by vehicle input, as
-    ``--set`` gives them) change the vehicle it names."""
+    ``--set`` gives them) change the vehicle it names; ``vehicle`` (a built-in's
+    name or a vehicle file's path, from the current folder) replaces it."""
     source = str(path)
     try:
         raw = _read_bytes(Path(path), source)
@@ -222,6 +223,11 @@ def load_study(path, *, overrides: dict | None = None) -> Study:
     except VehicleFileError as error:
         raise StudyFileError(error.source, error.location,
                              allowed=error.allowed.replace("vehicle file", "study file")) from None
+    if vehicle is not None:
+        from . import builtins  # noqa: PLC0415
+
+        data = dict(data, vehicle=str(vehicle) if builtins.is_builtin(str(vehicle))
+                    else str(Path(vehicle).absolute()))
     return parse_study(data, source, base=Path(path).parent, overrides=overrides)
 
 

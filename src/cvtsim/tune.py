@@ -453,7 +453,7 @@ def tune(study: Study, progress=None, workers=None, executor=None,
                            current=len(grid))
     hill = study.event("hill_climb")
     if hill is not None and hill.steepest_grade:
-        result = dataclasses.replace(result, steepest_grades=result._steepest_grades(hill))
+        result = dataclasses.replace(result, steepest_grades=result.steepest_grades_for(hill))
     return result
 
 

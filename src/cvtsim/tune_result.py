@@ -98,7 +98,7 @@ class TuneResult:
                         self.extras, self.feasible, self.violation)
         return TuneResult.of(study, ev, self.origin, self.current)
 
-    def _steepest_grades(self, hill: Event) -> dict:
+    def steepest_grades_for(self, hill: Event) -> dict:
         from .events import steepest_grade  # noqa: PLC0415
 
         out = {}
