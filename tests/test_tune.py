@@ -225,18 +225,17 @@ def test_more_sled_weight_a_larger_reduction():
 
 
 def test_the_shipped_examples_best_design_equals_single_runs():
-    """Each shipped study (the sled pull left out where it is: its simple
-    batch is one solve_ivp pull a design, seconds a grid) tuned; its best
-    design's metrics are those of single runs with its inputs."""
+    """Each shipped study tuned (the reference car's with its sled pull); its
+    best design's metrics are those of single runs with its inputs."""
     for path in sorted(EXAMPLES.glob("tune-*.toml")):
         study = load_study(path)
-        study = study.replace(events=tuple(e for e in study.events if e.kind != "sled_pull"))
         result = tune.tune(study)
         assert result.best is not None, path
         singles = single_metrics(study, result.design(result.best))
         for e in study.events:
             assert result.metrics[e.kind][result.best] == pytest.approx(
-                singles[e.kind][0], rel=SAME_RUN), (path, e.kind)
+                singles[e.kind][0], rel=SAME_PULL if e.kind == "sled_pull" else SAME_RUN), \
+                (path, e.kind)
             assert bool(result.wheel_slip[e.kind][result.best]) == singles[e.kind][1]
         assert result.score[result.best] >= np.nanmax(result.score[result.origin == "grid"])
         assert result.score[result.best] >= result.score[result.current] or \
