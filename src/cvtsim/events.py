@@ -631,20 +631,11 @@ def _pull_batch(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, di
             y1 = (B @ flat[:n_stages]).reshape(3, k) * hs + y
             m1 = pull.model(y1[2])
             _rates(m1, mode, y1, out=K[n_stages], q=q)
-            scale = atol + np.maximum(np.abs(y), np.abs(y1)) * rtol
-            e5 = (dop.E5 @ flat[:n_stages + 1]).reshape(3, k) / scale
-            e3 = (dop.E3 @ flat[:n_stages + 1]).reshape(3, k) / scale
-            n5, n3 = (e5 * e5).sum(axis=0), (e3 * e3).sum(axis=0)
-            den = n5 + 0.01 * n3
-            err = np.where(den > 0.0, hs * n5 / np.sqrt(den * 3.0), 0.0)
-            err[~np.isfinite(den) | ~np.isfinite(y1).all(axis=0)] = np.inf
-            factor = np.where(err == 0.0, dop.MAX_FACTOR,
-                              np.minimum(dop.MAX_FACTOR, dop.SAFETY * err ** dop.ERROR_EXPONENT))
+            err, factor = dop.step_control(flat, y, y1, hs, rtol, atol)
             ok = err < 1.0
             if not ok.all():
                 bad = ~ok
-                h[bad] = hs[bad] * np.maximum(dop.MIN_FACTOR,
-                                              dop.SAFETY * err[bad] ** dop.ERROR_EXPONENT)
+                dop.shrink(h, hs, err, bad)
                 rejected |= bad
                 if not ok.any():
                     continue

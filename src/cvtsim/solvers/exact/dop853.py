@@ -123,6 +123,35 @@ MAX_FACTOR = 10.0
 ERROR_EXPONENT = -1.0 / 8.0
 
 
+def step_control(flat, y, y1, hs, rtol, atol):
+    """The error of a step of each row, and the factor for its next step
+    (scipy's DOP853 estimate and controller): ``flat`` the stages, shape
+    (stages + 1, components x rows), components first as ``y`` and ``y1``
+    (the states before and after, shape (components, rows)), ``hs`` the
+    rows' steps. A step whose estimate or end state is not finite (it
+    overflowed) has an infinite error: it is rejected. Returns
+    ``(err, factor)``; the step is accepted where ``err < 1``."""
+    k = y.shape[1]
+    scale = atol + np.maximum(np.abs(y), np.abs(y1)) * rtol
+    e5 = (E5 @ flat[:N_STAGES + 1]).reshape(-1, k) / scale
+    e3 = (E3 @ flat[:N_STAGES + 1]).reshape(-1, k) / scale
+    n5, n3 = (e5 * e5).sum(axis=0), (e3 * e3).sum(axis=0)
+    den = n5 + 0.01 * n3
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        err = np.where(den > 0.0, hs * n5 / np.sqrt(den * y.shape[0]), 0.0)
+        err[~np.isfinite(den) | ~np.isfinite(y1).all(axis=0)] = np.inf
+        factor = np.where(err == 0.0, MAX_FACTOR,
+                          np.minimum(MAX_FACTOR, SAFETY * err ** ERROR_EXPONENT))
+    return err, factor
+
+
+def shrink(h, hs, err, bad):
+    """Shorten the rejected steps ``bad`` (in place in ``h``) from their
+    tried length ``hs`` by their error ``err``."""
+    with np.errstate(divide="ignore", over="ignore"):
+        h[bad] = hs[bad] * np.maximum(MIN_FACTOR, SAFETY * err[bad] ** ERROR_EXPONENT)
+
+
 def dense(y_old, F, x):
     """The continuous extension at x in [0, 1] of a step from ``y_old``
     with coefficients ``F`` (``y_old`` of shape (rows, components) with ``F``

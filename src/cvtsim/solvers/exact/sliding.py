@@ -267,22 +267,13 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
         Y1 = state(B, n_stages)
         raw1 = rates(Y1, out=K[n_stages])[1]
         y1, f1 = Y1.T, K[n_stages].T  # (rows, 3) views
-        scale = atol + np.maximum(np.abs(Y), np.abs(Y1)) * rtol
-        e5 = (dop.E5 @ flat[:n_stages + 1]).reshape(3, k) / scale
-        e3 = (dop.E3 @ flat[:n_stages + 1]).reshape(3, k) / scale
-        n5, n3 = (e5 * e5).sum(axis=0), (e3 * e3).sum(axis=0)
-        den = n5 + 0.01 * n3
-        with np.errstate(divide="ignore", invalid="ignore"):
-            err = np.where(den > 0.0, hs * n5 / np.sqrt(den * 3.0), 0.0)
-            # A step that overflows (a phase's formula taken far beyond the
-            # phase) has no error estimate: it is rejected.
-            err[~np.isfinite(den) | ~np.isfinite(Y1).all(axis=0)] = np.inf
-            factor = np.where(err == 0.0, dop.MAX_FACTOR,
-                              np.minimum(dop.MAX_FACTOR, dop.SAFETY * err ** dop.ERROR_EXPONENT))
+        # (A step that overflows, a phase's formula taken far beyond the
+        # phase, has no error estimate: it is rejected.)
+        err, factor = dop.step_control(flat, Y, Y1, hs, rtol, atol)
         ok = err < 1.0
         if not ok.all():
             bad = ~ok
-            h[bad] = hs[bad] * np.maximum(dop.MIN_FACTOR, dop.SAFETY * err[bad] ** dop.ERROR_EXPONENT)
+            dop.shrink(h, hs, err, bad)
             rejected |= bad
             if not ok.any():
                 continue
