@@ -445,7 +445,6 @@ class _Pull:
     def __init__(self, vehicle: Vehicle, columns: dict):
         base = Model.of(vehicle, designs=columns)
         self.base = base
-        self.vehicle = vehicle
         self.pull0 = base.column("hitch_force_longitudinal").copy()
         self.growth = base.column("hitch_force_growth").copy()
 
@@ -631,17 +630,9 @@ def _pull_batch(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, di
             y1 = (B @ flat[:n_stages]).reshape(3, k) * hs + y
             m1 = pull.model(y1[2])
             _rates(m1, mode, y1, out=K[n_stages], q=q)
-            err, factor = dop.step_control(flat, y, y1, hs, rtol, atol)
-            ok = err < 1.0
-            if not ok.all():
-                bad = ~ok
-                dop.shrink(h, hs, err, bad)
-                rejected |= bad
-                if not ok.any():
-                    continue
-            a = np.nonzero(ok)[0]
-            grow = np.where(rejected[a], np.minimum(1.0, factor[a]), factor[a])
-            rejected[a] = False
+            a, grow = dop.accept(flat, y, y1, hs, h, rejected, rtol, atol)
+            if a.size == 0:
+                continue
             f1 = K[n_stages]
             marg1 = _margins(m1, y1[0])
             ya, y1a, ma, qa, ha = y[:, a], y1[:, a], mode[a], q[a], hs[a]

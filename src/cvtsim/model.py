@@ -87,8 +87,7 @@ class Model:
         self.torque_shift = engine.engine_torque(self.shift_speed, self.torque_polynomial)
         self.torque_governed = engine.engine_torque(self.governed_speed,
                                                     self.torque_polynomial)
-        self.per_design = tuple(k for k, x in self.__dict__.items()
-                                if type(x) in (np.ndarray, tuple) and _per_row(x))
+        self.per_design = _per_design(self.__dict__)
 
     def _fold_loads(self):
         """The parameters that the grade and the hitch forces enter: rolling
@@ -194,9 +193,7 @@ class Model:
         out.__dict__.update(state)
         out.hitch_force_longitudinal = _plain(force)
         out._fold_loads()
-        keys = ("hitch_force_longitudinal", "rolling_force", "other_force", "moment_at_rest")
-        out.per_design = (tuple(k for k in self.per_design if k not in keys)
-                          + tuple(k for k in keys if _per_row(out.__dict__[k])))
+        out.per_design = _per_design(out.__dict__)
         return out
 
     def row(self, i: int) -> "Model":
@@ -269,6 +266,11 @@ class Model:
 #: What a model keeps once worked out (dropped from its subsets and pickles).
 _CACHED = ("_column", "_bounds")
 _ALL = slice(None)
+
+
+def _per_design(state: dict) -> tuple:
+    """The keys of a model's state that hold one value a design."""
+    return tuple(k for k, x in state.items() if type(x) in (np.ndarray, tuple) and _per_row(x))
 
 
 def _per_row(x) -> bool:

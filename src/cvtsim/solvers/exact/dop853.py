@@ -145,11 +145,22 @@ def step_control(flat, y, y1, hs, rtol, atol):
     return err, factor
 
 
-def shrink(h, hs, err, bad):
-    """Shorten the rejected steps ``bad`` (in place in ``h``) from their
-    tried length ``hs`` by their error ``err``."""
-    with np.errstate(divide="ignore", over="ignore"):
-        h[bad] = hs[bad] * np.maximum(MIN_FACTOR, SAFETY * err[bad] ** ERROR_EXPONENT)
+def accept(flat, y, y1, hs, h, rejected, rtol, atol):
+    """Accept or reject each row's step (:func:`step_control`): rejected
+    steps are shortened in ``h`` and flagged in ``rejected`` (in place);
+    returns the accepted rows' positions and the factor for their next step
+    (at most 1 right after a rejection, as scipy's controller)."""
+    err, factor = step_control(flat, y, y1, hs, rtol, atol)
+    ok = err < 1.0
+    if not ok.all():
+        bad = ~ok
+        with np.errstate(divide="ignore", over="ignore"):
+            h[bad] = hs[bad] * np.maximum(MIN_FACTOR, SAFETY * err[bad] ** ERROR_EXPONENT)
+        rejected |= bad
+    a = np.nonzero(ok)[0]
+    grow = np.where(rejected[a], np.minimum(1.0, factor[a]), factor[a])
+    rejected[a] = False
+    return a, grow
 
 
 def dense(y_old, F, x):

@@ -269,18 +269,10 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
         y1, f1 = Y1.T, K[n_stages].T  # (rows, 3) views
         # (A step that overflows, a phase's formula taken far beyond the
         # phase, has no error estimate: it is rejected.)
-        err, factor = dop.step_control(flat, Y, Y1, hs, rtol, atol)
-        ok = err < 1.0
-        if not ok.all():
-            bad = ~ok
-            dop.shrink(h, hs, err, bad)
-            rejected |= bad
-            if not ok.any():
-                continue
         # -- accepted steps (a: their positions among the active rows)
-        a = np.nonzero(ok)[0]
-        grow = np.where(rejected[a], np.minimum(1.0, factor[a]), factor[a])
-        rejected[a] = False
+        a, grow = dop.accept(flat, Y, Y1, hs, h, rejected, rtol, atol)
+        if a.size == 0:
+            continue
         ya, y1a, qa, ha = y[a], y1[a], q[a], hs[a]
         ra = rows[a]
         lo_b = bounds[a, np.maximum(qa, 0)]
