@@ -78,6 +78,18 @@ def test_a_grid_of_shift_speed_and_ratio(reference):
     _same_as_single_runs(reference, batch, range(12))
 
 
+def test_a_batch_of_one_design_carries_what_it_varied(reference):
+    """A batch of one design holds its inputs as floats (one run's arithmetic);
+    its row still names every input the design set, as a longer batch's do,
+    and gives the single run with them, to the bit."""
+    batch = simulate_batch(reference, {"mass": [300.0], "gearbox_ratio": [8.0]}, RUN)
+    assert set(batch.inputs) == {"mass", "gearbox_ratio"}
+    assert float(batch.inputs["mass"][0]) == 300.0
+    two = simulate_batch(reference, {"mass": [300.0, 300.0], "gearbox_ratio": [8.0, 8.0]}, RUN)
+    assert float(batch.traversal_time[0]) == float(two.traversal_time[0])
+    _same_as_single_runs(reference, batch, range(1))
+
+
 def test_the_stepping_batch_gives_its_single_runs(reference):
     batch = simulate_batch(reference, {"mass": [200.0, 260.0], "gearbox_ratio": [8.0, 9.0]},
                            RUN, solver="stepping")

@@ -6,8 +6,6 @@ All functions take scalars or numpy arrays; SI units.
 
 from __future__ import annotations
 
-import numpy as np
-
 
 def tractive_force(torque, overall_ratio, efficiency, tyre_radius):
     """F_xr = T N_tf eta_tf / r, paper eq 6 [N], before inertia losses.
@@ -75,7 +73,7 @@ def acceleration(tractive, drag, rolling, effective_mass, other_resistance=0.0):
     >>> round(acceleration(1000.0, 50.0, 100.0, 250.0), 6)
     3.4
     """
-    if np.ndim(drag) == 0 and drag == 0.0:  # (a force balance with no drag: one op fewer)
+    if isinstance(drag, (float, int)) and drag == 0.0:  # (no drag: one op fewer)
         return (tractive - (rolling + other_resistance)) / effective_mass
     return (tractive - drag - (rolling + other_resistance)) / effective_mass
 

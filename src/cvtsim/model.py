@@ -125,7 +125,10 @@ class Model:
         shape = np.broadcast_shapes(*(a.shape for a in arrays)) if arrays else (1,)
         n = int(np.prod(shape)) if shape else 1
         for name, a in zip(varying, arrays):
-            values[name] = np.broadcast_to(a, shape).reshape(n).copy()
+            # (A batch of one design holds floats, as one run: its arithmetic
+            # is then Python's, not numpy's on arrays of one entry.)
+            values[name] = float(a.reshape(-1)[0]) if n == 1 else (
+                np.broadcast_to(a, shape).reshape(n).copy())
         model = cls(vehicle, values, n)
         model.design_order = tuple(varying)
         return model
@@ -212,6 +215,8 @@ class Model:
         """The inputs that vary from design to design, in the order the
         designs named them."""
         order = getattr(self, "design_order", ())
+        if self.n == 1:  # (its inputs are floats: those the design named)
+            return tuple(order)
         return tuple(k for k in order if k in self.per_design) + tuple(
             k for k in INPUTS if k in self.per_design and k not in order
             and k != "torque_polynomial")

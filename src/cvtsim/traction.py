@@ -73,7 +73,9 @@ def rear_axle_load_at(moment, mass, acceleration, cg_height, wheelbase):
 
 
 def _is_zero(x) -> bool:
-    return type(x) is float and x == 0.0 or (np.ndim(x) == 0 and x == 0.0)
+    # (a plain number only: an array, even a zero one, takes the general
+    # formula, which gives the same values with an op more)
+    return isinstance(x, (float, int)) and x == 0.0
 
 
 def traction_limited_rear_axle_load(friction, moment, wheelbase, cg_height, resistance=0.0):

@@ -131,14 +131,16 @@ def _step_cap(model, y, f, raw, q, bounds, held, locked, parked, acc):
     if not free.any():
         return cap
     r = np.nonzero(free)[0]
-    v, w, qr = y[r, 0], y[r, 1], q[r]
-    dv, dw = np.abs(f[r, 0]), np.abs(f[r, 1])
+    # (every row free, as mostly: views, not copies)
+    rows = slice(None) if r.size == len(q) else r
+    v, w, qr, fv, fw = y[rows, 0], y[rows, 1], q[rows], f[rows, 0], f[rows, 1]
+    dv, dw = np.abs(fv), np.abs(fw)
     below = qr < GOVERNED
     lo = bounds[r, np.minimum(qr, 4)]
     hi = bounds[r, np.minimum(qr + 1, 4)]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         reach = np.minimum.reduce([
-            np.abs(w - v) / np.abs(f[r, 1] - f[r, 0]),  # grip
+            np.abs(w - v) / np.abs(fw - fv),  # grip
             np.where(below & (qr > 0), (w - lo) / dw, np.inf),  # down a phase
             np.where(below, (hi - w) / dw, np.inf),  # up a phase
             v / dv,  # to rest
@@ -152,7 +154,7 @@ def _step_cap(model, y, f, raw, q, bounds, held, locked, parked, acc):
             slope = (_raw_at(model.take(k), v[top] + step, w[top], qr[top]) - raw[k]) / step
             reach[top] = np.minimum(reach[top], np.abs(raw[k]) / np.abs(slope * f[k, 0]))
     reach = np.where(np.isnan(reach), 0.0, reach)
-    cap[r] = np.maximum(acc.max_step, np.minimum(acc.event_reach * reach, acc.max_free_step))
+    cap[rows] = np.maximum(acc.max_step, np.minimum(acc.event_reach * reach, acc.max_free_step))
     return cap
 
 
@@ -273,14 +275,18 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
         a, grow = dop.accept(flat, Y, Y1, hs, h, rejected, rtol, atol)
         if a.size == 0:
             continue
-        ya, y1a, qa, ha = y[a], y1[a], q[a], hs[a]
-        ra = rows[a]
+        every = a.size == k  # every row accepted (most steps): views, not copies
+        taken = slice(None) if every else a
+        if every:
+            ya, y1a, qa, ha, ra = y, y1, q, hs, rows
+        else:
+            ya, y1a, qa, ha, ra = y[a], y1[a], q[a], hs[a], rows[a]
         lo_b = bounds[a, np.maximum(qa, 0)]
         hi_b = bounds[a, np.minimum(qa + 1, 4)]
         gap0, gap1 = ya[:, 1] - ya[:, 0], y1a[:, 1] - y1a[:, 0]
-        ha_ = held[a]
-        la_ = locked[a]
-        pa_ = parked[a]
+        ha_ = held[taken] if not every else held.copy()
+        la_ = locked[taken] if not every else locked.copy()
+        pa_ = parked[taken] if not every else parked.copy()
         cross = np.zeros((len(a), 9), dtype=bool)
         # Grip: the surface speed back down to the vehicle speed (from a gap
         # of zero too: wheels that stop spinning up as soon as they start).
@@ -288,7 +294,7 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
         cross[:, 1] = ~ha_ & (qa < GOVERNED) & (ya[:, 1] < hi_b) & (y1a[:, 1] >= hi_b)
         cross[:, 2] = (~ha_ & (qa > 0) & (qa < GOVERNED) & (ya[:, 1] > lo_b)
                        & (y1a[:, 1] <= lo_b))
-        cross[:, 3] = (qa == GOVERNED) & (raw[a] > 0.0) & (raw1[a] <= 0.0)
+        cross[:, 3] = (qa == GOVERNED) & (raw[taken] > 0.0) & (raw1[taken] <= 0.0)
         # Held at a boundary: released when eq 29 of the phase below turns
         # negative there (down) or that of the phase above turns positive (up).
         below0 = below1 = above0 = above1 = np.zeros(len(a))
@@ -317,14 +323,14 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
         # The car comes to rest (eq 28 with mu_k braking it: too little grip
         # against the resistances).
         cross[:, 8] = ~pa_ & (ya[:, 0] > 0.0) & (y1a[:, 0] <= 0.0)
-        hit = ~reached[a] & (ya[:, 2] < distance) & (y1a[:, 2] >= distance)
-        x_end = np.ones(len(a))
-        which = np.full(len(a), -1)
-        F = None
+        hit = ~reached[taken] & (ya[:, 2] < distance) & (y1a[:, 2] >= distance)
         need = cross.any(axis=1) | hit
         if record:
             need[:] = True
         if need.any():
+            x_end = np.ones(len(a))
+            which = np.full(len(a), -1)
+            F = None
             e = np.nonzero(need)[0]
             # The extra stages of the continuous extension, components first
             # as the step's own.
@@ -390,114 +396,122 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
                 traversal[ra[rr]] = t[a[rr]] + x[now] * ha[rr]
                 v_dist[ra[rr]] = dense(ya[rr], F[:, rr], x[now])[:, 0]
                 reached[a[rr]] = True
-        ev = which >= 0
-        y_next = y1a.copy()
-        if ev.any():
-            r = np.nonzero(ev)[0]
-            y_next[r] = dense(ya[r], F[:, r], x_end[r])
-            # Gripping again: the vehicle speed is the surface speed (to the
-            # bit: wheels held at a boundary grip exactly on it).
+            ev = which >= 0
+            y_next = y1a.copy()
+            if ev.any():
+                r = np.nonzero(ev)[0]
+                y_next[r] = dense(ya[r], F[:, r], x_end[r])
+                # Gripping again: the vehicle speed is the surface speed (to the
+                # bit: wheels held at a boundary grip exactly on it).
+                r = np.nonzero(which == 0)[0]
+                y_next[r, 0] = y_next[r, 1]
+            if record:
+                for j in range(len(a)):
+                    steps[ra[j]].append((int(qa[j]) + int(ha_[j]), float(t[a[j]]), float(ha[j]),
+                                         float(x_end[j]), ya[j].copy(), F[:, j].copy()))
+            t[a] = t[a] + x_end * ha
+            q_next = qa.copy()
+            held_next = ha_.copy()
+            up, down, release = which == 1, which == 2, which == 3
+            q_next[up] += 1
+            q_next[down] -= 1
+            q_next[release] = GOVERNED - 1
+            y_next[up, 1] = bounds[a[up], q_next[up]]
+            y_next[down, 1] = bounds[a[down], q_next[down] + 1]
+            y_next[release, 1] = bounds[a[release], 4]
+            # A phase of no width (shift speed = governed speed: no overdrive) is
+            # passed through at once.
+            empty = up & (q_next < GOVERNED)
+            while empty.any():
+                r = np.nonzero(empty)[0]
+                through = bounds[a[r], q_next[r] + 1] <= y_next[r, 1]
+                q_next[r[through]] += 1
+                empty[r[~through]] = False
+                empty &= q_next < GOVERNED
+            # A boundary the surface speed cannot cross (eq 29 jumps from positive
+            # below it to negative above it, e.g. where the CVT efficiency drops):
+            # the wheels are held there, as the governor holds them (the stepping
+            # solver chatters across it).
+            for moving, lower in ((up & (q_next < GOVERNED) & ~la_, q_next - 1), (down & ~la_, q_next)):
+                r = np.nonzero(moving)[0]
+                if r.size == 0:
+                    continue
+                gr, vr, br = model.take(a[r]), y_next[r, 0], y_next[r, 1]
+                stuck = ((_raw_at(gr, vr, br, lower[r]) > 0.0)
+                         & (_raw_at(gr, vr, br, lower[r] + 1) <= 0.0))
+                q_next[r[stuck]] = lower[r[stuck]]
+                held_next[r[stuck]] = True
+            off_down, off_up = which == 4, which == 5
+            held_next[off_down | off_up] = False
+            q_next[off_up] += 1
+            locked_next = la_ & (which != 7)
+            parked_next = pa_.copy()
+            stop = which == 8
+            if stop.any():
+                r = np.nonzero(stop)[0]
+                y_next[r, 0] = 0.0
+                at_rest = phases.slide(model.take(a[r]), 0, np.zeros(r.size), np.zeros(r.size))[0]
+                parked_next[r] = at_rest <= 0.0
+                locked_next[r] &= ~parked_next[r]
+            # A phase change of a locked row changes eq 15, eq 28 and eq 29's
+            # formulas: it may grip there (eq 15 within eq 28) or spin up at once.
+            moved = locked_next & ((which == 1) | (which == 2))
+            if moved.any():
+                r = np.nonzero(moved)[0]
+                gr = model.take(a[r])
+                at = _margin_at(gr, y_next[r, 0], q_next[r]) <= 0.0
+                which[r[at]] = 6
+                spin = ~at & (_spin(gr, y_next[r], q_next[r]) > 0.0)
+                locked_next[r[spin]] = False
+            # Back to no sliding speed while eq 15 still exceeds eq 28: the tyres
+            # go on sliding (section IV.D), with no sliding speed, rather than
+            # grip and slip again at once.
             r = np.nonzero(which == 0)[0]
-            y_next[r, 0] = y_next[r, 1]
-        if record:
-            for j in range(len(a)):
-                steps[ra[j]].append((int(qa[j]) + int(ha_[j]), float(t[a[j]]), float(ha[j]),
-                                     float(x_end[j]), ya[j].copy(), F[:, j].copy()))
-        t[a] = t[a] + x_end * ha
-        q_next = qa.copy()
-        held_next = ha_.copy()
-        up, down, release = which == 1, which == 2, which == 3
-        q_next[up] += 1
-        q_next[down] -= 1
-        q_next[release] = GOVERNED - 1
-        y_next[up, 1] = bounds[a[up], q_next[up]]
-        y_next[down, 1] = bounds[a[down], q_next[down] + 1]
-        y_next[release, 1] = bounds[a[release], 4]
-        # A phase of no width (shift speed = governed speed: no overdrive) is
-        # passed through at once.
-        empty = up & (q_next < GOVERNED)
-        while empty.any():
-            r = np.nonzero(empty)[0]
-            through = bounds[a[r], q_next[r] + 1] <= y_next[r, 1]
-            q_next[r[through]] += 1
-            empty[r[~through]] = False
-            empty &= q_next < GOVERNED
-        # A boundary the surface speed cannot cross (eq 29 jumps from positive
-        # below it to negative above it, e.g. where the CVT efficiency drops):
-        # the wheels are held there, as the governor holds them (the stepping
-        # solver chatters across it).
-        for sel, lower in ((up & (q_next < GOVERNED) & ~la_, q_next - 1), (down & ~la_, q_next)):
-            r = np.nonzero(sel)[0]
-            if r.size == 0:
-                continue
-            gr, vr, br = model.take(a[r]), y_next[r, 0], y_next[r, 1]
-            stuck = ((_raw_at(gr, vr, br, lower[r]) > 0.0)
-                     & (_raw_at(gr, vr, br, lower[r] + 1) <= 0.0))
-            q_next[r[stuck]] = lower[r[stuck]]
-            held_next[r[stuck]] = True
-        off_down, off_up = which == 4, which == 5
-        held_next[off_down | off_up] = False
-        q_next[off_up] += 1
-        locked_next = la_ & (which != 7)
-        parked_next = pa_.copy()
-        stop = which == 8
-        if stop.any():
-            r = np.nonzero(stop)[0]
-            y_next[r, 0] = 0.0
-            at_rest = phases.slide(model.take(a[r]), 0, np.zeros(r.size), np.zeros(r.size))[0]
-            parked_next[r] = at_rest <= 0.0
-            locked_next[r] &= ~parked_next[r]
-        # A phase change of a locked row changes eq 15, eq 28 and eq 29's
-        # formulas: it may grip there (eq 15 within eq 28) or spin up at once.
-        moved = locked_next & ((which == 1) | (which == 2))
-        if moved.any():
-            r = np.nonzero(moved)[0]
-            gr = model.take(a[r])
-            at = _margin_at(gr, y_next[r, 0], q_next[r]) <= 0.0
-            which[r[at]] = 6
-            spin = ~at & (_spin(gr, y_next[r], q_next[r]) > 0.0)
-            locked_next[r[spin]] = False
-        # Back to no sliding speed while eq 15 still exceeds eq 28: the tyres
-        # go on sliding (section IV.D), with no sliding speed, rather than
-        # grip and slip again at once.
-        r = np.nonzero(which == 0)[0]
-        if r.size:
-            vg = y_next[r, 0]
-            gr = model.take(a[r])
-            qv = np.asarray(phases.phase_at(gr, vg), dtype=int)
-            on = np.nonzero(_margin_at(gr, vg, qv) > acc.regrip_margin)[0]
-            if on.size:
-                r = r[on]
-                which[r] = -1
-                y_next[r, 1] = y_next[r, 0]
-                q_next[r] = qv[on]
-                held_next[r] = False
-                locked_next[r] = True
-        y[a] = y_next
-        q[a] = q_next
-        held[a] = held_next
-        locked[a] = locked_next
-        parked[a] = parked_next
-        f[a], raw[a] = f1[a], raw1[a]
-        if ev.any():
-            r = np.nonzero(ev)[0]
-            mr = model if r.size == k else model.take(a[r])
-            out, raw[a[r]] = sliding_rates(mr, q_next[r], held_next[r],
-                                           locked_next[r], parked_next[r])(y_next[r].T)
-            f[a[r]] = out.T
-        h[a] = ha * grow
+            if r.size:
+                vg = y_next[r, 0]
+                gr = model.take(a[r])
+                qv = np.asarray(phases.phase_at(gr, vg), dtype=int)
+                on = np.nonzero(_margin_at(gr, vg, qv) > acc.regrip_margin)[0]
+                if on.size:
+                    r = r[on]
+                    which[r] = -1
+                    y_next[r, 1] = y_next[r, 0]
+                    q_next[r] = qv[on]
+                    held_next[r] = False
+                    locked_next[r] = True
+            y[a] = y_next
+            q[a] = q_next
+            held[a] = held_next
+            locked[a] = locked_next
+            parked[a] = parked_next
+            f[a], raw[a] = f1[a], raw1[a]
+            if ev.any():
+                r = np.nonzero(ev)[0]
+                mr = model if r.size == k else model.take(a[r])
+                out, raw[a[r]] = sliding_rates(mr, q_next[r], held_next[r],
+                                               locked_next[r], parked_next[r])(y_next[r].T)
+                f[a[r]] = out.T
+        else:
+            # A quiet step (most of them): no event within it, the distance
+            # not reached; the step's end is the new state.
+            which = None
+            y[taken], f[taken], raw[taken] = y1a, f1[taken], raw1[taken]
+            t[taken] = t[taken] + ha
+        h[taken] = ha * grow
         gripped = np.zeros(k, dtype=bool)
-        gripped[a] = (which == 0) | (which == 6)
+        if which is not None:
+            gripped[a] = (which == 0) | (which == 6)
         gone = gripped.copy()
         # A standing car whose wheels no longer change (held by the governor or
         # at a boundary, or with no sliding speed, or settled where eq 29 is
         # zero to within regrip_margin) or speed up (eq 29 of the surface
         # speed alone, at rest: they never come back down to grip) stands so
         # until max_time.
-        still = parked[a] & ((q[a] == GOVERNED) | held[a] | locked[a]
-                             | (raw[a] > -acc.regrip_margin))
-        t[a[still]] = max_time
-        gone[a] |= (t[a] >= max_time) | (ends[a] & reached[a])
+        if parked.any():
+            still = parked[a] & ((q[a] == GOVERNED) | held[a] | locked[a]
+                                 | (raw[a] > -acc.regrip_margin))
+            t[a[still]] = max_time
+        gone[taken] |= (t[taken] >= max_time) | (ends[taken] & reached[taken])
         if gone.any():
             done = np.nonzero(gone)[0]
             t_out[rows[done]] = t[done]
