@@ -7,7 +7,8 @@ test; figures beside their targets, met / NOT met).
 ``--full`` adds the 1e6-design batch (about half a minute) and runs the
 stepping sweep over 10,000 ratios (about four minutes); without it the
 stepping sweep runs 1,000 ratios and its memory per design is printed.
-Medians of ``--repeats`` runs; the machine's other load shows in them.
+Medians of ``--repeats`` runs, each after one untimed run of the same batch
+(up to 1e5 designs); the machine's other load shows in them.
 """
 
 from __future__ import annotations
@@ -24,7 +25,12 @@ from cvtsim.simulate import simulate_batch
 from cvtsim.vehiclefile import reference_vehicle
 
 
-def median_time(fn, repeats):
+def median_time(fn, repeats, warmup=True):
+    """The median wall time of ``repeats`` calls of ``fn``, after one untimed
+    call with ``warmup`` (a process's first batch of a size pays for its
+    memory, which a loop of them does not)."""
+    if warmup:
+        fn()
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -66,8 +72,8 @@ def main(argv=None):
     for n in sizes:
         ratios = np.linspace(6.0, 10.0, n)
         repeats = args.repeats if n <= 10_000 else 1
-        simulate_batch(car, ratios[:1000])
-        per[n] = median_time(lambda: simulate_batch(car, ratios), repeats) / n
+        per[n] = median_time(lambda: simulate_batch(car, ratios), repeats,
+                             warmup=n <= 100_000) / n
         print(f"{n:>9,} ratios 6 to 10: {per[n] * 1e6:7.2f} us a design "
               f"({per[n] * n:.3f} s)")
     flat = max(per.values()) / min(per.values())

@@ -42,9 +42,12 @@ FINE = Accuracy(nodes=30, panels=8, root_panels=10, samples=256, coarse_samples=
                 rtol=1e-13, atol=1e-13)
 
 
-def median_time(fn, repeats):
+def median_time(fn, repeats, warmup=False):
+    """The median wall time of ``repeats`` calls of ``fn``, and its last
+    result; with ``warmup``, after one untimed call (a process's first batch
+    of a size pays for its memory, which a loop of them does not)."""
     times = []
-    result = None
+    result = fn() if warmup else None
     for _ in range(repeats):
         t0 = time.perf_counter()
         result = fn()
@@ -292,7 +295,7 @@ def main(argv=None):
     t_inner = stepping_loop_only(vehicle, ratio, settings, repeats)
     t_exact, ex = median_time(lambda: simulate_exact(vehicle, ratio, settings), repeats)
     t_exact_sum, exs = median_time(lambda: summarize_exact(vehicle, [ratio], settings),
-                                   repeats)
+                                   max(repeats, 21), warmup=True)
     err_exact = ex.traversal_time - t_ref
     print("one run")
     print(f"  stepping, 1 ms ({steps} steps):         {t_step * 1e3:9.2f} ms  "
@@ -345,13 +348,15 @@ def main(argv=None):
             1 if args.full else max(1, repeats // 2))
         t_step_sweep = t_sub * len(ratios) / subset_n
         err_s = np.array([r.traversal_time for r in runs]) - ref.traversal_time[pick]
-        t_ex, b = median_time(lambda: summarize_exact(vehicle, ratios, settings), repeats)
+        t_ex, b = median_time(lambda: summarize_exact(vehicle, ratios, settings), repeats,
+                               warmup=True)
         err_e = b.traversal_time - ref.traversal_time
         ratios10 = np.linspace(lo, hi, 10000)
         t_ex10, b10 = median_time(lambda: summarize_exact(vehicle, ratios10, settings),
-                                  repeats)
+                                  repeats, warmup=True)
         t_ex10_one, _ = median_time(
-            lambda: summarize_exact(vehicle, ratios10, settings, workers=1), repeats)
+            lambda: summarize_exact(vehicle, ratios10, settings, workers=1), repeats,
+            warmup=True)
         ref10 = summarize_exact(vehicle, ratios10, settings, accuracy=FINE)
         err10 = np.nanmax(np.abs(b10.traversal_time - ref10.traversal_time))
         print(f"sweep {label}: gearbox ratios {lo:g} to {hi:g}")
