@@ -90,6 +90,28 @@ def test_serial_executor():
     assert SerialExecutor().map(TORQUE, []) == []
 
 
+def _blas_threads(_chunk):
+    from threadpoolctl import threadpool_info
+
+    return sorted({lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"})
+
+
+@pytest.mark.skipif(not ex.can_fork(), reason="worker processes are forked on Linux only")
+def test_worker_processes_use_one_blas_thread_each():
+    """While chunks run in forked processes, every process (this one too)
+    has numpy's BLAS on one thread: a thread a CPU in each of them made a
+    batch of 1e5 designs slower in two processes than in one. Afterwards
+    this process has its threads back."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        if _blas_threads(None) != [2]:
+            pytest.skip("no BLAS library that threadpoolctl can set to two threads")
+        out = ProcessExecutor(workers=2).map(_blas_threads, [0, 1, 2, 3])
+        assert out == [[1]] * 4
+        assert _blas_threads(None) == [2]
+
+
 @pytest.mark.parametrize("workers", [1, 2, 3, 8])
 def test_process_executor_same_results_in_order(workers):
     assert same(ProcessExecutor(workers).map(TORQUE, CHUNKS), expected())

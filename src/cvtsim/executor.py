@@ -110,7 +110,15 @@ class ProcessExecutor(Executor):
         _check_picklable(fn)
         mine = range(0, len(chunks), workers)
         results: list = [None] * len(chunks)
-        with ProcessPoolExecutor(workers - 1, mp_context=mp.get_context("fork")) as pool:
+        # One BLAS thread a process while they share the CPUs (set before the
+        # fork, so the workers inherit it): numpy's BLAS would otherwise start
+        # a thread a CPU in every process for the integrators' small matrix
+        # products, and the processes' threads then wait on each other (a
+        # batch of 1e5 designs took 3.4 s in two processes, 2.3 s in one).
+        from threadpoolctl import threadpool_limits  # noqa: PLC0415 (only to fork)
+
+        with threadpool_limits(limits=1, user_api="blas"), ProcessPoolExecutor(
+                workers - 1, mp_context=mp.get_context("fork")) as pool:
             jobs = {k: pool.submit(fn, chunk) for k, chunk in enumerate(chunks)
                     if k % workers}
             for k in mine:

@@ -209,8 +209,10 @@ def solve_summary(model, settings, acc, executor=None):
     (``acc.process_min`` designs or more) is cut into interleaved shares (each
     takes every k-th design, so that the designs that slip, which cost the
     most, are shared evenly), run through ``executor`` (a
-    :class:`cvtsim.executor.Executor`; None: in this process). Every design's
-    arithmetic is the same whichever share it is in."""
+    :class:`cvtsim.executor.Executor`; None: in this process). A design's
+    figures do not depend on its share beyond the last bits (a root polish
+    or a step's events stop when the last design of the batch is done: for
+    the 10,000-ratio sweep, in one process or two, at most 5e-15 s)."""
     n = len(model)
     if executor is None or n < acc.process_min:
         return solve_share(model, settings, acc)
