@@ -5,7 +5,8 @@ test; figures beside their targets, met / NOT met).
     python benchmarks/bench_batch.py [--repeats 5] [--full]
 
 ``--full`` adds the 1e6-design batch (about half a minute) and runs the
-stepping sweep over 10,000 ratios (about four minutes); without it the
+stepping sweep over 10,000 ratios (ten times the default 1,000, which take
+most of the two minutes the script needs without it); without it the
 stepping sweep runs 1,000 ratios and its memory per design is printed.
 Medians of ``--repeats`` runs, each after one untimed run of the same batch
 (up to 1e5 designs); the machine's other load shows in them.

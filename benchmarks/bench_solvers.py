@@ -261,7 +261,7 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true", help="fewer repeats, smaller subset")
     parser.add_argument("--full", action="store_true",
                         help="time the stepping sweeps on all 1,000 ratios, once each "
-                             "(about 30 s) instead of on a subset")
+                             "(about four minutes) instead of on a subset")
     args = parser.parse_args(argv)
     repeats = 3 if args.quick else args.repeats
     vehicle = reference_vehicle()
