@@ -611,7 +611,6 @@ def _pull_batch(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, di
     h = np.full(rows.size, BATCH_FIRST_STEP)
     rejected = np.zeros(rows.size, dtype=bool)
     A, B = dop.A[:dop.N_STAGES, :dop.N_STAGES], dop.B
-    A_EXTRA = dop.A[dop.N_STAGES + 1:]
     n_stages, n_all = dop.N_STAGES, dop.N_STAGES_EXTENDED
     interior = np.arange(1, 5)  # ve, shifting's start and end, the governed speed in bounds()
 
@@ -686,21 +685,11 @@ def _pull_batch(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, di
                 e_ = np.nonzero(need)[0]
                 ae = a[e_]
                 Kc = K[:, :, ae]
-                he = ha[e_]
                 Ye = ya[:, e_]
-                for s, coeffs in enumerate(A_EXTRA, start=n_stages + 1):
-                    z = (coeffs[:s] @ Kc[:s].reshape(s, -1)).reshape(3, -1) * he + Ye
-                    _rates(pull.model(z[2], ae), ma[e_], z, out=Kc[s], q=qa[e_])
-                Ke = Kc.transpose(0, 2, 1)
-                dy = (y1a[:, e_] - Ye).T
-                hc = he[:, None]
-                Fe = np.empty((dop.INTERPOLATOR_POWER, e_.size, 3))
-                Fe[0] = dy
-                Fe[1] = hc * Ke[0] - dy
-                Fe[2] = 2.0 * dy - hc * (Ke[n_stages] + Ke[0])
-                Fe[3:] = ((dop.D @ Kc.reshape(n_all, -1)).reshape(-1, 3, e_.size)
-                          .transpose(0, 2, 1) * hc)
+                dop.extra_stages(Kc, Ye, ha[e_], lambda z, out: _rates(
+                    pull.model(z[2], ae), ma[e_], z, out=out, q=qa[e_]))
                 Yt = Ye.T
+                Fe = dop.extension(Kc, Yt, y1a[:, e_].T, ha[e_])
 
                 def at(x, r, Yt=Yt, Fe=Fe):
                     """States (3, len(r)) on the extension of rows r (of e_) at x."""

@@ -163,6 +163,39 @@ def accept(flat, y, y1, hs, h, rejected, rtol, atol):
     return a, grow
 
 
+def extra_stages(K, y_old, h, rates):
+    """The three extra stages of the continuous extension, into ``K[13:16]``
+    (in place): ``K`` the steps' stages, shape (N_STAGES_EXTENDED,
+    components, rows), its first N_STAGES + 1 filled (the last the rates at
+    the step's end); ``y_old`` the states before the steps (components,
+    rows), ``h`` their lengths; ``rates(z, out)`` puts the right-hand side at
+    states ``z`` into ``out``."""
+    for s, coefficients in enumerate(A[N_STAGES + 1:], start=N_STAGES + 1):
+        z = (coefficients[:s] @ K[:s].reshape(s, -1)).reshape(y_old.shape)
+        z *= h
+        z += y_old
+        rates(z, K[s])
+
+
+def extension(K, y_old, y_new, h):
+    """Coefficients of the 7th-order continuous extension (for :func:`dense`)
+    of steps of lengths ``h`` from ``y_old`` to ``y_new`` (both (rows,
+    components)) with all their stages ``K`` (N_STAGES_EXTENDED, components,
+    rows; :func:`extra_stages`): shape (INTERPOLATOR_POWER, rows,
+    components)."""
+    rows = K.shape[2]
+    stages = K.transpose(0, 2, 1)  # (stage, row, component)
+    hc = h[:, None]
+    dy = y_new - y_old
+    F = np.empty((INTERPOLATOR_POWER, rows, K.shape[1]))
+    F[0] = dy
+    F[1] = hc * stages[0] - dy
+    F[2] = 2.0 * dy - hc * (stages[N_STAGES] + stages[0])
+    F[3:] = (D @ K.reshape(N_STAGES_EXTENDED, -1)).reshape(-1, K.shape[1], rows).transpose(
+        0, 2, 1) * hc
+    return F
+
+
 def dense(y_old, F, x):
     """The continuous extension at x in [0, 1] of a step from ``y_old``
     with coefficients ``F`` (``y_old`` of shape (rows, components) with ``F``

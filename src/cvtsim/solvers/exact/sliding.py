@@ -34,7 +34,6 @@ from .dop853 import dense
 
 A = dop.A[:dop.N_STAGES, :dop.N_STAGES]
 B = dop.B
-A_EXTRA = dop.A[dop.N_STAGES + 1:]
 
 
 def sliding_rates(model, q, held=None, locked=None, parked=None):
@@ -335,25 +334,12 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
             # The extra stages of the continuous extension, components first
             # as the step's own.
             Kc = K[:, :, a[e]]  # (stage, component, row)
-            he = ha[e]
-            Ye = np.ascontiguousarray(ya[e].T)
             me = model if e.size == k else model.take(a[e])
             rates_e = sliding_rates(me, qa[e], held[a[e]], locked[a[e]], parked[a[e]])
-            for s, coeffs in enumerate(A_EXTRA, start=n_stages + 1):
-                z = (coeffs[:s] @ Kc[:s].reshape(s, -1)).reshape(3, -1)
-                z *= he
-                z += Ye
-                rates_e(z, out=Kc[s])
-            Ke = Kc.transpose(0, 2, 1)  # (stage, row, component)
-            he = he[:, None]
-            dy = y1a[e] - ya[e]
-            Fe = np.empty((dop.INTERPOLATOR_POWER, len(e), 3))
-            Fe[0] = dy
-            Fe[1] = he * Ke[0] - dy
-            Fe[2] = 2.0 * dy - he * (Ke[n_stages] + Ke[0])
-            Fe[3:] = (dop.D @ Kc.reshape(n_all, -1)).reshape(-1, 3, len(e)).transpose(0, 2, 1) * he
+            dop.extra_stages(Kc, np.ascontiguousarray(ya[e].T), ha[e],
+                             lambda z, out: rates_e(z, out=out))
             F = np.zeros((dop.INTERPOLATOR_POWER, len(a), 3))
-            F[:, e] = Fe
+            F[:, e] = dop.extension(Kc, ya[e], y1a[e], ha[e])
             # Events linear in the state are located on their own polynomial.
             linear = {
                 0: lambda r: (gap0[r], F[:, r, 1] - F[:, r, 0]),
@@ -432,7 +418,8 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
             # below it to negative above it, e.g. where the CVT efficiency drops):
             # the wheels are held there, as the governor holds them (the stepping
             # solver chatters across it).
-            for moving, lower in ((up & (q_next < GOVERNED) & ~la_, q_next - 1), (down & ~la_, q_next)):
+            for moving, lower in ((up & (q_next < GOVERNED) & ~la_, q_next - 1),
+                                  (down & ~la_, q_next)):
                 r = np.nonzero(moving)[0]
                 if r.size == 0:
                     continue
