@@ -28,90 +28,13 @@ import numpy as np
 
 from ... import phases
 from ...cvt import GOVERNED
-from ...limits import grip_at, illinois
+from ...limits import illinois
 from . import dop853 as dop
 from .dop853 import dense
+from .rates import grip_margin, rates_at, sliding_rates, spin, surface_rate_at
 
 A = dop.A[:dop.N_STAGES, :dop.N_STAGES]
 B = dop.B
-
-
-def sliding_rates(model, q, held=None, locked=None, parked=None):
-    """The right-hand side of the sliding system (eq 28 with mu_k, r times
-    eq 29, ds/dt = v) for rows with tyre-surface phases ``q``, the surface
-    speed held (rate zero) where ``held`` and moving with the vehicle speed
-    where ``locked``, the car standing (vehicle speed and distance held)
-    where ``parked``: a function ``rates(z, out=None) -> (out, raw)`` of
-    states ``z`` (shape (3, n): vehicle speed, tyre surface speed, distance),
-    with ``raw`` r times eq 29 itself (whose sign ends the governor's hold).
-    Rows are taken phase by phase, so that each phase's formula is evaluated
-    alone; the split is worked out once, for all the stages of a step."""
-    first, last = int(q.min()), int(q.max())
-    groups = None
-    if first != last:
-        groups = []
-        for p in range(first, last + 1):
-            k = np.nonzero(q == p)[0]
-            if k.size:
-                groups.append((k, model.take(k), p))
-    held = held if held is not None and held.any() else None
-    locked = locked if locked is not None and locked.any() else None
-    parked = parked if parked is not None and parked.any() else None
-
-    def rates(z, out=None):
-        out = np.empty_like(z) if out is None else out
-        if groups is None:
-            raw = _slide_phase(model, z, first, out)
-        else:
-            raw = np.empty(z.shape[1])
-            for k, sub, p in groups:
-                part = np.empty((3, k.size))
-                raw[k] = _slide_phase(sub, z[:, k], p, part)
-                out[:, k] = part
-        if held is not None:
-            out[1, held] = 0.0
-        if parked is not None:
-            out[0, parked] = 0.0
-            out[2, parked] = 0.0
-        if locked is not None:
-            out[1, locked] = out[0, locked]
-        return out, raw
-
-    return rates
-
-
-def _slide(model, z, q):
-    """:func:`sliding_rates` at states ``z``, with nothing held or locked."""
-    return sliding_rates(model, q)(z)
-
-
-def _slide_phase(model, z, phase, out):
-    """The sliding rates of rows with the surface speed in ``phase`` into
-    ``out`` (eq 28 with mu_k, r times eq 29 held by the governor, ds/dt =
-    v); returns r times eq 29 itself (whose sign ends the governor's hold)."""
-    a, raw = phases.slide(model, phase, z[0], z[1])
-    out[0] = a
-    out[1] = 0.0 if phase == GOVERNED else raw
-    out[2] = z[0]
-    return raw
-
-
-def _spin(model, y, phase):
-    """r eq 29 at the surface speed minus eq 28 with mu_k, at states ``y``
-    (shape (n, 3)): whether sliding wheels at the vehicle speed would spin up."""
-    out, raw = _slide(model, y.T, phase)
-    return raw - out[0]
-
-
-def _margin_at(model, v, phase):
-    """Eq 15 - eq 28 at vehicle speed ``v`` with gripping tyres in ``phase``."""
-    return grip_at(model, v, phase, 1)
-
-
-def _raw_at(model, v, speed, phase):
-    """r times eq 29 of ``phase`` with the surface speed at ``speed``."""
-    z = np.stack([v, speed, np.zeros_like(v)])
-    return _slide(model, z, phase)[1]
 
 
 def _step_cap(model, y, f, raw, q, bounds, held, locked, parked, acc):
@@ -150,7 +73,7 @@ def _step_cap(model, y, f, raw, q, bounds, held, locked, parked, acc):
             # negative: its rate from a difference in the vehicle speed.
             k = r[top]
             step = 1e-6 * np.maximum(v[top], 1.0)
-            slope = (_raw_at(model.take(k), v[top] + step, w[top], qr[top]) - raw[k]) / step
+            slope = (surface_rate_at(model.take(k), v[top] + step, w[top], qr[top]) - raw[k]) / step
             reach[top] = np.minimum(reach[top], np.abs(raw[k]) / np.abs(slope * f[k, 0]))
     reach = np.where(np.isnan(reach), 0.0, reach)
     cap[rows] = np.maximum(acc.max_step, np.minimum(acc.event_reach * reach, acc.max_free_step))
@@ -221,7 +144,7 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
     # it (eq 28 with mu_k <= 0 at rest) holds it at rest rather than driving
     # it backwards (the stepping solver's speed stops at zero too). At rest
     # eq 28 depends on nothing that changes, so the car stands for good.
-    f, raw = _slide(model, y.T, q)
+    f, raw = rates_at(model, y.T, q)
     f = f.T  # (rows, 3), as y
     parked = (y[:, 0] <= 0.0) & (f[:, 0] <= 0.0)
     f[parked, 0] = f[parked, 2] = 0.0
@@ -302,10 +225,10 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
             gh, qh, bh = model.take(a[hr]), qa[hr], hi_b[hr]
             below0, below1 = np.zeros(len(a)), np.zeros(len(a))
             above0, above1 = np.zeros(len(a)), np.zeros(len(a))
-            below0[hr] = _raw_at(gh, ya[hr, 0], bh, qh)
-            below1[hr] = _raw_at(gh, y1a[hr, 0], bh, qh)
-            above0[hr] = _raw_at(gh, ya[hr, 0], bh, qh + 1)
-            above1[hr] = _raw_at(gh, y1a[hr, 0], bh, qh + 1)
+            below0[hr] = surface_rate_at(gh, ya[hr, 0], bh, qh)
+            below1[hr] = surface_rate_at(gh, y1a[hr, 0], bh, qh)
+            above0[hr] = surface_rate_at(gh, ya[hr, 0], bh, qh + 1)
+            above1[hr] = surface_rate_at(gh, y1a[hr, 0], bh, qh + 1)
             cross[hr, 4] = (below0[hr] > 0.0) & (below1[hr] <= 0.0)
             cross[hr, 5] = (above0[hr] <= 0.0) & (above1[hr] > 0.0)
         # Sliding with no sliding speed: ends where eq 15 is back within eq 28
@@ -314,8 +237,8 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
         if la_.any():
             lr = np.nonzero(la_)[0]
             margin0, margin1 = np.zeros(len(a)), np.zeros(len(a))
-            margin0[lr] = _margin_at(model.take(a[lr]), ya[lr, 0], qa[lr])
-            margin1[lr] = _margin_at(model.take(a[lr]), y1a[lr, 0], qa[lr])
+            margin0[lr] = grip_margin(model.take(a[lr]), ya[lr, 0], qa[lr])
+            margin1[lr] = grip_margin(model.take(a[lr]), y1a[lr, 0], qa[lr])
             spin0, spin1 = raw[a] - f[a, 0], raw1[a] - f1[a, 0]
             cross[lr, 6] = (margin0[lr] > 0.0) & (margin1[lr] <= 0.0)
             cross[lr, 7] = (spin0[lr] <= 0.0) & (spin1[lr] > 0.0)
@@ -351,15 +274,15 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
                 (0, None, gap0, gap1),
                 (1, None, ya[:, 1] - hi_b, y1a[:, 1] - hi_b),
                 (2, None, ya[:, 1] - lo_b, y1a[:, 1] - lo_b),
-                (3, lambda z, r: _slide(model.take(a[r]), z.T, qa[r])[1],
+                (3, lambda z, r: rates_at(model.take(a[r]), z.T, qa[r])[1],
                  raw[a], raw1[a]),
-                (4, lambda z, r: _raw_at(model.take(a[r]), z[:, 0], hi_b[r], qa[r]),
+                (4, lambda z, r: surface_rate_at(model.take(a[r]), z[:, 0], hi_b[r], qa[r]),
                  below0, below1),
-                (5, lambda z, r: _raw_at(model.take(a[r]), z[:, 0], hi_b[r], qa[r] + 1),
+                (5, lambda z, r: surface_rate_at(model.take(a[r]), z[:, 0], hi_b[r], qa[r] + 1),
                  above0, above1),
-                (6, lambda z, r: _margin_at(model.take(a[r]), z[:, 0], qa[r]),
+                (6, lambda z, r: grip_margin(model.take(a[r]), z[:, 0], qa[r]),
                  margin0, margin1),
-                (7, lambda z, r: _spin(model.take(a[r]), z, qa[r]), spin0, spin1),
+                (7, lambda z, r: spin(model.take(a[r]), z, qa[r]), spin0, spin1),
                 (8, None, ya[:, 0], y1a[:, 0]),
             ]
             for col, gfun, g0, g1 in targets:
@@ -424,8 +347,8 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
                 if r.size == 0:
                     continue
                 gr, vr, br = model.take(a[r]), y_next[r, 0], y_next[r, 1]
-                stuck = ((_raw_at(gr, vr, br, lower[r]) > 0.0)
-                         & (_raw_at(gr, vr, br, lower[r] + 1) <= 0.0))
+                stuck = ((surface_rate_at(gr, vr, br, lower[r]) > 0.0)
+                         & (surface_rate_at(gr, vr, br, lower[r] + 1) <= 0.0))
                 q_next[r[stuck]] = lower[r[stuck]]
                 held_next[r[stuck]] = True
             off_down, off_up = which == 4, which == 5
@@ -446,10 +369,10 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
             if moved.any():
                 r = np.nonzero(moved)[0]
                 gr = model.take(a[r])
-                at = _margin_at(gr, y_next[r, 0], q_next[r]) <= 0.0
+                at = grip_margin(gr, y_next[r, 0], q_next[r]) <= 0.0
                 which[r[at]] = 6
-                spin = ~at & (_spin(gr, y_next[r], q_next[r]) > 0.0)
-                locked_next[r[spin]] = False
+                spins = ~at & (spin(gr, y_next[r], q_next[r]) > 0.0)
+                locked_next[r[spins]] = False
             # Back to no sliding speed while eq 15 still exceeds eq 28: the tyres
             # go on sliding (section IV.D), with no sliding speed, rather than
             # grip and slip again at once.
@@ -458,7 +381,7 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
                 vg = y_next[r, 0]
                 gr = model.take(a[r])
                 qv = np.asarray(phases.phase_at(gr, vg), dtype=int)
-                on = np.nonzero(_margin_at(gr, vg, qv) > acc.regrip_margin)[0]
+                on = np.nonzero(grip_margin(gr, vg, qv) > acc.regrip_margin)[0]
                 if on.size:
                     r = r[on]
                     which[r] = -1
