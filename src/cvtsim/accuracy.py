@@ -54,7 +54,9 @@ class Accuracy:
     #: stops once it has converged, whatever batch it is in) ...
     newton: int = 8
     #: ... and the relative change in w below which Newton has converged
-    #: (a few units in the last place of w).
+    #: (a few units in the last place of w): the last move, or the next one
+    #: as the quadratic convergence predicts it from the last two (which
+    #: saves the iteration that would only confirm it).
     newton_tol: float = 4e-16
 
     # -- the root scanner (top speed, slip onset) --------------------------------

@@ -301,6 +301,7 @@ def grip(model, v0, t0, s0, distance, acc):
             t_at = np.empty(i.size)
             # The designs still converging (each iterates until it has).
             act = np.arange(i.size)
+            before = np.full(i.size, np.nan)  # each design's previous move in w
             for _ in range(max(1, acc.newton)):
                 # The integral to w and the integrand at w in one evaluation.
                 w_a, w_b, w_k = wa[act], wb[act], w[act]
@@ -311,9 +312,16 @@ def grip(model, v0, t0, s0, distance, acc):
                 # The time at the new w to first order in the (last, tiny) step.
                 t_at[act] = t_part + qt * (w_new - w_k)
                 w[act] = w_new
-                going = moved > acc.newton_tol * np.abs(w_new)
+                # Converged once the move, or the next one as Newton's quadratic
+                # convergence predicts it (m_next = m^3 / m_before^2), is within
+                # newton_tol: the first-order time above is then as close.
+                with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                    next_move = moved * (moved / before[act]) ** 2  # (NaN: no move before)
+                going = ~((moved <= acc.newton_tol * np.abs(w_new))
+                          | (next_move <= acc.newton_tol * np.abs(w_new)))
                 if not going.any():
                     break
+                before[act] = moved
                 act = act[going]
             traversal[r] = t_a + t_at
             v_dist[r] = (ph.c[i] - ph.span[i] * np.exp(-w[:, None]))[:, 0]
