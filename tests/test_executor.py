@@ -112,6 +112,30 @@ def test_worker_processes_use_one_blas_thread_each():
         assert _blas_threads(None) == [2]
 
 
+def test_a_large_batch_in_this_process_uses_one_blas_thread(monkeypatch, reference):
+    """A batch of process_min designs or more runs with one BLAS thread even
+    in this process alone (more only spin on the integrators' small
+    products), and the setting is back afterwards."""
+    from threadpoolctl import threadpool_limits
+
+    from cvtsim.solvers.exact import batch
+
+    seen = []
+    real = batch._solve_share
+
+    def spy(model, settings, acc):
+        seen.append(_blas_threads(None))
+        return real(model, settings, acc)
+
+    monkeypatch.setattr(batch, "_solve_share", spy)
+    with threadpool_limits(limits=2, user_api="blas"):
+        if _blas_threads(None) != [2]:
+            pytest.skip("no BLAS library that threadpoolctl can set to two threads")
+        simulate_batch(reference, np.linspace(7.0, 8.0, 2048), workers=1)
+        assert seen and all(threads == [1] for threads in seen)
+        assert _blas_threads(None) == [2]
+
+
 @pytest.mark.parametrize("workers", [1, 2, 3, 8])
 def test_process_executor_same_results_in_order(workers):
     assert same(ProcessExecutor(workers).map(TORQUE, CHUNKS), expected())

@@ -81,6 +81,18 @@ def available_cpus() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def one_blas_thread():
+    """A context in which numpy's BLAS library runs on one thread (its own
+    setting back afterwards). The integrators' matrix products are small
+    (a dozen stages by a few thousand rows), and a thread a CPU gains
+    nothing on them: in one process the threads spin (twice the instructions
+    for 10,000 ratios), and in several they wait on each other (1e5 designs
+    took 3.4 s in two processes against 2.3 s in one)."""
+    from threadpoolctl import threadpool_limits  # noqa: PLC0415 (only for a large batch)
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def can_fork() -> bool:
     """Whether worker processes can be forked (Linux): they then start in
     milliseconds with everything this process has imported."""
@@ -110,14 +122,9 @@ class ProcessExecutor(Executor):
         _check_picklable(fn)
         mine = range(0, len(chunks), workers)
         results: list = [None] * len(chunks)
-        # One BLAS thread a process while they share the CPUs (set before the
-        # fork, so the workers inherit it): numpy's BLAS would otherwise start
-        # a thread a CPU in every process for the integrators' small matrix
-        # products, and the processes' threads then wait on each other (a
-        # batch of 1e5 designs took 3.4 s in two processes, 2.3 s in one).
-        from threadpoolctl import threadpool_limits  # noqa: PLC0415 (only to fork)
-
-        with threadpool_limits(limits=1, user_api="blas"), ProcessPoolExecutor(
+        # (One BLAS thread a process, set before the fork so that the
+        # workers inherit it: see one_blas_thread.)
+        with one_blas_thread(), ProcessPoolExecutor(
                 workers - 1, mp_context=mp.get_context("fork")) as pool:
             jobs = {k: pool.submit(fn, chunk) for k, chunk in enumerate(chunks)
                     if k % workers}

@@ -195,11 +195,20 @@ def solve_share(model, settings, acc):
     per design does not grow with the batch)."""
     n = len(model)
     if n >= acc.process_min:
+        from ...executor import one_blas_thread  # noqa: PLC0415 (only for a large batch)
+
         keep_freed_heap()
+        with one_blas_thread():
+            return _solve_share(model, settings, acc)
+    return _solve_share(model, settings, acc)
+
+
+def _solve_share(model, settings, acc):
+    n = len(model)
     if n <= acc.chunk:
         out = solve(model, settings, acc)
         return tuple(getattr(out, name) for name in SUMMARY)
-    parts = [solve_share(model.take(slice(i, i + acc.chunk)), settings, acc)
+    parts = [_solve_share(model.take(slice(i, i + acc.chunk)), settings, acc)
              for i in range(0, n, acc.chunk)]
     return tuple(np.concatenate([part[j] for part in parts]) for j in range(len(SUMMARY)))
 
