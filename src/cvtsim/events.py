@@ -30,7 +30,7 @@ from .cvt import GOVERNED, OVERDRIVE
 from .model import INPUTS, Model
 from .solvers.exact.dop853 import dense
 from .results import RunResult, json_ready
-from .simulate import simulate, simulate_batch
+from .simulate import simulate
 from .vehicle import ParameterError, RunSettings, Vehicle
 
 #: Below this speed [m/s] a sled pull has stalled (the car's speed back to zero:

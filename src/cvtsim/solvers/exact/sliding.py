@@ -197,18 +197,15 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
         a, grow = dop.accept(flat, Y, Y1, hs, h, rejected, rtol, atol)
         if a.size == 0:
             continue
-        every = a.size == k  # every row accepted (most steps): views, not copies
-        taken = slice(None) if every else a
-        if every:
-            ya, y1a, qa, ha, ra = y, y1, q, hs, rows
-        else:
-            ya, y1a, qa, ha, ra = y[a], y1[a], q[a], hs[a], rows[a]
+        # (every row accepted, as on most steps: views, not copies)
+        taken = slice(None) if a.size == k else a
+        ya, y1a, qa, ha, ra = y[taken], y1[taken], q[taken], hs[taken], rows[taken]
         lo_b = bounds[a, np.maximum(qa, 0)]
         hi_b = bounds[a, np.minimum(qa + 1, 4)]
         gap0, gap1 = ya[:, 1] - ya[:, 0], y1a[:, 1] - y1a[:, 0]
-        ha_ = held[taken] if not every else held.copy()
-        la_ = locked[taken] if not every else locked.copy()
-        pa_ = parked[taken] if not every else parked.copy()
+        ha_ = held[a]
+        la_ = locked[a]
+        pa_ = parked[a]
         cross = np.zeros((len(a), 9), dtype=bool)
         # Grip: the surface speed back down to the vehicle speed (from a gap
         # of zero too: wheels that stop spinning up as soon as they start).
@@ -252,15 +249,13 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
         if need.any():
             x_end = np.ones(len(a))
             which = np.full(len(a), -1)
-            F = None
             e = np.nonzero(need)[0]
             # The extra stages of the continuous extension, components first
             # as the step's own.
             Kc = K[:, :, a[e]]  # (stage, component, row)
             me = model if e.size == k else model.take(a[e])
             rates_e = sliding_rates(me, qa[e], held[a[e]], locked[a[e]], parked[a[e]])
-            dop.extra_stages(Kc, np.ascontiguousarray(ya[e].T), ha[e],
-                             lambda z, out: rates_e(z, out=out))
+            dop.extra_stages(Kc, np.ascontiguousarray(ya[e].T), ha[e], rates_e)
             F = np.zeros((dop.INTERPOLATOR_POWER, len(a), 3))
             F[:, e] = dop.extension(Kc, ya[e], y1a[e], ha[e])
             # Events linear in the state are located on their own polynomial.
