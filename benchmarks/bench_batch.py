@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from cvtsim.simulate import simulate_batch
-from cvtsim.vehiclefile import reference_vehicle
+from cvtsim.io.vehiclefile import reference_vehicle
 
 
 def median_time(fn, repeats, warmup=True):
@@ -43,7 +43,7 @@ def median_time(fn, repeats, warmup=True):
 STEPPING_MEMORY = """
 import resource, sys, numpy as np
 from cvtsim.simulate import simulate_batch
-from cvtsim.vehiclefile import reference_vehicle
+from cvtsim.io.vehiclefile import reference_vehicle
 car = reference_vehicle()
 before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 simulate_batch(car, np.linspace(6.0, 10.0, int(sys.argv[1])), solver="stepping")

@@ -1,4 +1,4 @@
-"""The batch sled pull (cvtsim.events.sled_pull_batch): 10,000 random designs
+"""The batch sled pull (cvtsim.analysis.events.sled_pull_batch): 10,000 random designs
 (gearbox ratio, starting pull and its growth per row) on the reference car
 with the force check, and one design at a time by sled_pull for comparison
 (not a test; the figure beside its target, met / NOT met).
@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 
-from cvtsim import events
-from cvtsim.vehiclefile import reference_vehicle
+from cvtsim.analysis import events
+from cvtsim.io.vehiclefile import reference_vehicle
 
 TARGET = 5.0  # s for 10,000 designs ("a few seconds")
 

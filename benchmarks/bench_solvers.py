@@ -27,11 +27,11 @@ import time
 
 import numpy as np
 
-from cvtsim.executor import available_cpus
+from cvtsim.solvers.executor import available_cpus
 from cvtsim.solvers.exact import Accuracy, simulate_exact, summarize_exact
 from cvtsim.solvers.stepping import simulate_stepping
-from cvtsim.vehicle import GRAVITY, RunSettings
-from cvtsim.vehiclefile import reference_vehicle
+from cvtsim.params.vehicle import GRAVITY, RunSettings
+from cvtsim.io.vehiclefile import reference_vehicle
 
 #: Processes a large exact batch is shared out to on this machine.
 WORKERS = available_cpus()
@@ -57,7 +57,7 @@ def median_time(fn, repeats, warmup=False):
 
 def plain_loop(v, ratio, dt, distance, max_time=600.0, record="full", finite=True):
     """The paper's method for one ratio as a plain scalar loop: the equations
-    of cvtsim.model (eqs 6, 11-29) written out with math and floats, stepped
+    of cvtsim.model.model (eqs 6, 11-29) written out with math and floats, stepped
     as cvtsim.solvers.stepping does (eqs 9, 10, 29; the hold at a phase change
     is left out, the reference car has none). ``record="full"`` keeps every
     column of the stepping solver's time series at every step and returns them
@@ -225,10 +225,10 @@ def plain_loop(v, ratio, dt, distance, max_time=600.0, record="full", finite=Tru
 
 def stepping_loop_only(vehicle, ratio, settings, repeats):
     """The stepping solver's time less the two parts outside its step loop
-    (the top-speed root of cvtsim.limits and the assembly of the series
-    columns by cvtsim.phases), measured by wrapping them: the median over
+    (the top-speed root of cvtsim.model.limits and the assembly of the series
+    columns by cvtsim.model.phases), measured by wrapping them: the median over
     ``repeats`` runs."""
-    from cvtsim import phases  # noqa: PLC0415
+    from cvtsim.model import phases  # noqa: PLC0415
     from cvtsim.solvers import stepping  # noqa: PLC0415
 
     spent = [0.0]

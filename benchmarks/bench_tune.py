@@ -1,6 +1,6 @@
 """Tuning studies: a study of 40,000 designs (200 gearbox ratios x 200 shift
 speeds, acceleration + hill climb) and one of 1,000,000 designs over four
-inputs (the same two events), each timed whole through :func:`cvtsim.tune.tune`
+inputs (the same two events), each timed whole through :func:`cvtsim.analysis.tuning.tune.tune`
 (the grid, one batch an event, then the refinement of the best cells), figures
 beside their targets, met / NOT met (not a test).
 
@@ -17,8 +17,8 @@ import os
 import statistics
 import time
 
-from cvtsim import tune
-from cvtsim.studyfile import parse_study
+from cvtsim.analysis.tuning import tune
+from cvtsim.io.studyfile import parse_study
 
 EVENTS = {"acceleration": {"weight": 75, "distance": "150 ft"},
           "hill_climb": {"weight": 75, "grade": "15 deg", "distance": "100 ft"}}

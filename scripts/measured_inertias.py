@@ -3,8 +3,8 @@ secondary (0.00485 kg m^2) in place of the file's, under each inertia model
 and each traction check: the traction-limited ratio and the least-time ratio
 with their 150 ft times (the README's table). Prints the Markdown table."""
 
-from cvtsim import study
-from cvtsim.vehiclefile import reference_vehicle
+from cvtsim.analysis import study
+from cvtsim.io.vehiclefile import reference_vehicle
 
 MEASURED = {"primary_inertia": 0.0116, "transmission_inertia": 0.00485}  # kg m^2
 

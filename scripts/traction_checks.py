@@ -4,8 +4,8 @@ behind a 300 lbf sled (the README's table). Prints the Markdown table."""
 
 import math
 
-from cvtsim import study
-from cvtsim.vehiclefile import reference_vehicle
+from cvtsim.analysis import study
+from cvtsim.io.vehiclefile import reference_vehicle
 
 LBF = 4.4482216152605  # N
 ROADS = (("level", {}), ("15 deg", {"grade": math.radians(15.0)}),

@@ -8,8 +8,8 @@ Prints one line a study.
 
 from __future__ import annotations
 
-from cvtsim import tune
-from cvtsim.studyfile import parse_study
+from cvtsim.analysis.tuning import tune
+from cvtsim.io.studyfile import parse_study
 
 INPUTS = {"gearbox_ratio": {"start": 5.0, "stop": 12.0, "step": 0.5, "resolution": 0.001},
           "shift_speed": {"start": "3000 rpm", "stop": "3800 rpm", "step": "200 rpm",

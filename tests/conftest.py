@@ -13,6 +13,6 @@ if os.environ.get("CI"):
 @pytest.fixture(scope="session")
 def reference():
     """The packaged reference vehicle (the paper's car)."""
-    from cvtsim.vehiclefile import reference_vehicle
+    from cvtsim.io.vehiclefile import reference_vehicle
 
     return reference_vehicle()

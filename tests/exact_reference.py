@@ -9,8 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from cvtsim import phases
-from cvtsim.cvt import GOVERNED
+from cvtsim.model import phases
+from cvtsim.physics.cvt import GOVERNED
 
 
 def _sliding_rhs(model, phase):

@@ -1,4 +1,4 @@
-"""An independent reference for the root scanner of :mod:`cvtsim.limits`,
+"""An independent reference for the root scanner of :mod:`cvtsim.model.limits`,
 for the tests: 256 samples a phase and Brent's method (scipy) on the first
 sign change, one design at a time (the first version's scanner)."""
 
@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from cvtsim import phases
+from cvtsim.model import phases
 
 SAMPLES = 256
 
@@ -18,7 +18,7 @@ def _phase_ranges(model):
 
 
 def top_speed(model):
-    """(speed, limit, finite) as :func:`cvtsim.limits.top_speed`."""
+    """(speed, limit, finite) as :func:`cvtsim.model.limits.top_speed`."""
     for index, (lo, hi) in enumerate(_phase_ranges(model)):
         if hi <= lo:
             continue

@@ -11,9 +11,11 @@ import pytest
 
 from test_cli import invoke, user_error
 
-from cvtsim import builtins, cli_vehicles
+from cvtsim.io import builtins
+
+from cvtsim.cli import vehicles as cli_vehicles
 from cvtsim.simulate import simulate
-from cvtsim.vehiclefile import VehicleFileError, load_vehicle
+from cvtsim.io.vehiclefile import VehicleFileError, load_vehicle
 
 #: The Baja SAE chart of the Kohler CH440 (UW-Madison and McMaster Baja
 #: simulators, TuksBaja), as model-notes.md gives it: rpm, N m.
@@ -285,7 +287,7 @@ def test_readme_shows_what_optimize_baja2025_prints(capsys, baja):
     assert code == 0
     assert shown.strip() == out.strip()
     # The figures of the paragraph below it, to the digits it gives.
-    from cvtsim import study
+    from cvtsim.analysis import study
     from cvtsim.simulate import simulate
 
     paragraph = section[section.index("The file charges each rotating part"):

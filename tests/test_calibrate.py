@@ -16,14 +16,14 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from cvtsim import calibrate
-from cvtsim.calibrate import FitError, compare_log, fit, write_calibrated_vehicle
-from cvtsim.cli import main
-from cvtsim.logs import read_log
+from cvtsim.analysis import calibrate
+from cvtsim.analysis.calibrate import FitError, compare_log, fit, write_calibrated_vehicle
+from cvtsim.cli.main import main
+from cvtsim.io.logs import read_log
 from cvtsim.simulate import simulate
-from cvtsim.synthetic import format_log, synthetic_samples
-from cvtsim.vehicle import RunSettings
-from cvtsim.vehiclefile import load_vehicle
+from cvtsim.analysis.synthetic import format_log, synthetic_samples
+from cvtsim.params.vehicle import RunSettings
+from cvtsim.io.vehiclefile import load_vehicle
 
 #: The car that made the logs: the reference car at 7.5 (it does not slip)
 #: with six inputs away from the reference file's values.
@@ -410,7 +410,7 @@ def test_log_command_errors(capsys, files, tmp_path):
 # -- figures ------------------------------------------------------------------------------
 
 def test_figures_draw_the_overlay_and_the_shift_curve(fits, tmp_path):
-    from cvtsim import plots_log
+    from cvtsim.viz import log_plots as plots_log
 
     result = fits[COMBINATIONS[0]]
     fig = result.plot()
@@ -427,7 +427,7 @@ def test_figures_draw_the_overlay_and_the_shift_curve(fits, tmp_path):
 
 
 def test_the_log_modules_do_not_import_matplotlib():
-    code = ("import sys, cvtsim.logs, cvtsim.calibrate, cvtsim.cli_log, cvtsim.synthetic; "
+    code = ("import sys, cvtsim.io.logs, cvtsim.analysis.calibrate, cvtsim.cli.log, cvtsim.analysis.synthetic; "
             "assert 'matplotlib' not in sys.modules, 'matplotlib imported'")
     subprocess.run([sys.executable, "-c", code], check=True,
                    env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})

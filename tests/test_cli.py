@@ -9,11 +9,11 @@ from importlib import resources
 
 import pytest
 
-from cvtsim import cli
-from cvtsim.cli import main
-from cvtsim.estimate import analytic_estimate
+from cvtsim.cli import main as cli
+from cvtsim.cli.main import main
+from cvtsim.analysis.estimate import analytic_estimate
 from cvtsim.simulate import simulate
-from cvtsim.vehiclefile import load_vehicle
+from cvtsim.io.vehiclefile import load_vehicle
 from test_vehiclefile import variant as vehiclefile_variant
 from test_vehiclefile import with_table as vehiclefile_with_table
 
@@ -385,7 +385,7 @@ HEAVY = ("matplotlib", "scipy.optimize", "scipy.integrate", "pint", "numpy")
 
 def _modules_after(*args) -> set[str]:
     """The heavy modules loaded by ``cvtsim ARGS`` in a fresh process."""
-    code = ("import sys\nfrom cvtsim.cli import main\n"
+    code = ("import sys\nfrom cvtsim.cli.main import main\n"
             f"status = main({list(args)!r})\n"
             f"print('loaded:', *(m for m in {HEAVY!r} if m in sys.modules))\n"
             "raise SystemExit(status)")

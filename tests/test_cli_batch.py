@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from cvtsim.simulate import simulate
-from cvtsim.vehiclefile import reference_vehicle
+from cvtsim.io.vehiclefile import reference_vehicle
 from test_cli import invoke, user_error
 
 

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from cvtsim import events
+from cvtsim.analysis import events
 from test_cli import invoke, user_error
 
 SLED = ("--set", "hitch_force_longitudinal=300 N", "--set", "hitch_force_growth=40",

@@ -7,8 +7,8 @@ import re
 import numpy as np
 import pytest
 
-from cvtsim import study
-from cvtsim.vehiclefile import load_vehicle, reference_vehicle
+from cvtsim.analysis import study
+from cvtsim.io.vehiclefile import load_vehicle, reference_vehicle
 from test_cli import invoke, user_error, variant
 
 OPTIMUM_KEYS = ("analytic_ratio", "traction_limited_ratio", "min_time_ratio",
@@ -154,7 +154,7 @@ def test_optimize_and_compare_write_csv_without_overwriting(capsys, tmp_path):
 
 @pytest.mark.parametrize("out_dir, words", [("", "empty"), ("/", "root folder")])
 def test_report_refuses_empty_and_root_folders(capsys, out_dir, words, monkeypatch):
-    from cvtsim import report
+    from cvtsim.report import build as report
 
     monkeypatch.setattr(report, "optimize", lambda *a, **k: pytest.fail("computed"))
     line = user_error(capsys, "report", "--out", out_dir)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from cvtsim import cvt
-from cvtsim.engine import PAPER_TORQUE_POLYNOMIAL, engine_torque, engine_torque_slope
+from cvtsim.physics import cvt
+from cvtsim.physics.engine import PAPER_TORQUE_POLYNOMIAL, engine_torque, engine_torque_slope
 
 
 def test_eq24_from_eq16_and_idle_torque():

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from cvtsim.solvers.exact import dop853 as tableau
+from cvtsim.solvers import dop853 as tableau
 
 
 def test_the_tableau_is_scipys():

@@ -2,7 +2,7 @@
 
 import pytest
 
-from cvtsim.dynamics import (acceleration, effective_mass, equivalent_inertia, tractive_force,
+from cvtsim.physics.dynamics import (acceleration, effective_mass, equivalent_inertia, tractive_force,
                              wheel_angular_acceleration)
 
 
@@ -42,7 +42,7 @@ def test_the_readmes_figures_for_measured_baja_inertias():
     """README: with primary 0.0116 and secondary 0.00485 kg m^2 on the
     reference car at 8.03, eq 13 adds 189 kg; per shaft 137 kg in the low
     phase and 3.7 kg while clutching or shifting (rounded as printed)."""
-    from cvtsim.dynamics import effective_mass, equivalent_inertia, shaft_inertia
+    from cvtsim.physics.dynamics import effective_mass, equivalent_inertia, shaft_inertia
 
     r, low = 0.2921, 3.9 * 8.03
     added = [effective_mass(0.0, j, r) for j in (

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cvtsim.engine import (PAPER_TORQUE_POLYNOMIAL, derivative_coefficients, engine_power,
+from cvtsim.physics.engine import (PAPER_TORQUE_POLYNOMIAL, derivative_coefficients, engine_power,
                            engine_torque, engine_torque_slope, fit_torque_curve, polyval)
 
 

@@ -1,12 +1,12 @@
-"""Hill climb and sled pull (cvtsim.events)."""
+"""Hill climb and sled pull (cvtsim.analysis.events)."""
 
 import math
 
 import pytest
 
-from cvtsim import events
+from cvtsim.analysis import events
 from cvtsim.simulate import simulate
-from cvtsim.vehicle import ParameterError, RunSettings
+from cvtsim.params.vehicle import ParameterError, RunSettings
 
 SHORT = RunSettings(distance=10.0, max_time=30.0)
 

@@ -17,14 +17,14 @@ import scan_reference
 from exact_reference import slip_reference
 from scipy.integrate import quad
 
-from cvtsim.cvt import GOVERNED, OVERDRIVE, PHASES
-from cvtsim.model import Model
-from cvtsim.results import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, SERIES_COLUMNS
-from cvtsim.accuracy import DEFAULT_ACCURACY
-from cvtsim.limits import slip_onset, top_speed
+from cvtsim.physics.cvt import GOVERNED, OVERDRIVE, PHASES
+from cvtsim.model.model import Model
+from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, SERIES_COLUMNS
+from cvtsim.model.accuracy import DEFAULT_ACCURACY
+from cvtsim.model.limits import slip_onset, top_speed
 from cvtsim.solvers.exact import Accuracy, simulate_exact, summarize_exact
 from cvtsim.solvers.stepping import simulate_stepping
-from cvtsim.vehicle import RunSettings, Vehicle
+from cvtsim.params.vehicle import RunSettings, Vehicle
 
 #: A discretisation far finer than the default, as the converged reference:
 #: 3x the Gauss-Legendre nodes, ~3x the panels, 5x the sign-change samples,
@@ -367,7 +367,7 @@ def test_coarse_samples_flag_what_may_hide_a_root():
     samples of the same sign is flagged, and so is one grazing zero from
     above; one well clear of zero, a straight line through zero (a sign
     change the scan sees) and a constant are not."""
-    from cvtsim.limits import may_hide_a_root
+    from cvtsim.model.limits import may_hide_a_root
 
     x = np.linspace(0.0, 1.0, 12)
     mid = 0.5 * (x[5] + x[6])  # halfway between two samples
@@ -657,7 +657,7 @@ def test_phases_at_once_or_one_by_one(reference):
     """Rows in different phases are evaluated phase by phase, as slices
     (rows sorted by phase) or as subsets: the same floats either way, and
     the same as each row evaluated alone."""
-    from cvtsim import limits
+    from cvtsim.model import limits
 
     rng = np.random.default_rng(7)
     ratios = rng.uniform(3.0, 16.0, 60)
@@ -699,7 +699,7 @@ def test_grip_right_after_a_slide_does_not_slip_again_forever():
     # where the slip margin is zero to rounding; evaluated again it came out
     # 1e-16 above zero, and slides of no length followed one another without
     # end. Accuracy.regrip_margin makes the regrip stick.
-    from cvtsim.vehiclefile import reference_vehicle
+    from cvtsim.io.vehiclefile import reference_vehicle
 
     car = reference_vehicle().replace(
         mass=243.0349923729873, wheelbase=1.9476885204823504,
@@ -730,7 +730,7 @@ def test_grip_right_after_a_slide_does_not_slip_again_forever():
 
 
 def test_a_run_that_slips_without_end_is_stopped_with_a_message():
-    from cvtsim.vehiclefile import reference_vehicle
+    from cvtsim.io.vehiclefile import reference_vehicle
 
     run = simulate_exact(reference_vehicle(), 9.0, accuracy=Accuracy(max_slides=0))  # slips once
     assert run.status == "distance_not_covered"
@@ -769,7 +769,7 @@ def test_a_tiny_distance_is_timed_exactly(reference, distance):
     # t = sqrt(2 d / a0) to a relative error of the order of the speed
     # reached against a0's own scale: at most 1e-3 (measured 3e-5 at 1e-4 m,
     # 3e-7 at 1e-6 m); the old answer was 0.12 off.
-    from cvtsim import phases
+    from cvtsim.model import phases
 
     a0 = phases.grip(Model.of(reference, None), 0, 0.0)[0]
     run = simulate_exact(reference, None, RunSettings(distance=distance))

@@ -8,8 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from cvtsim import executor as ex
-from cvtsim.executor import (
+from cvtsim.solvers import executor as ex
+from cvtsim.solvers.executor import (
     DaskExecutor,
     Executor,
     ProcessExecutor,
@@ -18,7 +18,7 @@ from cvtsim.executor import (
     split,
 )
 from cvtsim.simulate import simulate_batch
-from cvtsim.vehicle import ParameterError
+from cvtsim.params.vehicle import ParameterError
 
 # Eq 16's shape with the paper's coefficients: any pure numpy function would do.
 COEFFICIENTS = [-1.4879e-6, 8.3945e-3, 7.8578]
@@ -208,7 +208,7 @@ def test_get_executor_passes_an_executor_through():
 
 @pytest.mark.parametrize("kwargs, field, words", [
     ({"executor": 3}, "executor", "must be None (local worker processes), a dask scheduler"),
-    ({"executor": np.polyval}, "executor", "or a cvtsim.executor.Executor"),
+    ({"executor": np.polyval}, "executor", "or a cvtsim.solvers.executor.Executor"),
     ({"scheduler": 8786}, "scheduler", "must be a dask scheduler's address"),
     ({"scheduler": SerialExecutor()}, "scheduler", "must be a dask scheduler's address"),
     ({"workers": 0}, "workers", "must be a whole number of at least 1"),

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from cvtsim.model import Model
-from cvtsim.results import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
+from cvtsim.model.model import Model
+from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
 from cvtsim.simulate import simulate
-from cvtsim.vehicle import RunSettings
+from cvtsim.params.vehicle import RunSettings
 from test_stepping import vehicles
 
 #: max_time bounds the longest legitimate run (a slide that lasts to it); at

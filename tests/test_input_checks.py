@@ -9,10 +9,10 @@ import warnings
 
 import pytest
 
-from cvtsim.cli import main
+from cvtsim.cli.main import main
 from cvtsim.units import parse_quantity, split_quantity
-from cvtsim.vehicle import FIELDS, ParameterError
-from cvtsim.vehiclefile import (
+from cvtsim.params.vehicle import FIELDS, ParameterError
+from cvtsim.io.vehiclefile import (
     MAX_FILE_SIZE, SCHEMA, TABLE, VehicleFileError, field_location, field_unit, load_vehicle,
     parse_input, reference,
 )

@@ -1,14 +1,18 @@
 """Each equation is written once: the solvers, the scanner and the series all
-compose the leaf functions through cvtsim.phases, so changing one leaf
+compose the leaf functions through cvtsim.model.phases, so changing one leaf
 function changes every result."""
 
 import numpy as np
 import pytest
 
-from cvtsim import cvt, engine, phases
-from cvtsim.model import Model
+from cvtsim.physics import cvt
+
+from cvtsim.physics import engine
+
+from cvtsim.model import phases
+from cvtsim.model.model import Model
 from cvtsim.simulate import simulate, simulate_batch
-from cvtsim.vehicle import RunSettings
+from cvtsim.params.vehicle import RunSettings
 
 RUN = RunSettings(time_step=1e-3)
 

@@ -14,16 +14,18 @@ import pytest
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from cvtsim import plots, study
+from cvtsim.viz import plots
+
+from cvtsim.analysis import study
 from cvtsim.simulate import simulate
-from cvtsim.vehicle import RunSettings
+from cvtsim.params.vehicle import RunSettings
 
 SOLVER = "stepping"
 FAST = RunSettings(time_step=0.005)  # figures' structure does not depend on the step
 
 
 def reference_car():
-    from cvtsim import vehiclefile
+    from cvtsim.io import vehiclefile
 
     loaded = vehiclefile.reference_vehicle()
     return getattr(loaded, "vehicle", loaded)
@@ -290,9 +292,9 @@ def test_compare_plot_draws_each_vehicle_twice():
 
 def test_the_model_never_imports_matplotlib():
     code = ("import sys\n"
-            "import cvtsim, cvtsim.model, cvtsim.simulate, cvtsim.study, cvtsim.results, "
-            "cvtsim.estimate, cvtsim.solvers.stepping\n"
-            "from cvtsim.vehiclefile import reference_vehicle\n"
+            "import cvtsim, cvtsim.model.model, cvtsim.simulate, cvtsim.analysis.study, cvtsim.results.run, "
+            "cvtsim.analysis.estimate, cvtsim.solvers.stepping\n"
+            "from cvtsim.io.vehiclefile import reference_vehicle\n"
             "from cvtsim.simulate import simulate\n"
             "car = reference_vehicle(); car = getattr(car, 'vehicle', car)\n"
             "r = simulate(car, 8.0, solver='stepping')\n"
@@ -303,14 +305,14 @@ def test_the_model_never_imports_matplotlib():
 
 
 def test_traction_figure_shows_each_ratio_against_the_limit():
-    from cvtsim.model import Model
-    from cvtsim.limits import slip_onset
-    from cvtsim.vehiclefile import reference_vehicle
+    from cvtsim.model.model import Model
+    from cvtsim.model.limits import slip_onset
+    from cvtsim.io.vehiclefile import reference_vehicle
 
     car = reference_vehicle()
     grip, slip = 7.5, 9.0
     assert slip_onset(Model.of(car, grip)) is None and slip_onset(Model.of(car, slip)) is not None
-    from cvtsim.traction_curves import traction_curves
+    from cvtsim.analysis.traction_curves import traction_curves
 
     ax = traction_curves(car, [grip, slip], labels=["mild", "aggressive"]).plot()
     curves = [line for line in ax.get_lines() if line.get_gid() == "power_limited"]

@@ -60,7 +60,7 @@ def walkthrough(tmp_path_factory):
 
 
 def test_each_command_prints_what_the_readme_shows(walkthrough, capsys, monkeypatch):
-    from cvtsim import report
+    from cvtsim.report import build as report
 
     monkeypatch.setattr(report, "FIGURE_FORMATS", ("png",))  # quicker; the same figures
     folder, blocks = walkthrough

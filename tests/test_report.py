@@ -13,8 +13,8 @@ import re
 
 import pytest
 
-from cvtsim import report
-from cvtsim.vehicle import ParameterError, RunSettings
+from cvtsim.report import build as report
+from cvtsim.params.vehicle import ParameterError, RunSettings
 
 SOLVER = "stepping"
 FAST = RunSettings(time_step=0.005)  # the report's structure does not depend on the step
@@ -23,7 +23,7 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 def reference_car():
-    from cvtsim import vehiclefile
+    from cvtsim.io import vehiclefile
 
     loaded = vehiclefile.reference_vehicle()
     return getattr(loaded, "vehicle", loaded)

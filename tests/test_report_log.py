@@ -12,10 +12,14 @@ import re
 import numpy as np
 import pytest
 
-from cvtsim import plots_log, report, report_log
-from cvtsim.logs import read_log
-from cvtsim.synthetic import format_log, synthetic_samples
-from cvtsim.vehicle import ParameterError, RunSettings
+from cvtsim.viz import log_plots as plots_log
+
+from cvtsim.report import build as report
+
+from cvtsim.report import logs as report_log
+from cvtsim.io.logs import read_log
+from cvtsim.analysis.synthetic import format_log, synthetic_samples
+from cvtsim.params.vehicle import ParameterError, RunSettings
 
 from test_cli import invoke
 

@@ -12,15 +12,19 @@ import io
 import numpy as np
 import pytest
 
-from cvtsim import plots, report, study
-from cvtsim.vehicle import ParameterError, RunSettings
+from cvtsim.viz import plots
+
+from cvtsim.report import build as report
+
+from cvtsim.analysis import study
+from cvtsim.params.vehicle import ParameterError, RunSettings
 
 SOLVER = "exact"  # the sweep's structure is the same for both; exact is quick
 SETTINGS = RunSettings()
 
 
 def reference_car():
-    from cvtsim.vehiclefile import reference_vehicle
+    from cvtsim.io.vehiclefile import reference_vehicle
 
     return reference_vehicle()
 

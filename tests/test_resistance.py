@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cvtsim.resistance import aerodynamic_drag, grade_resistance, rolling_resistance
+from cvtsim.physics.resistance import aerodynamic_drag, grade_resistance, rolling_resistance
 
 
 def test_drag_eq11_by_hand():

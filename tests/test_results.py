@@ -5,8 +5,8 @@ import os
 
 import pytest
 
-from cvtsim import study
-from cvtsim.results import write_new_file
+from cvtsim.analysis import study
+from cvtsim.results.run import write_new_file
 from cvtsim.simulate import simulate
 
 
@@ -61,7 +61,7 @@ def test_run_to_pandas(run):
     frame = run.to_pandas()
     assert isinstance(frame, pandas.DataFrame)
     assert list(frame.columns) == [name for name, _ in __import__(
-        "cvtsim.results", fromlist=["SERIES_COLUMNS"]).SERIES_COLUMNS]
+        "cvtsim.results.run", fromlist=["SERIES_COLUMNS"]).SERIES_COLUMNS]
     assert len(frame) == len(run.series["time"])
     assert (frame["time"].to_numpy() == run.series["time"]).all()
     assert frame["phase"].iloc[0] == "clutching" and frame["phase"].iloc[-1] in (

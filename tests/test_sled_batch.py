@@ -6,8 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from cvtsim import events
-from cvtsim.vehicle import ParameterError, RunSettings
+from cvtsim.analysis import events
+from cvtsim.params.vehicle import ParameterError, RunSettings
 
 #: Random designs: any input may vary per row, as in simulate_batch.
 def random_designs(rng, n):

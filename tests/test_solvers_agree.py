@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
-from cvtsim import study
+from cvtsim.analysis import study
 from cvtsim.simulate import simulate, simulate_batch
-from cvtsim.vehicle import RunSettings, Vehicle
+from cvtsim.params.vehicle import RunSettings, Vehicle
 from test_stepping import vehicles
 
 # Cars found by fuzzing (uniform draws over the ranges of test_stepping.vehicles).

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
-from cvtsim import cvt
-from cvtsim.model import Model
-from cvtsim.results import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
-from cvtsim.limits import slip_onset, top_speed
+from cvtsim.physics import cvt
+from cvtsim.model.model import Model
+from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
+from cvtsim.model.limits import slip_onset, top_speed
 from cvtsim.solvers.stepping import simulate_stepping
-from cvtsim.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
 
 NO_SLIP_RATIO = 7.5  # between the reference's analytic (7.23) and slip-onset (8.03) ratios
 
@@ -298,7 +298,7 @@ def test_a_step_that_skips_a_phase_is_warned_of(reference):
     # Issue 10, item 7: at 1 s the reference run's low phase (shorter than that)
     # has no step, so its equations are never evaluated: one warning naming
     # time_step and the phase. At 0.1 s every phase has a step: no warning.
-    from cvtsim.vehicle import CvtsimWarning
+    from cvtsim.params.vehicle import CvtsimWarning
 
     with pytest.warns(CvtsimWarning, match=r"^time_step = 1 s: no step falls in the low phase"):
         run = simulate_stepping(reference, 8.0314, RunSettings(time_step=1.0))

@@ -18,13 +18,13 @@ import types
 import numpy as np
 import pytest
 
-from cvtsim import study
-from cvtsim.engine import engine_torque
-from cvtsim.estimate import analytic_ratio
-from cvtsim.model import Model
+from cvtsim.analysis import study
+from cvtsim.physics.engine import engine_torque
+from cvtsim.analysis.estimate import analytic_ratio
+from cvtsim.model.model import Model
 from cvtsim.simulate import BatchSummary, simulate, simulate_batch
-from cvtsim.limits import slip_onset
-from cvtsim.vehicle import GRAVITY, ParameterError, RunSettings
+from cvtsim.model.limits import slip_onset
+from cvtsim.params.vehicle import GRAVITY, ParameterError, RunSettings
 
 SOLVER = "stepping"
 FAST = RunSettings(time_step=0.005)
@@ -32,7 +32,7 @@ TOL = study.RATIO_TOLERANCE
 
 
 def reference_car():
-    from cvtsim import vehiclefile
+    from cvtsim.io import vehiclefile
 
     loaded = vehiclefile.reference_vehicle()
     return getattr(loaded, "vehicle", loaded)
@@ -295,7 +295,7 @@ def test_least_time_ratio_may_lie_past_the_slip_onset():
 
 
 def synthetic(monkeypatch, time_of):
-    """Replace the simulations seen by :mod:`cvtsim.study` by ``time_of(g)``
+    """Replace the simulations seen by :mod:`cvtsim.analysis.study` by ``time_of(g)``
     -> (traversal time, slips), to test the search itself."""
     def fake_batch(vehicle, ratios, settings=None, solver=None, progress=None):
         ratios = np.atleast_1d(np.asarray(ratios, dtype=float))
@@ -471,7 +471,7 @@ def test_optimum_and_compare_export_csv():
     import csv as _csv
     import io as _io
 
-    from cvtsim.vehiclefile import reference_vehicle
+    from cvtsim.io.vehiclefile import reference_vehicle
 
     car = reference_vehicle()
     optimum = study.optimize(car)

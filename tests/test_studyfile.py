@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pytest
 
-from cvtsim.cli import main
-from cvtsim.studyfile import StudyFileError, load_study
-from cvtsim.vehiclefile import VehicleFileError
+from cvtsim.cli.main import main
+from cvtsim.io.studyfile import StudyFileError, load_study
+from cvtsim.io.vehiclefile import VehicleFileError
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 

@@ -8,10 +8,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
-from cvtsim import cvt, study
-from cvtsim.accuracy import DEFAULT_ACCURACY
+from cvtsim.physics import cvt
+
+from cvtsim.analysis import study
+from cvtsim.model.accuracy import DEFAULT_ACCURACY
 from cvtsim.simulate import simulate
-from cvtsim.vehicle import ParameterError, RunSettings
+from cvtsim.params.vehicle import ParameterError, RunSettings
 from test_stepping import vehicles
 
 #: A gripping row may sit above the traction limit by the margin at which the
@@ -97,7 +99,7 @@ def test_a_narrow_slip_band_is_not_the_traction_limit():
     # comes after the distance, at a top speed the car only approaches, so the
     # run never slips; the slip predicate is now the run's (issue 10, item 4),
     # and the search checks the ratios just above its answer for a band.
-    from cvtsim.vehicle import Vehicle
+    from cvtsim.params.vehicle import Vehicle
 
     car = Vehicle(
         mass=120.0, wheelbase=2.0, cg_height=0.5, cg_to_front_axle=0.525, drag_coefficient=0.5,

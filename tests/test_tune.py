@@ -9,11 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cvtsim import events, tune
-from cvtsim.cli import main
+from cvtsim.analysis import events
+
+from cvtsim.analysis.tuning import scoring, tune
+from cvtsim.cli.main import main
 from cvtsim.simulate import simulate
-from cvtsim.studyfile import load_study, parse_study
-from cvtsim.vehicle import ParameterError
+from cvtsim.io.studyfile import load_study, parse_study
+from cvtsim.params.vehicle import ParameterError
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -57,7 +59,7 @@ def single_metrics(study, design):
     out = {}
     for e in study.events:
         car = study.vehicle.replace(**design, **e.road)
-        settings = tune.event_settings(study, e)
+        settings = scoring.event_settings(study, e)
         if e.kind == "sled_pull":
             pull = events.sled_pull(car, ratio, settings)
             out[e.kind] = (pull.distance_pulled, pull.wheel_slip)
@@ -122,8 +124,8 @@ def test_the_refined_best_has_no_better_neighbour_one_resolution_away(small):
     neighbours = {"gearbox_ratio": np.array([best["gearbox_ratio"] - ratio.resolution,
                                              best["gearbox_ratio"] + ratio.resolution]),
                   "engagement_speed": np.full(2, best["engagement_speed"])}
-    ev = tune.evaluate(study, neighbours)
-    _, scores = tune.score(study, ev, small.references)
+    ev = scoring.evaluate(study, neighbours)
+    _, scores = scoring.score(study, ev, small.references)
     scores = np.where(np.isfinite(scores), scores, -np.inf)
     assert np.all(scores <= small.score[small.best] * (1 + SAME_RUN))
     assert small.origin[small.best] == "refined"
@@ -142,7 +144,7 @@ def test_pareto_front_matches_a_pairwise_check():
     rng = np.random.default_rng(3)
     values = rng.integers(0, 6, size=(400, 3)).astype(float)
     values[::17] = np.nan
-    front = set(tune.pareto_front(values, chunk=64).tolist())
+    front = set(scoring.pareto_front(values, chunk=64).tolist())
     for i, v in enumerate(values):
         if np.isnan(v).any():
             assert i not in front
@@ -323,11 +325,11 @@ def test_vehicle_replaces_the_studys_car(capsys, tmp_path):
     code, out, err = invoke(capsys, "tune", str(path), "--vehicle", "reference", "--json")
     assert code == 0, err
     data = json.loads(out)
-    from cvtsim.vehiclefile import reference_vehicle
+    from cvtsim.io.vehiclefile import reference_vehicle
 
     ref = reference_vehicle()
     assert data["current"]["inputs"]["gearbox_ratio"] == pytest.approx(ref.gearbox_ratio)
-    run = simulate(ref, ref.gearbox_ratio, tune.event_settings(
+    run = simulate(ref, ref.gearbox_ratio, scoring.event_settings(
         load_study(path, vehicle="reference"),
         load_study(path, vehicle="reference").event("acceleration")))
     assert data["current"]["events"]["acceleration"]["traversal_time"] == pytest.approx(
@@ -344,12 +346,12 @@ def test_the_slip_screen_agrees_with_the_runs(car, grade):
     run (the scanner's onset from rest): the same verdict as the full run's
     wheel_slip, design by design, across the traction limit."""
     from cvtsim.simulate import simulate_batch
-    from cvtsim.vehiclefile import load_vehicle
+    from cvtsim.io.vehiclefile import load_vehicle
 
     vehicle = load_vehicle(car).vehicle.replace(grade=grade)
     ratios, shifts = np.meshgrid(np.linspace(4.0, 12.0, 41), [3000.0, 3400.0, 3800.0])
     columns = {"gearbox_ratio": ratios.ravel(), "shift_speed": shifts.ravel()}
-    screened = tune.slips_from_rest(vehicle, columns)
+    screened = scoring.slips_from_rest(vehicle, columns)
     runs = simulate_batch(vehicle, columns)
     assert screened.any() and not screened.all()
     assert np.array_equal(screened, runs.wheel_slip)
@@ -358,10 +360,10 @@ def test_the_slip_screen_agrees_with_the_runs(car, grade):
 def test_screening_changes_no_answer():
     study = small_study(refine={"cells": 0})
     screened = tune.tune(study)
-    full = tune.TuneResult.of(study, tune.evaluate(study, tune.grid_inputs(study),
+    full = tune.TuneResult.of(study, scoring.evaluate(study, scoring.grid_inputs(study),
                                                    screen=False).__class__.concatenate(
-        [tune.evaluate(study, tune.grid_inputs(study), screen=False),
-         tune.evaluate(study, tune.current_inputs(study), screen=False)]),
+        [scoring.evaluate(study, scoring.grid_inputs(study), screen=False),
+         scoring.evaluate(study, scoring.current_inputs(study), screen=False)]),
         screened.origin, screened.current)
     assert screened.best == full.best
     assert np.array_equal(screened.feasible, full.feasible)

@@ -1,13 +1,13 @@
-"""A tuning study's figures (drawn by cvtsim.plots from what cvtsim.tune
+"""A tuning study's figures (drawn by cvtsim.viz.plots from what cvtsim.analysis.tuning.tune
 computes) and its section of the report (cvtsim report --study)."""
 
 import numpy as np
 import pytest
 
-from cvtsim import tune
-from cvtsim.cli import main
-from cvtsim.studyfile import parse_study
-from cvtsim.vehicle import ParameterError
+from cvtsim.analysis.tuning import tune
+from cvtsim.cli.main import main
+from cvtsim.io.studyfile import parse_study
+from cvtsim.params.vehicle import ParameterError
 
 @pytest.fixture(scope="module")
 def result():
@@ -110,7 +110,7 @@ def test_report_with_a_study_adds_its_figures_and_section(tmp_path, capsys):
 
 
 def test_a_study_of_one_input_and_one_event_reports_what_it_can(tmp_path):
-    from cvtsim import report
+    from cvtsim.report import build as report
 
     one = tune.tune(parse_study({
         "vehicle": "reference", "inputs": {"gearbox_ratio": [7.0, 8.0]},

@@ -3,7 +3,7 @@ import math
 import pytest
 
 from cvtsim.units import KINDS, STANDARD_GRAVITY, UnitError, format_quantity, parse_quantity
-from cvtsim.vehicle import ParameterError
+from cvtsim.params.vehicle import ParameterError
 
 INCH = 0.0254  # m, exact by definition (1959)
 POUND = 0.45359237  # kg, exact by definition (1959)
@@ -123,7 +123,7 @@ def test_the_reference_file_never_builds_pints_registry():
     import subprocess
     import sys
 
-    code = ("import sys\nfrom cvtsim import units\nfrom cvtsim.vehiclefile import reference\n"
+    code = ("import sys\nfrom cvtsim import units\nfrom cvtsim.io.vehiclefile import reference\n"
             "reference()\nprint(units.registry.cache_info().currsize, 'pint' in sys.modules)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)

@@ -63,7 +63,7 @@ def test_a_common_unit_of_the_wrong_kind_is_refused_as_pint_refuses_it(monkeypat
 
 
 def test_the_reference_file_loads_the_same_without_the_fast_path(monkeypatch):
-    from cvtsim.vehiclefile import load_vehicle
+    from cvtsim.io.vehiclefile import load_vehicle
 
     fast = load_vehicle(None)
     monkeypatch.setattr(units, "_convert_common", lambda *args: None)

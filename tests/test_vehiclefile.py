@@ -6,10 +6,10 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from cvtsim.engine import PAPER_TORQUE_POLYNOMIAL, engine_torque
+from cvtsim.physics.engine import PAPER_TORQUE_POLYNOMIAL, engine_torque
 from cvtsim.units import parse_quantity
-from cvtsim.vehicle import ParameterError, RunSettings, Vehicle
-from cvtsim.vehiclefile import (FIELD_SECTION, SCHEMA, VehicleFileError, load_vehicle,
+from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.io.vehiclefile import (FIELD_SECTION, SCHEMA, VehicleFileError, load_vehicle,
                                 parse_vehicle, reference, reference_vehicle)
 
 REFERENCE_TEXT = resources.files("cvtsim").joinpath("data", "reference.toml").read_text()
@@ -359,7 +359,7 @@ def test_section_must_be_a_table(tmp_path):
 def test_road_sign_conventions_are_written_where_users_read(tmp_path):
     from pathlib import Path
 
-    import cvtsim.vehiclefile as module
+    from cvtsim.io import vehiclefile as module
 
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     for text in (readme, REFERENCE_TEXT, module.__doc__):
@@ -375,7 +375,7 @@ def test_road_sign_conventions_are_the_models(reference):
     # uphill, a backward pull above the ground and a downward push on the
     # hitch put load on the driven rear axle
     from cvtsim.simulate import simulate
-    from cvtsim.traction import rear_axle_load
+    from cvtsim.physics.traction import rear_axle_load
 
     base = simulate(reference, 8.0).traversal_time
     assert simulate(reference.replace(grade=0.05), 8.0).traversal_time > base

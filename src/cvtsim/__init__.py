@@ -9,7 +9,7 @@ def __getattr__(name):
     # Imported on first use, so that ``import cvtsim`` (and ``cvtsim --help``)
     # does not load numpy.
     if name in __all__:
-        from . import vehicle  # noqa: PLC0415
+        from cvtsim.params import vehicle  # noqa: PLC0415
 
         return getattr(vehicle, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

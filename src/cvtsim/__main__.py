@@ -1,6 +1,6 @@
 """``python -m cvtsim``: the same as the ``cvtsim`` command."""
 
-from .cli import main
+from cvtsim.cli.main import main
 
 if __name__ == "__main__":
     raise SystemExit(main())

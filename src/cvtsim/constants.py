@@ -21,6 +21,6 @@ BAJA_DISTANCE = 45.72
 #: Revolutions per minute in one radian per second: 60 / (2 pi).
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 
-#: The channels a logged run may have (cvtsim.logs), by name.
+#: The channels a logged run may have (cvtsim.io.logs), by name.
 LOG_CHANNELS = ("time", "speed", "distance", "wheel_speed_rpm", "engine_speed_rpm",
                 "acceleration")

@@ -12,12 +12,12 @@ import dataclasses
 
 import numpy as np
 
-from .accuracy import DEFAULT_ACCURACY
-from .model import CHOICE_INPUTS, INPUTS, Model
-from .results import BatchSummary, RunResult
-from .solvers.exact import simulate_exact, summarize_model
-from .solvers.stepping import simulate_stepping
-from .vehicle import (ParameterError, RunSettings, Vehicle, check_gearbox_ratio, check_settings,
+from cvtsim.model.accuracy import DEFAULT_ACCURACY
+from cvtsim.model.model import CHOICE_INPUTS, INPUTS, Model
+from cvtsim.results.run import BatchSummary, RunResult
+from cvtsim.solvers.exact import simulate_exact, summarize_model
+from cvtsim.solvers.stepping import simulate_stepping
+from cvtsim.params.vehicle import (ParameterError, RunSettings, Vehicle, check_gearbox_ratio, check_settings,
                       check_vehicle)
 
 SOLVERS = ("exact", "stepping")
@@ -30,14 +30,14 @@ def default_solver() -> str:
 
 def _check_constant_hitch(vehicle, designs=None):
     """The solvers take a constant hitch: a pull growing with distance is a
-    sled pull (:func:`cvtsim.events.sled_pull`)."""
+    sled pull (:func:`cvtsim.analysis.events.sled_pull`)."""
     growth = vehicle.hitch_force_growth
     if isinstance(designs, dict) and "hitch_force_growth" in designs:
         growth = np.max(np.abs(np.asarray(designs["hitch_force_growth"], dtype=float)))
     if growth != 0.0:
         raise ParameterError("hitch_force_growth", float(growth),
                              "a pull growing with distance is run by the sled pull "
-                             "(cvtsim.events.sled_pull); a run takes 0 here")
+                             "(cvtsim.analysis.events.sled_pull); a run takes 0 here")
 
 
 def _check_solver(solver):
@@ -127,7 +127,7 @@ def simulate_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None 
     Row by row the figures are those of :func:`simulate` with that design's
     inputs set. A large batch is shared out through ``executor`` (None: local
     worker processes, ``workers`` of them; a dask scheduler's address or
-    client; see :func:`cvtsim.executor.get_executor`). ``progress``, if
+    client; see :func:`cvtsim.solvers.executor.get_executor`). ``progress``, if
     given, is called with the number of designs finished so far, as pieces of
     the batch finish. The stepping solver runs one design at a time and keeps
     only its summary. ``checked=True`` says that the caller has validated

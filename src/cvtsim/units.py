@@ -24,8 +24,8 @@ import math
 import re
 from dataclasses import dataclass
 
-from .constants import STANDARD_GRAVITY  # noqa: F401 - re-exported: defined there
-from .vehicle import ParameterError
+from cvtsim.constants import STANDARD_GRAVITY  # noqa: F401 - re-exported: defined there
+from cvtsim.errors import ParameterError, UnitError  # noqa: F401 - re-exported: defined there
 
 
 @functools.lru_cache(maxsize=1)
@@ -102,20 +102,6 @@ _UNIT = re.compile(
     )+""",
     re.VERBOSE,
 )
-
-
-class UnitError(ParameterError):
-    """A value that is not a number of the kind its field needs.
-
-    ``field`` names the field (or option), ``value`` is the value as given,
-    ``allowed`` says what is expected.
-    """
-
-    def __init__(self, field: str, value, allowed: str):
-        super().__init__(field, value, allowed)
-        # Show strings quoted, as they are written in a file.
-        shown = repr(value) if isinstance(value, str) else value
-        self.args = (f"{field} = {shown}: {allowed}",)
 
 
 def kind(name: str) -> Kind:

@@ -1,5 +1,5 @@
 """Solvers of the run: the paper's time stepping and an exact one."""
 
-from .stepping import simulate_stepping
+from cvtsim.solvers.stepping import simulate_stepping
 
 __all__ = ["simulate_stepping"]

@@ -19,13 +19,13 @@ import warnings
 
 import numpy as np
 
-from .. import phases
-from ..cvt import GOVERNED, PHASES
-from ..limits import cannot_start_message, top_speed
-from ..model import Model
-from ..results import (CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, PhaseSpan,
+from cvtsim.model import phases
+from cvtsim.physics.cvt import GOVERNED, PHASES
+from cvtsim.model.limits import cannot_start_message, top_speed
+from cvtsim.model.model import Model
+from cvtsim.results.run import (CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, PhaseSpan,
                        RunResult, SlipSpan)
-from ..vehicle import CvtsimWarning, ParameterError, RunSettings, Vehicle
+from cvtsim.params.vehicle import CvtsimWarning, ParameterError, RunSettings, Vehicle
 
 
 def _time_to_cover(gap, speed, accel):
@@ -66,7 +66,7 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
     vmax_speed, limit, finite = top_speed(model)
     governed_speed = model.boundaries[3]
 
-    # Each step evaluates the model (cvtsim.phases) on floats; the state of
+    # Each step evaluates the model (cvtsim.model.phases) on floats; the state of
     # each step is recorded here and the other series columns derived from it,
     # vectorised, after the loop.
     phase_at, grip_in, slide_in, hold = (phases.phase_at, phases.grip, phases.slide,
@@ -230,7 +230,7 @@ def _check_series_fits(model: Model, settings: RunSettings) -> None:
     rows: its length is predicted by the exact solver's summary (the run
     ends at the distance or the top speed, whichever is later, or at
     max_time), with a margin for the step's own error."""
-    from .exact import summarize_model  # noqa: PLC0415 - only for the longest runs
+    from cvtsim.solvers.exact import summarize_model  # noqa: PLC0415 - only for the longest runs
 
     summary = summarize_model(model, settings)
     times = [summary.traversal_time[0], summary.time_to_top_speed[0]]

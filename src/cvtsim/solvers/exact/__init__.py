@@ -1,19 +1,19 @@
-"""The exact solver: the model of :mod:`cvtsim.phases` integrated to rounding
+"""The exact solver: the model of :mod:`cvtsim.model.phases` integrated to rounding
 error instead of stepped, for one run or for a batch of designs at once.
 
 While the tyres grip, time and distance are integrals over speed, taken
 phase by phase between the exact phase boundaries with Gauss-Legendre
 quadrature (:mod:`.quadrature`); the top speed and the slip onset come from
-the one root scanner, :mod:`cvtsim.limits`. Where the tyres slip, the
+the one root scanner, :mod:`cvtsim.model.limits`. Where the tyres slip, the
 two-state system of section IV.D is integrated by a vectorised DOP853 with
 located events (:mod:`.sliding`, :mod:`.dop853`); a slide that carries the
 car past its top speed is followed by a gripping slowdown (:mod:`.decel`).
 :mod:`.batch` runs these in turn for every design of a batch and splits a
 large batch over worker processes; :mod:`.series` samples one run's time
-series. Every tolerance is in :class:`cvtsim.accuracy.Accuracy`.
+series. Every tolerance is in :class:`cvtsim.model.accuracy.Accuracy`.
 
 The reading of the model (the phase and slip rules) is the one in
-:mod:`cvtsim.phases`; only the integration differs from
+:mod:`cvtsim.model.phases`; only the integration differs from
 :mod:`cvtsim.solvers.stepping`.
 """
 
@@ -23,15 +23,15 @@ import math
 
 import numpy as np
 
-from ...accuracy import DEFAULT_ACCURACY, Accuracy
-from ...limits import LIMIT_NAMES, Stop, cannot_start_message
-from ...model import Model
-from ...results import (CANNOT_START, DISTANCE_NOT_COVERED, BatchSummary, PhaseSpan,
+from cvtsim.model.accuracy import DEFAULT_ACCURACY, Accuracy
+from cvtsim.model.limits import LIMIT_NAMES, Stop, cannot_start_message
+from cvtsim.model.model import Model
+from cvtsim.results.run import (CANNOT_START, DISTANCE_NOT_COVERED, BatchSummary, PhaseSpan,
                         RunResult, SlipSpan)
-from ...vehicle import RunSettings, Vehicle
-from ... import phases
-from .batch import solve, solve_summary
-from .series import build_series
+from cvtsim.params.vehicle import RunSettings, Vehicle
+from cvtsim.model import phases
+from cvtsim.solvers.exact.batch import solve, solve_summary
+from cvtsim.solvers.exact.series import build_series
 
 __all__ = ["Accuracy", "DEFAULT_ACCURACY", "simulate_exact", "summarize_exact",
            "summarize_model"]
@@ -48,14 +48,14 @@ def summarize_model(model: Model, settings: RunSettings | None = None,
                     executor=None) -> BatchSummary:
     """Summary figures of every design of ``model`` (a batch). A large batch
     is shared out through ``executor`` (see
-    :func:`cvtsim.executor.get_executor`: None for local worker processes,
+    :func:`cvtsim.solvers.executor.get_executor`: None for local worker processes,
     ``workers`` of them, default the CPUs; a dask scheduler's address or
-    client; an :class:`cvtsim.executor.Executor`)."""
+    client; an :class:`cvtsim.solvers.executor.Executor`)."""
     settings = settings or RunSettings()
     if len(model) < accuracy.process_min and executor is None:
         pool = None  # (no worker processes for a small batch)
     else:
-        from ...executor import get_executor  # noqa: PLC0415
+        from cvtsim.solvers.executor import get_executor  # noqa: PLC0415
 
         pool = get_executor(executor, workers=workers)
     (traversal, v_dist, top, top_kind, t_top, s_top, slip_time,

@@ -10,11 +10,11 @@ from functools import partial
 
 import numpy as np
 
-from ...limits import GOVERNOR, HOLD, NONE, ONSET, DECEL, is_one_of
-from ...results import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
-from .decel import decel
-from .quadrature import Segment, grip, grip_blocks
-from .sliding import slide_batch
+from cvtsim.model.limits import GOVERNOR, HOLD, NONE, ONSET, DECEL, is_one_of
+from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
+from cvtsim.solvers.exact.decel import decel
+from cvtsim.solvers.exact.quadrature import Segment, grip, grip_blocks
+from cvtsim.solvers.exact.sliding import slide_batch
 
 
 @dataclass
@@ -195,7 +195,7 @@ def solve_share(model, settings, acc):
     per design does not grow with the batch)."""
     n = len(model)
     if n >= acc.process_min:
-        from ...executor import one_blas_thread  # noqa: PLC0415 (only for a large batch)
+        from cvtsim.solvers.executor import one_blas_thread  # noqa: PLC0415 (only for a large batch)
 
         keep_freed_heap()
         with one_blas_thread():
@@ -218,7 +218,7 @@ def solve_summary(model, settings, acc, executor=None):
     (``acc.process_min`` designs or more) is cut into interleaved shares (each
     takes every k-th design, so that the designs that slip, which cost the
     most, are shared evenly), run through ``executor`` (a
-    :class:`cvtsim.executor.Executor`; None: in this process). A design's
+    :class:`cvtsim.solvers.executor.Executor`; None: in this process). A design's
     figures do not depend on its share beyond the last bits (a root polish
     or a step's events stop when the last design of the batch is done: for
     the 10,000-ratio sweep, in one process or two, at most 5e-15 s)."""

@@ -9,8 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ... import phases
-from ...limits import GOVERNOR, HOLD, RESISTANCE
+from cvtsim.model import phases
+from cvtsim.model.limits import GOVERNOR, HOLD, RESISTANCE
 
 
 @dataclass

@@ -38,9 +38,9 @@ from functools import lru_cache
 import numpy as np
 from numpy.polynomial.legendre import leggauss, legvander
 
-from ...limits import (GOVERNOR, HOLD, ONSET, RESISTANCE, accel, in_phases, is_one_of,
+from cvtsim.model.limits import (GOVERNOR, HOLD, ONSET, RESISTANCE, accel, in_phases, is_one_of,
                        scan)
-from ...model import Model
+from cvtsim.model.model import Model
 
 
 @lru_cache(maxsize=16)

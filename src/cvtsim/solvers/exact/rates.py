@@ -1,7 +1,7 @@
 """The right-hand side of the sliding tyres' system (eq 28 with mu_k for the
 vehicle speed, r times eq 29 for the tyre surface speed, ds/dt = v), for
 rows of designs each in its own CVT phase, composed from
-:func:`cvtsim.phases.slide`; and the event functions that the integrator of
+:func:`cvtsim.model.phases.slide`; and the event functions that the integrator of
 :mod:`.sliding` locates on it (eq 29 at a boundary, eq 15 - eq 28, the
 wheels spinning up)."""
 
@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ... import phases
-from ...cvt import GOVERNED
-from ...limits import grip_at
+from cvtsim.model import phases
+from cvtsim.physics.cvt import GOVERNED
+from cvtsim.model.limits import grip_at
 
 
 def sliding_rates(model, q, held=None, locked=None, parked=None):

@@ -1,18 +1,18 @@
 """The time series of one exact run, sampled from the exact solution:
 ``samples`` points per quadrature panel and per slip piece, plus every phase
 change, the distance and the end of the run. The columns come from
-:func:`cvtsim.phases.series_columns`, as the stepping solver's do."""
+:func:`cvtsim.model.phases.series_columns`, as the stepping solver's do."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ... import phases
-from ...cvt import PHASES
-from ...limits import GOVERNOR, HOLD, NONE, RESISTANCE
-from ...results import SlipSpan
-from .dop853 import dense
-from .quadrature import gauss_legendre
+from cvtsim.model import phases
+from cvtsim.physics.cvt import PHASES
+from cvtsim.model.limits import GOVERNOR, HOLD, NONE, RESISTANCE
+from cvtsim.results.run import SlipSpan
+from cvtsim.solvers.dop853 import dense
+from cvtsim.solvers.exact.quadrature import gauss_legendre
 
 
 def _sliding_at(rec, time):

@@ -26,12 +26,12 @@ from functools import partial
 
 import numpy as np
 
-from ... import phases
-from ...cvt import GOVERNED
-from ...limits import illinois
-from . import dop853 as dop
-from .dop853 import dense
-from .rates import grip_margin, rates_at, sliding_rates, spin, surface_rate_at
+from cvtsim.model import phases
+from cvtsim.physics.cvt import GOVERNED
+from cvtsim.model.limits import illinois
+from cvtsim.solvers import dop853 as dop
+from cvtsim.solvers.dop853 import dense
+from cvtsim.solvers.exact.rates import grip_margin, rates_at, sliding_rates, spin, surface_rate_at
 
 A = dop.A[:dop.N_STAGES, :dop.N_STAGES]
 B = dop.B

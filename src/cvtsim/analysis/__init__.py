@@ -1,0 +1,1 @@
+"""Analyses built on runs: the analytical estimate, sweeps, the ratio search, events, tuning and calibration."""

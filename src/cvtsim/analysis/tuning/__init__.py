@@ -1,0 +1,1 @@
+"""Tuning studies: the ratio with the CVT for several events at once."""

@@ -1,0 +1,124 @@
+"""The Baja events on the command line: ``cvtsim sled`` (a pull growing with
+distance, to the stall) and ``cvtsim hill`` (the steepest grade climbed).
+Registered on the :func:`cvtsim.cli.main.cli` group by :func:`register`; they use
+its helpers and its error handling (one line, exit status 2)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import click
+
+from cvtsim.cli.main import (QuantityParam, apply_run_options, json_option, load, ratio_option,
+                  set_option, vehicle_argument)
+
+
+def format_sled(pull, name: str, vehicle) -> str:
+    """The readable summary of a one-design :class:`cvtsim.analysis.events.SledPullBatch`
+    of ``vehicle``."""
+    ratio = float(pull.gearbox_ratio[0])
+    lines = [name, f"sled pull at gearbox ratio {ratio:.4f}: "
+                   f"{vehicle.hitch_force_longitudinal:.1f} N + "
+                   f"{vehicle.hitch_force_growth:g} N/m x distance", ""]
+    if pull.cannot_start[0]:
+        lines.append("cannot start: the car does not move off against the pull "
+                     "(eq 15 not positive at rest, or spinning tyres that cannot move it)")
+        return "\n".join(lines)
+    s, t = float(pull.distance_pulled[0]), float(pull.time[0])
+    end = (f"stalled after {t:.3f} s against {float(pull.final_hitch_force[0]):.1f} N"
+           if pull.stalled[0] else f"still moving at max_time = {t:g} s")
+    lines += [f"  distance pulled     {s:.3f} m ({end})",
+              f"  top speed           {float(pull.top_speed[0]):.3f} m/s",
+              f"  wheel slip          {'yes' if pull.wheel_slip[0] else 'no'}"]
+    return "\n".join(lines)
+
+
+@click.command("sled")
+@vehicle_argument
+@ratio_option
+@click.option("--max-time", "max_time", type=QuantityParam("time"), default=None, metavar="T",
+              help="End a pull that has not stalled by then (default: the file's run.max_time).")
+@json_option
+@set_option
+def sled_command(vehicle, sets, ratio, max_time, as_json):
+    """Pull a sled whose resistance grows with distance,
+    hitch_force_longitudinal + hitch_force_growth x distance, from rest until
+    the car stalls: the distance pulled, the time, the top speed and whether
+    the tyres slid.
+
+    \b
+    Examples:
+      cvtsim sled --set "hitch_force_longitudinal=300 N" --set hitch_force_growth=40
+      cvtsim sled my_car.toml --ratio 9 --json
+    """
+    from cvtsim.analysis import events  # noqa: PLC0415
+
+    loaded = load(vehicle, ratio, sets)
+    settings = loaded.settings
+    if max_time is not None:
+        import dataclasses  # noqa: PLC0415
+
+        from cvtsim.cli.main import CliError  # noqa: PLC0415
+        from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
+
+        try:
+            settings = dataclasses.replace(settings, max_time=max_time)
+        except ParameterError as error:
+            raise CliError(f"--max-time = {max_time:g} s: {error.allowed}") from None
+    car = loaded.vehicle
+    pull = events.sled_pull_batch(car, [car.gearbox_ratio], settings)
+    if as_json:
+        row = pull.rows()[0]
+        row.update(hitch_force_longitudinal=float(car.hitch_force_longitudinal),
+                   hitch_force_growth=float(car.hitch_force_growth), vehicle=loaded.name)
+        click.echo(json.dumps(row, indent=2))
+        return
+    click.echo(format_sled(pull, loaded.name, car))
+
+
+@click.command("hill")
+@vehicle_argument
+@ratio_option
+@click.option("--distance", type=QuantityParam("length"), default=None, metavar="D",
+              help="How far up the grade the car must climb (default: the file's run.distance).")
+@click.option("--max-grade", "max_grade", type=QuantityParam("angle"), default="60 deg",
+              show_default=True, metavar="ANGLE", help="The steepest grade tried.")
+@json_option
+@set_option
+def hill_command(vehicle, sets, ratio, distance, max_grade, as_json):
+    """The steepest grade on which the car starts and climbs the distance
+    at its gearbox ratio (or --ratio), and its time up that grade.
+
+    \b
+    Examples:
+      cvtsim hill --ratio 9
+      cvtsim hill baja2025 --distance "100 ft" --json
+    """
+    from cvtsim.analysis import events  # noqa: PLC0415
+    from cvtsim.cli.main import CliError  # noqa: PLC0415
+
+    if max_grade >= math.pi / 2:
+        raise CliError(f"--max-grade = {math.degrees(max_grade):g} deg: must be less than 90 deg")
+    loaded = load(vehicle, ratio, sets)
+    settings = apply_run_options(loaded.settings, distance=distance)
+    climb = events.steepest_grade(loaded.vehicle, None, settings, max_grade=max_grade,
+                                  with_run=False)
+    if as_json:
+        click.echo(json.dumps({"vehicle": loaded.name, **climb.summary()}, indent=2))
+        return
+    lines = [loaded.name, f"hill climb at gearbox ratio {climb.gearbox_ratio:.4f}, "
+                          f"distance {climb.distance:.2f} m", ""]
+    if climb.grade is None:
+        lines.append(f"  {climb.message}")
+    else:
+        lines.append(f"  steepest grade      {math.degrees(climb.grade):.2f} deg "
+                     f"(to {math.degrees(climb.tolerance):.2g} deg)")
+        lines.append(f"  {climb.message}")
+    click.echo("\n".join(lines))
+
+
+def register(group: click.Group) -> None:
+    """Add ``sled`` and ``hill`` to the ``cvtsim`` command group."""
+    group.add_command(sled_command)
+    group.add_command(hill_command)

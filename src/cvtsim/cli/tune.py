@@ -1,0 +1,158 @@
+"""``cvtsim tune STUDY.toml``: a thin shell over :func:`cvtsim.analysis.tuning.tune.tune`.
+Registered on the ``cvtsim`` group by :func:`register`."""
+
+from __future__ import annotations
+
+import math
+
+import click
+
+#: Pareto designs listed in the text (all are in --json and --csv).
+PARETO_SHOWN = 15
+
+
+@click.command("tune")
+@click.argument("study_path", metavar="STUDY.toml")
+@click.option("--csv", "csv_path", metavar="FILE", default=None,
+              help="Write one row a design (inputs, every event's metric, slip flag and "
+                   "points, score) to FILE. '-' prints it instead of the text.")
+@click.option("--force", is_flag=True, help="Overwrite the --csv file if it exists.")
+@click.option("--workers", type=click.IntRange(1, 256), default=None,
+              help="Worker processes for large batches (default: one per CPU).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+@click.option("--vehicle", "vehicle", metavar="VEHICLE", default=None,
+              help="Tune this vehicle (a file, or a built-in's name) instead of the one the "
+                   "study names, e.g. a car calibrated by cvtsim fit.")
+@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+              help="Set any input of the study's vehicle, e.g. --set shift_speed=3400 or "
+                   "--set 'mass=250 kg'; repeatable.")
+def tune_command(study_path, csv_path, force, workers, as_json, vehicle, sets):
+    """Tune the drivetrain for the events: evaluate every combination of the
+    study's design inputs in every event, refine the best designs to each
+    input's resolution, and print the best design beside the vehicle's
+    current one, event by event, and the Pareto front between the events.
+    The study file format is in the README ("Tuning for the events").
+
+    \b
+    Examples:
+      cvtsim tune examples/tune-baja2025.toml
+      cvtsim tune examples/tune-reference.toml --csv designs.csv
+      cvtsim tune my_study.toml --set mass=260kg --json
+      cvtsim tune examples/tune-reference.toml --vehicle my_car_calibrated.toml
+    """
+    from cvtsim.cli import main as cli  # noqa: PLC0415 (cli imports this module)
+    from cvtsim.io.studyfile import load_study  # noqa: PLC0415
+    from cvtsim.analysis.tuning.tune import tune  # noqa: PLC0415
+
+    cli.check_csv(csv_path, force, as_json)
+    if vehicle is not None:
+        import os  # noqa: PLC0415
+
+        from cvtsim.io.builtins import BUILTINS, is_builtin  # noqa: PLC0415
+
+        if not is_builtin(vehicle) and not os.path.isfile(vehicle):
+            raise cli.CliError(f"--vehicle = {vehicle}: no such vehicle file, and not a "
+                               f"built-in ({', '.join(BUILTINS)})")
+    study = load_study(study_path, overrides=cli.parse_sets(sets) or None, vehicle=vehicle)
+    bar = cli.progress_bar(length=max(1, study.grid_size * len(study.events)), label="tuning",
+                   enabled=not as_json)
+    with bar:
+        def progress(done, total):
+            bar.length = total
+            bar.update(done - bar.pos)
+
+        result = tune(study, progress=progress if bar.is_shown else None, workers=workers)
+        bar.finish()
+    cli.emit(result, as_json, lambda: format_tune(result), csv_path, "designs")
+
+
+def _cell(value, digits: int) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:.{digits}f}"
+
+
+def _digits(name: str) -> int:
+    from cvtsim.params.vehicle import field_info  # noqa: PLC0415
+
+    return 0 if field_info(name).unit == "rpm" else 4
+
+
+def format_tune(result) -> str:
+    """The best design beside the current one, event by event, and the Pareto front."""
+    from cvtsim.analysis.tuning.scoring import metric_name  # noqa: PLC0415
+    from cvtsim.params.vehicle import field_info  # noqa: PLC0415
+
+    s = result.study
+    n_grid = int((result.origin == "grid").sum())
+    n_refined = int((result.origin == "refined").sum())
+    lines = [s.name, f"{s.vehicle_name}; {n_grid} grid designs, {n_refined} refined, "
+             f"{len(result)} in all with the current design ({int(result.feasible.sum())} "
+             f"feasible); points: {s.normalisation}", ""]
+    best, cur = result.best, result.current
+    width = 34
+    lines.append(f"{'':<{width}} {'best':>12} {'current':>12}")
+
+    def row(label, b, c):
+        lines.append(f"{label:<{width}} {b:>12} {c:>12}")
+
+    def value(k, fn):
+        return "-" if k is None else fn(k)
+
+    for name in result.inputs:
+        d = _digits(name)
+        row(f"{name} [{field_info(name).unit}]",
+            value(best, lambda k: _cell(result.inputs[name][k], d)),
+            _cell(result.inputs[name][cur], d))
+    for e in s.events:
+        m = result.metrics[e.kind]
+        row(f"{e.kind}: {e.metric.replace('_', ' ')} [{e.unit}]",
+            value(best, lambda k: _cell(m[k], 4)), _cell(m[cur], 4))
+        slip = result.wheel_slip[e.kind]
+        row("  wheel slip", value(best, lambda k: "yes" if slip[k] else "no"),
+            "yes" if slip[cur] else "no")
+        row(f"  points (of {e.weight:g})",
+            value(best, lambda k: _cell(result.points[e.kind][k], 2)),
+            _cell(result.points[e.kind][cur], 2))
+        if e.kind == "hill_climb" and result.steepest_grades:
+            g = result.steepest_grades
+            row("  steepest grade [deg]",
+                _cell(None if g.get("best") is None else math.degrees(g["best"]), 2),
+                _cell(None if g.get("current") is None else math.degrees(g["current"]), 2))
+    total = sum(e.weight for e in s.events)
+    row(f"score (of {total:g})", value(best, lambda k: _cell(result.score[k], 2)),
+        _cell(result.score[cur], 2))
+    if not result.feasible[cur]:
+        lines.append(f"the current design is not feasible: {result.violation[cur]}")
+    if best is None:
+        lines.append("no design is feasible: " + _why_none(result))
+        return "\n".join(lines)
+
+    weighted = [e for e in s.events if e.weight > 0]
+    front = sorted(result.pareto, key=lambda k: -result.score[k])
+    lines += ["", f"Pareto front between {', '.join(e.kind for e in weighted)}: "
+              f"{len(front)} designs" + (f" (the {PARETO_SHOWN} best shown; all in --csv "
+                                         "and --json)" if len(front) > PARETO_SHOWN else "")]
+    heads = [f"{n} [{field_info(n).unit}]" for n in result.inputs]
+    heads += [f"{metric_name(e)} [{e.unit}]" for e in weighted] + ["score"]
+    widths = [max(10, len(h)) for h in heads]
+    lines.append("  ".join(f"{h:>{w}}" for h, w in zip(heads, widths)))
+    for k in front[:PARETO_SHOWN]:
+        cells = [_cell(result.inputs[n][k], _digits(n)) for n in result.inputs]
+        cells += [_cell(result.metrics[e.kind][k], 4) for e in weighted]
+        cells.append(_cell(result.score[k], 2) + ("  <- best" if k == best else ""))
+        lines.append("  ".join(f"{c:>{w}}" for c, w in zip(cells, widths)))
+    return "\n".join(lines)
+
+
+def _why_none(result) -> str:
+    reasons = {}
+    for v in result.violation:
+        reasons[v] = reasons.get(v, 0) + 1
+    common = sorted(reasons.items(), key=lambda kv: -kv[1])[:3]
+    return "; ".join(f"{count} designs: {text}" for text, count in common)
+
+
+def register(group: click.Group) -> None:
+    """Add ``tune`` to the ``cvtsim`` command group."""
+    group.add_command(tune_command)

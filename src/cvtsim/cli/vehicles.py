@@ -1,0 +1,141 @@
+"""The built-in vehicles on the command line: ``cvtsim vehicles`` lists them,
+``cvtsim init`` starts a vehicle file from one. Registered on the ``cvtsim``
+group by :func:`register`."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import tempfile
+
+import click
+
+from cvtsim.io import builtins
+
+#: The line of a packaged file that names its vehicle.
+_NAME_LINE = re.compile(r'^name = ".*"[^\n]*$', re.MULTILINE)
+
+
+@click.command("vehicles")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+def vehicles_command(as_json):
+    """List the built-in vehicles: the name to give in place of a vehicle
+    file, and what each one is.
+
+    \b
+    Examples:
+      cvtsim vehicles
+      cvtsim run baja2025
+      cvtsim init my_car.toml --from baja2025
+    """
+    described = builtins.descriptions()
+    if as_json:
+        rows = [{"name": name, "description": text, "default": name == builtins.DEFAULT}
+                for name, text in described.items()]
+        click.echo(json.dumps({"vehicles": rows}, indent=2))
+        return
+    width = max(len(name) for name in described)
+    for name, text in described.items():
+        mark = " (default)" if name == builtins.DEFAULT else ""
+        click.echo(f"{name:<{width}}  {text}{mark}")
+
+
+@click.command("init")
+@click.argument("path", metavar="NAME.toml")
+@click.option("--from", "builtin", default=builtins.DEFAULT, show_default=True,
+              metavar="BUILTIN", help="The built-in vehicle to start from (see cvtsim vehicles).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+def init_command(path, builtin, as_json):
+    """Write a starter vehicle file NAME.toml: a copy of a built-in vehicle's
+    file, every value with its source in a comment, to edit for your car.
+    An existing file is never overwritten.
+
+    \b
+    Examples:
+      cvtsim init my_car.toml
+      cvtsim init my_car.toml --from baja2025
+      cvtsim run my_car.toml
+    """
+    from cvtsim.cli.main import CliError  # noqa: PLC0415 (cli imports this module)
+
+    if not builtins.is_builtin(builtin):
+        raise CliError(f"--from = {builtin}: not a built-in vehicle; the built-ins are "
+                       f"{', '.join(builtins.BUILTINS)} (cvtsim vehicles)")
+    if os.path.isdir(path):
+        raise CliError(f"NAME.toml = {path}: is a folder; give a file name")
+    if os.path.lexists(path):
+        raise CliError(f"NAME.toml = {path}: file exists; cvtsim init never overwrites a "
+                       "file: choose another name")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise CliError(f"NAME.toml = {path}: the folder {folder} does not exist")
+    text = starter_text(builtin, _stem(path))
+    try:
+        _write_new(path, text)
+    except FileExistsError:
+        raise CliError(f"NAME.toml = {path}: file exists; cvtsim init never overwrites a "
+                       "file: choose another name") from None
+    except OSError as error:
+        raise CliError(f"NAME.toml = {path}: cannot write ({error.strerror or error})") from None
+    if as_json:
+        click.echo(json.dumps({"written": path, "from": builtin}, indent=2))
+    else:
+        click.echo(f"{path} written, from the built-in vehicle {builtin}; edit it, then: "
+                   f"cvtsim run {path}")
+
+
+def _stem(path: str) -> str:
+    base = os.path.basename(path)
+    stem = base[:-5] if base.lower().endswith(".toml") else base
+    return stem or base
+
+
+def starter_text(builtin: str, name: str) -> str:
+    """The packaged file of ``builtin`` with a header saying where it comes
+    from, and its ``name`` line naming the new vehicle ``name``."""
+    text = builtins.read_bytes(builtin).decode("utf-8")
+    header = (f"# A vehicle file started by `cvtsim init` from the built-in vehicle "
+              f"'{builtin}'.\n"
+              "# Change each value to your car's and its comment to your value's source;\n"
+              "# the comments below are the built-in's. Check it with `cvtsim vehicle "
+              "FILE`.\n#\n")
+    line = f"name = {json.dumps(name, ensure_ascii=False)}  # labels reports and comparisons"
+    text, count = _NAME_LINE.subn(lambda _: line, text, count=1)
+    if count == 0:
+        text = f"{line}\n\n{text}"
+    return header + text
+
+
+def _write_new(path: str, text: str) -> None:
+    """Write ``text`` whole to a new file ``path``: into a temporary file
+    beside it, then linked into place, which fails if ``path`` exists."""
+    folder = os.path.dirname(os.path.abspath(path))
+    handle, temporary = tempfile.mkstemp(prefix=".cvtsim-init-", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8", newline="") as out:
+            out.write(text)
+        os.chmod(temporary, 0o666 & ~_umask())
+        try:
+            os.link(temporary, path)  # atomic, and never over an existing file
+        except FileExistsError:
+            raise
+        except OSError:  # no hard links on this file system
+            if os.path.lexists(path):
+                raise FileExistsError(path) from None
+            os.replace(temporary, path)
+    finally:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def register(group: click.Group) -> None:
+    """Add ``vehicles`` and ``init`` to the ``cvtsim`` command group."""
+    group.add_command(vehicles_command)
+    group.add_command(init_command)

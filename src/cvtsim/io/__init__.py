@@ -1,0 +1,1 @@
+"""Files: vehicle and study files, logged runs, the built-in vehicles."""

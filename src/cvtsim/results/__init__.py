@@ -1,0 +1,1 @@
+"""Results: runs and batch summaries, and their exports."""

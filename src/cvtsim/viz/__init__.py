@@ -1,0 +1,1 @@
+"""Figures: functions that draw results on matplotlib axes and compute nothing."""
