@@ -11,7 +11,8 @@ import pytest
 
 from cvtsim.cli.main import main
 from cvtsim.units import parse_quantity, split_quantity
-from cvtsim.params.vehicle import FIELDS, ParameterError
+from cvtsim.params.fields import FIELDS
+from cvtsim.params.vehicle import ParameterError
 from cvtsim.io.vehiclefile import (
     MAX_FILE_SIZE, SCHEMA, TABLE, VehicleFileError, field_location, field_unit, load_vehicle,
     parse_input, reference,

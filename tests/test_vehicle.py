@@ -14,13 +14,13 @@ from cvtsim.physics import cvt
 
 from cvtsim.physics import traction
 
-from cvtsim.params import vehicle
+from cvtsim.params import metadata, validation, vehicle
 from cvtsim.units import KINDS
-from cvtsim.params.vehicle import (
-    FIELDS, CvtsimWarning, ParameterError, RunSettings, Vehicle, check_gearbox_ratio,
-    check_gearbox_ratios,
-    check_settings, check_vehicle, field_info,
+from cvtsim.params.checks import (
+    check_gearbox_ratio, check_gearbox_ratios, check_settings, check_vehicle,
 )
+from cvtsim.params.fields import FIELDS, field_info
+from cvtsim.params.vehicle import CvtsimWarning, ParameterError, RunSettings, Vehicle
 from cvtsim.io.vehiclefile import reference_vehicle
 
 INCH = 0.0254  # m, exact by definition
@@ -46,9 +46,9 @@ def test_every_field_carries_unit_symbol_section_and_source():
             assert set(f.metadata) == {"kind", "unit", "symbol", "section", "source"}, f.name
             assert f.metadata["source"], f.name
             kind = f.metadata["kind"]
-            if kind == vehicle.CHOICE:  # a reading of the model, named by a word
-                assert f.default in vehicle.CHOICES[f.name], f.name
-            elif kind != vehicle.COEFFICIENTS:
+            if kind == metadata.CHOICE:  # a reading of the model, named by a word
+                assert f.default in metadata.CHOICES[f.name], f.name
+            elif kind != metadata.COEFFICIENTS:
                 # The unit CSV headers write is the kind's own unit ("-": a plain number).
                 assert f.metadata["unit"] == (KINDS[kind].symbol or "-"), f.name
 
@@ -247,7 +247,7 @@ def test_wheels_far_lighter_than_any_car_has_are_refused(reference):
     # the exact solver's explicit steps never finished a sliding run. The least
     # allowed is 1e-3 mass tyre_radius^2 (0.0194 kg m^2 for the reference car,
     # whose own is 0.985), named with its value.
-    least = vehicle.MIN_WHEEL_INERTIA_SHARE * reference.mass * reference.tyre_radius ** 2
+    least = validation.MIN_WHEEL_INERTIA_SHARE * reference.mass * reference.tyre_radius ** 2
     assert least == pytest.approx(0.01935, rel=1e-3)
     for light in (1e-6, 1e-4, 0.99 * least):
         with pytest.raises(ParameterError, match=r"wheel_inertia = .*must be at least 0\.001 "

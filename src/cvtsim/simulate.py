@@ -17,8 +17,8 @@ from cvtsim.model.model import CHOICE_INPUTS, INPUTS, Model
 from cvtsim.results.run import BatchSummary, RunResult
 from cvtsim.solvers.exact import simulate_exact, summarize_model
 from cvtsim.solvers.stepping import simulate_stepping
-from cvtsim.params.vehicle import (ParameterError, RunSettings, Vehicle, check_gearbox_ratio, check_settings,
-                      check_vehicle)
+from cvtsim.params.checks import check_gearbox_ratio, check_settings, check_vehicle
+from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
 
 SOLVERS = ("exact", "stepping")
 

@@ -387,7 +387,7 @@ class SledPullBatch:
 
     def headings(self) -> tuple[tuple[str, str], ...]:
         """(name, unit) of each column: the varied inputs, then :data:`SLED_COLUMNS`."""
-        from cvtsim.params.vehicle import field_info  # noqa: PLC0415
+        from cvtsim.params.fields import field_info  # noqa: PLC0415
 
         return tuple((k, field_info(k).unit) for k in self.inputs) + SLED_COLUMNS
 
@@ -398,7 +398,7 @@ class SledPullBatch:
 
     def rows(self) -> list[dict]:
         """One JSON-ready dict a design (engine speeds keyed ``_rpm``)."""
-        from cvtsim.params.vehicle import ENGINE_SPEED_FIELDS  # noqa: PLC0415
+        from cvtsim.params.metadata import ENGINE_SPEED_FIELDS  # noqa: PLC0415
 
         cols = self.columns()
         keys = [k + "_rpm" if k in ENGINE_SPEED_FIELDS else k for k, _ in self.headings()]
@@ -565,7 +565,7 @@ def _pull_batch(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, di
     from cvtsim.model.limits import illinois  # noqa: PLC0415
     from cvtsim.simulate import designs_of  # noqa: PLC0415
     from cvtsim.solvers import dop853 as dop  # noqa: PLC0415
-    from cvtsim.params.vehicle import check_settings, check_vehicle  # noqa: PLC0415
+    from cvtsim.params.checks import check_settings, check_vehicle  # noqa: PLC0415
 
     vehicle = check_vehicle(vehicle)
     settings = RunSettings() if settings is None else check_settings(settings)

@@ -249,7 +249,7 @@ class SweepResult(BatchSummary):
     def headings(self) -> tuple[tuple[str, str], ...]:
         """(name, unit) of each column: the varied inputs (by their vehicle
         file keys), then :data:`SWEEP_COLUMNS`."""
-        from cvtsim.params.vehicle import field_info  # noqa: PLC0415
+        from cvtsim.params.fields import field_info  # noqa: PLC0415
 
         return tuple((k, field_info(k).unit) for k in self.varied()) + SWEEP_COLUMNS
 
@@ -262,7 +262,7 @@ class SweepResult(BatchSummary):
     def rows(self) -> list[dict]:
         """One dict a design, JSON-ready (``None`` where a figure does not
         exist; engine speeds keyed ``_rpm``, as in the vehicle's JSON)."""
-        from cvtsim.params.vehicle import ENGINE_SPEED_FIELDS  # noqa: PLC0415
+        from cvtsim.params.metadata import ENGINE_SPEED_FIELDS  # noqa: PLC0415
 
         cols = self.columns()
         keys = [name + "_rpm" if name in ENGINE_SPEED_FIELDS else name

@@ -424,7 +424,7 @@ def vehicle_dict(loaded) -> dict:
 def format_vehicle(loaded) -> str:
     """The resolved vehicle, by section of the vehicle file, in SI."""
     from cvtsim.units import KINDS  # noqa: PLC0415
-    from cvtsim.params.vehicle import ENGINE_SPEED_FIELDS  # noqa: PLC0415
+    from cvtsim.params.metadata import ENGINE_SPEED_FIELDS  # noqa: PLC0415
     from cvtsim.io.vehiclefile import SCHEMA  # noqa: PLC0415
 
     values = vehicle_dict(loaded)
@@ -452,7 +452,7 @@ def format_vehicle_toml(loaded) -> str:
     """The resolved vehicle as a vehicle file (TOML) that loads back to the
     same vehicle and run settings: plain numbers in SI (engine speeds in rpm,
     angles in rad), each with its unit in a comment."""
-    from cvtsim.params.vehicle import ENGINE_SPEED_FIELDS  # noqa: PLC0415
+    from cvtsim.params.metadata import ENGINE_SPEED_FIELDS  # noqa: PLC0415
     from cvtsim.io.vehiclefile import SCHEMA, field_unit  # noqa: PLC0415
 
     values = vehicle_dict(loaded)
@@ -650,7 +650,7 @@ def _progress(length: int, enabled: bool):
 def format_sweep(result, name: str, every_row: bool = True) -> str:
     """One row a gearbox ratio (``every_row`` false: the least-time row only,
     when the rows went to a file)."""
-    from cvtsim.params.vehicle import field_info  # noqa: PLC0415
+    from cvtsim.params.fields import field_info  # noqa: PLC0415
 
     varied = result.varied()
     heads = "".join(f" {name + ' [' + field_info(name).unit + ']':>{max(12, len(name) + 4)}}"
@@ -684,7 +684,8 @@ def parse_vary(texts) -> dict:
     """``--vary KEY=START:STOP:STEP`` (or ``KEY=V1,V2,...``), repeatable, as
     ``{field: values}`` (each value read as the vehicle file reads it)."""
     from cvtsim.analysis import study  # noqa: PLC0415
-    from cvtsim.params.vehicle import ParameterError, field_info  # noqa: PLC0415
+    from cvtsim.params.fields import field_info  # noqa: PLC0415
+    from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
     from cvtsim.io.vehiclefile import parse_input  # noqa: PLC0415
 
     out = {}

@@ -73,7 +73,7 @@ def _cell(value, digits: int) -> str:
 
 
 def _digits(name: str) -> int:
-    from cvtsim.params.vehicle import field_info  # noqa: PLC0415
+    from cvtsim.params.fields import field_info  # noqa: PLC0415
 
     return 0 if field_info(name).unit == "rpm" else 4
 
@@ -81,7 +81,7 @@ def _digits(name: str) -> int:
 def format_tune(result) -> str:
     """The best design beside the current one, event by event, and the Pareto front."""
     from cvtsim.analysis.tuning.scoring import metric_name  # noqa: PLC0415
-    from cvtsim.params.vehicle import field_info  # noqa: PLC0415
+    from cvtsim.params.fields import field_info  # noqa: PLC0415
 
     s = result.study
     n_grid = int((result.origin == "grid").sum())

@@ -54,7 +54,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle, field_info
+from cvtsim.params.fields import field_info
+from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
 from cvtsim.io.vehiclefile import (VehicleFileError, _parse_toml, _read_bytes, load_vehicle,
                           parse_input)
 

@@ -46,7 +46,6 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import functools
-import json
 import math
 import re
 import stat
@@ -58,10 +57,10 @@ from typing import NamedTuple
 from cvtsim.io import builtins
 from cvtsim.physics.engine import fit_torque_curve
 from cvtsim.units import KINDS, UnitError, parse_quantity, split_quantity
-from cvtsim.params.vehicle import (
-    CHOICE, COEFFICIENTS, FIELDS, CvtsimWarning, ParameterError, RunSettings, Vehicle,
-    check_choice, field_info, unknown_input,
-)
+from cvtsim.params.fields import FIELDS, field_info, unknown_input
+from cvtsim.params.metadata import CHOICE, COEFFICIENTS
+from cvtsim.params.reading import check_choice
+from cvtsim.params.vehicle import CvtsimWarning, ParameterError, RunSettings, Vehicle
 
 #: The value of engine.torque_table: a sub-table, fitted into torque_polynomial.
 TABLE = "table"
@@ -79,7 +78,7 @@ def _schema() -> dict[str, dict[str, str]]:
 #: For each section, its keys and the kind of quantity (see
 #: :data:`cvtsim.units.KINDS`) each one holds, in the order of the reference
 #: file: derived from the metadata of the :class:`Vehicle` and
-#: :class:`RunSettings` fields (see :func:`cvtsim.params.vehicle.field_info`).
+#: :class:`RunSettings` fields (see :func:`cvtsim.params.fields.field_info`).
 SCHEMA: dict[str, dict[str, str]] = _schema()
 
 #: Keys of [engine.torque_table].
@@ -511,7 +510,7 @@ def _suggest(key: str, prefer: str | None = None) -> str | None:
 def field_unit(field: str) -> str:
     """The unit a vehicle or run input is held in, as CSV headers write it
     (``"-"`` for a plain number; engine speeds in rpm). From the field's
-    metadata (:func:`cvtsim.params.vehicle.field_info`).
+    metadata (:func:`cvtsim.params.fields.field_info`).
 
     >>> field_unit("tyre_radius"), field_unit("idle_speed"), field_unit("mass")
     ('m', 'rpm', 'kg')

@@ -571,7 +571,7 @@ def _with_study(page: str, result, folder: Path) -> str:
 
 
 def _study_section(result, embedded) -> str:
-    from cvtsim.params.vehicle import field_info  # noqa: PLC0415
+    from cvtsim.params.fields import field_info  # noqa: PLC0415
 
     esc = html.escape
     s = result.study

@@ -17,7 +17,8 @@ import numpy as np
 from cvtsim.results.run import json_ready, write_or_return
 from cvtsim.io.studyfile import Event, Study
 from cvtsim.analysis.tuning.scoring import Evaluation, event_settings, metric_name, pareto_front, references, score
-from cvtsim.params.vehicle import ParameterError, field_info
+from cvtsim.params.fields import field_info
+from cvtsim.params.vehicle import ParameterError
 
 
 @dataclass(frozen=True)
