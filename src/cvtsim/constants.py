@@ -1,7 +1,9 @@
 """Physical constants and fixed conversion factors: the one place each is defined.
 
->>> round(RPM_PER_RAD_S, 6)
-9.549297
+>>> round(RPM_PER_RAD_S, 6), round(RAD_S_PER_RPM, 8)
+(9.549297, 0.10471976)
+>>> BAJA_DISTANCE
+45.72
 """
 
 from __future__ import annotations
@@ -15,11 +17,33 @@ GRAVITY = 9.81
 #: The model itself uses the paper's :data:`GRAVITY`.
 STANDARD_GRAVITY = 9.80665
 
-#: 150 ft, the SAE Baja acceleration event and the paper's distance [m].
-BAJA_DISTANCE = 45.72
+#: Radians in one revolution: 2 pi.
+RAD_PER_REV = 2.0 * math.pi
 
 #: Revolutions per minute in one radian per second: 60 / (2 pi).
-RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+RPM_PER_RAD_S = 60.0 / RAD_PER_REV
+
+#: Radians per second in one revolution per minute: 2 pi / 60.
+RAD_S_PER_RPM = RAD_PER_REV / 60.0
+
+#: The international foot (1959) [m], exact.
+FOOT = 0.3048
+
+#: 150 ft, the SAE Baja acceleration event and the paper's distance [m]
+#: (45.72, to the bit).
+BAJA_DISTANCE = 150 * FOOT
+
+#: The international inch (1959) [m], exact.
+INCH = 0.0254
+
+#: The international avoirdupois pound (1959) [kg], exact.
+POUND = 0.45359237
+
+#: Metres per second in one mile per hour, exact.
+M_S_PER_MPH = 0.44704
+
+#: Kilometres per hour in one metre per second, exact.
+KMH_PER_M_S = 3.6
 
 #: The channels a logged run may have (cvtsim.io.logs), by name.
 LOG_CHANNELS = ("time", "speed", "distance", "wheel_speed_rpm", "engine_speed_rpm",

@@ -24,7 +24,9 @@ import math
 import re
 from dataclasses import dataclass
 
-from cvtsim.constants import STANDARD_GRAVITY  # noqa: F401 - re-exported: defined there
+from cvtsim.constants import (  # noqa: F401 - STANDARD_GRAVITY re-exported: defined there
+    FOOT, INCH, POUND, RAD_PER_REV, RAD_S_PER_RPM, STANDARD_GRAVITY,
+)
 from cvtsim.errors import ParameterError, UnitError  # noqa: F401 - re-exported: defined there
 
 
@@ -215,22 +217,21 @@ def _parse_string(text: str, k: Kind, field: str, expected: str) -> float:
 # error, goes through pint. The results agree with pint's to the 15
 # significant digits both keep (tested unit by unit).
 
-_RAD_PER_REV = 2.0 * math.pi
 # Dimension exponents over (metre, kilogram, second, radian): pint counts the
 # radian as dimensionless, and cvtsim keeps it apart (see Kind.radian_power).
 _L, _M, _T, _A = (1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1)
 _NONE = (0, 0, 0, 0)
 _FORCE = (1, 1, -2, 0)
-_POUND = 0.45359237  # kg, exact (1959)
+_DEGREE = math.pi / 180.0  # rad
 #: Each common unit: its factor to SI and its dimension exponents.
 COMMON_UNITS: dict[str, tuple[float, tuple[int, int, int, int]]] = {
     "m": (1.0, _L), "mm": (1e-3, _L), "cm": (1e-2, _L), "km": (1e3, _L),
-    "in": (0.0254, _L), "ft": (0.3048, _L),
-    "kg": (1.0, _M), "g": (1e-3, _M), "lb": (_POUND, _M),
-    "N": (1.0, _FORCE), "kN": (1e3, _FORCE), "lbf": (_POUND * STANDARD_GRAVITY, _FORCE),
+    "in": (INCH, _L), "ft": (FOOT, _L),
+    "kg": (1.0, _M), "g": (1e-3, _M), "lb": (POUND, _M),
+    "N": (1.0, _FORCE), "kN": (1e3, _FORCE), "lbf": (POUND * STANDARD_GRAVITY, _FORCE),
     "s": (1.0, _T), "ms": (1e-3, _T), "min": (60.0, _T),
-    "rad": (1.0, _A), "deg": (math.pi / 180.0, _A), "°": (math.pi / 180.0, _A),
-    "rpm": (_RAD_PER_REV / 60.0, (0, 0, -1, 1)), "rps": (_RAD_PER_REV, (0, 0, -1, 1)),
+    "rad": (1.0, _A), "deg": (_DEGREE, _A), "°": (_DEGREE, _A),
+    "rpm": (RAD_S_PER_RPM, (0, 0, -1, 1)), "rps": (RAD_PER_REV, (0, 0, -1, 1)),
     "%": (0.01, _NONE), "percent": (0.01, _NONE),
 }
 #: Each kind's unit: its factor to SI and its dimension exponents.

@@ -16,7 +16,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from cvtsim.constants import RPM_PER_RAD_S  # noqa: F401 - defined there, used here
+from cvtsim.constants import RPM_PER_RAD_S
 from cvtsim.physics.engine import engine_torque, engine_torque_slope
 
 #: The phases of a run, in the order they occur (paper fig. 4), and a fifth,

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from cvtsim.constants import RAD_S_PER_RPM
+
 #: Paper eq 16: quadratic least-squares fit of the Briggs & Stratton M19 net
 #: torque curve, T = -1.4879e-6 N^2 + 8.3945e-3 N + 7.8578 [N m], N in rpm.
 PAPER_TORQUE_POLYNOMIAL = (-1.4879e-6, 8.3945e-3, 7.8578)
@@ -79,7 +81,7 @@ def engine_power(engine_speed, coefficients=PAPER_TORQUE_POLYNOMIAL):
     >>> round(engine_power(3600.0) / 1000, 2)
     7.09
     """
-    return engine_torque(engine_speed, coefficients) * engine_speed * (2 * np.pi / 60)
+    return engine_torque(engine_speed, coefficients) * engine_speed * RAD_S_PER_RPM
 
 
 def fit_torque_curve(engine_speeds, torques, degree=2):
