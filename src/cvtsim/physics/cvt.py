@@ -1,11 +1,15 @@
-"""The centrifugal CVT: its four phases (paper section IV.A-C, eqs 17-26).
+"""The centrifugal CVT: its four phases (paper section IV.A-C, eqs 17-26):
+the overall ratio (section III.B), the engine speed of a fixed ratio (eq 25)
+and its inverse, the clutching engine speed (eqs 17-20), the clutch torque
+(eqs 21-24), the shifting ratio (eq 26), the phase boundaries and each
+phase's driveline efficiency.
 
 Engine speeds are in rpm, road speeds in m/s. Parameters may be floats or
 per-design arrays; factors that hold only parameters are grouped so that they
-fold into one number (or one number a design) before they meet the state. A "road speed" here is the speed
-of the driven tyres' surface, ``omega_w * r``: it equals the vehicle speed
-while the tyres grip, and it is what sets the engine speed and the CVT ratio
-when they slip (paper IV.D).
+fold into one number (or one number a design) before they meet the state. A
+"road speed" here is the speed of the driven tyres' surface, ``omega_w * r``:
+it equals the vehicle speed while the tyres grip, and it is what sets the
+engine speed and the CVT ratio when they slip (paper IV.D).
 
 All functions take scalars or numpy arrays.
 """

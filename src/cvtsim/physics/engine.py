@@ -1,4 +1,5 @@
-"""Engine torque at wide-open throttle (paper eq 16) and its least-squares fit.
+"""Engine torque at wide-open throttle (paper eq 16), its slope (the C_1 of
+eq 23), the engine's power and the least-squares fit of eq 16 to measured points.
 
 All functions take scalars or numpy arrays. Engine speeds are in rpm, torque in
 N m, as in the paper.
