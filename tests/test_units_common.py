@@ -26,7 +26,7 @@ EXPRESSIONS = {
 
 
 def _through_pint(monkeypatch, text, kind):
-    monkeypatch.setattr(units, "_convert_common", lambda *args: None)
+    monkeypatch.setattr(units, "convert_common", lambda *args: None)
     try:
         return parse_quantity(text, kind, "x")
     finally:
@@ -37,7 +37,7 @@ def _through_pint(monkeypatch, text, kind):
 def test_common_units_agree_with_pint(monkeypatch, kind, unit):
     for value in VALUES:
         text = f"{value} {unit}"
-        assert units._convert_common(float(value), unit, KINDS[kind]) is not None, text
+        assert units.convert_common(float(value), unit, KINDS[kind]) is not None, text
         fast = parse_quantity(text, kind, "x")
         # Both keep 15 significant digits; they may differ by one in the last
         # of them when the unrounded products straddle a rounding boundary.
@@ -46,7 +46,7 @@ def test_common_units_agree_with_pint(monkeypatch, kind, unit):
 
 def test_every_common_unit_is_exercised():
     used = {name for us in EXPRESSIONS.values() for u in us
-            for name in units._EACH_FACTOR.findall(u) for name in [name[0]]}
+            for name in units.FACTOR_PATTERN.findall(u) for name in [name[0]]}
     assert set(COMMON_UNITS) <= used
 
 
@@ -56,7 +56,7 @@ def test_a_common_unit_of_the_wrong_kind_is_refused_as_pint_refuses_it(monkeypat
                                                                          kind):
     with pytest.raises(UnitError) as fast:
         parse_quantity(text, kind, "x")
-    monkeypatch.setattr(units, "_convert_common", lambda *args: None)
+    monkeypatch.setattr(units, "convert_common", lambda *args: None)
     with pytest.raises(UnitError) as slow:
         parse_quantity(text, kind, "x")
     assert str(fast.value) == str(slow.value)
@@ -66,5 +66,5 @@ def test_the_reference_file_loads_the_same_without_the_fast_path(monkeypatch):
     from cvtsim.io.vehiclefile import load_vehicle
 
     fast = load_vehicle(None)
-    monkeypatch.setattr(units, "_convert_common", lambda *args: None)
+    monkeypatch.setattr(units, "convert_common", lambda *args: None)
     assert load_vehicle(None) == fast  # every value bit for bit

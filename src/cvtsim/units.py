@@ -178,7 +178,7 @@ def _parse_string(text: str, k: Kind, field: str, expected: str) -> float:
         raise UnitError(field, text, f"must be a finite number ({k.description})")
     if not unit_text:
         return number  # a bare number in a string, "0.9": the kind's unit
-    fast = _convert_common(number, unit_text, k)
+    fast = convert_common(number, unit_text, k)
     if fast is not None:
         return fast
     ureg = registry()
@@ -248,18 +248,19 @@ _KIND_SI = {
 _FACTOR = r"([^\W\d]+|[%°])\s*(?:(?:\^|\*\*)\s*([-+]?\d+))?"
 _COMMON = re.compile(
     rf"{_FACTOR}((?:\s*\*\s*{_FACTOR}|\s+{_FACTOR})*)(?:\s*/\s*{_FACTOR})?")
-_EACH_FACTOR = re.compile(_FACTOR)
+#: One factor of a unit: its name and its exponent, if any.
+FACTOR_PATTERN = re.compile(_FACTOR)
 
 
-def _convert_common(number: float, unit_text: str, k: Kind) -> float | None:
+def convert_common(number: float, unit_text: str, k: Kind) -> float | None:
     """``number`` in ``unit_text`` in the unit of ``k``, when every unit in
     it is common and its dimension is the kind's; else None (pint decides)."""
     match = _COMMON.fullmatch(unit_text)
     if not match:
         return None
     numerator, _, denominator = unit_text.partition("/")
-    parts = [(m, 1) for m in _EACH_FACTOR.finditer(numerator)]
-    parts += [(m, -1) for m in _EACH_FACTOR.finditer(denominator)]
+    parts = [(m, 1) for m in FACTOR_PATTERN.finditer(numerator)]
+    parts += [(m, -1) for m in FACTOR_PATTERN.finditer(denominator)]
     factor, dims = 1.0, [0, 0, 0, 0]
     for m, sign in parts:
         if m.group(1) not in COMMON_UNITS:

@@ -46,18 +46,16 @@ Every problem is a :class:`StudyFileError`, one line
 
 from __future__ import annotations
 
-from cvtsim.errors import StudyFileError  # noqa: F401 - re-exported: defined there
-
 import dataclasses
 import difflib
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from cvtsim.errors import ParameterError, StudyFileError, VehicleFileError
+from cvtsim.io.vehiclefile import load_vehicle, parse_input, parse_toml, read_file_bytes
 from cvtsim.params.fields import field_info
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
-from cvtsim.io.vehiclefile import (VehicleFileError, _parse_toml, _read_bytes, load_vehicle,
-                          parse_input)
+from cvtsim.params.vehicle import RunSettings, Vehicle
 
 #: The events a study may score, and each one's metric: (name, unit, larger is better).
 EVENTS = {
@@ -207,7 +205,7 @@ def load_study(path, *, overrides: dict | None = None, vehicle=None) -> Study:
     name or a vehicle file's path, from the current folder) replaces it."""
     source = str(path)
     try:
-        raw = _read_bytes(Path(path), source)
+        raw = read_file_bytes(Path(path), source)
     except VehicleFileError as error:
         raise StudyFileError(source, allowed=error.allowed.replace("vehicle file",
                                                                    "study file")) from None
@@ -217,7 +215,7 @@ def load_study(path, *, overrides: dict | None = None, vehicle=None) -> Study:
         raise StudyFileError(source, allowed=f"is not UTF-8 text (byte {error.start}); "
                              "a study file is TOML") from None
     try:
-        data = _parse_toml(text, source)
+        data = parse_toml(text, source)
     except VehicleFileError as error:
         raise StudyFileError(error.source, error.location,
                              allowed=error.allowed.replace("vehicle file", "study file")) from None

@@ -54,13 +54,15 @@ import warnings
 from pathlib import Path
 from typing import NamedTuple
 
+from cvtsim.errors import NOTHING, CvtsimWarning, ParameterError, UnitError
+from cvtsim.errors import VehicleFileError, show_value  # noqa: F401 - re-exported: defined there
 from cvtsim.io import builtins
-from cvtsim.physics.engine import fit_torque_curve
-from cvtsim.units import KINDS, UnitError, parse_quantity, split_quantity
 from cvtsim.params.fields import FIELDS, field_info, unknown_input
 from cvtsim.params.metadata import CHOICE, COEFFICIENTS
 from cvtsim.params.reading import check_choice
-from cvtsim.params.vehicle import CvtsimWarning, ParameterError, RunSettings, Vehicle
+from cvtsim.params.vehicle import RunSettings, Vehicle
+from cvtsim.physics.engine import fit_torque_curve
+from cvtsim.units import KINDS, parse_quantity, split_quantity
 
 #: The value of engine.torque_table: a sub-table, fitted into torque_polynomial.
 TABLE = "table"
@@ -108,10 +110,6 @@ class LoadedVehicle(NamedTuple):
     name: str
 
 
-from cvtsim.errors import NOTHING as _NOTHING  # noqa: E402
-from cvtsim.errors import VehicleFileError, show_value  # noqa: E402,F401 - re-exported: defined there
-
-
 # -- reading ------------------------------------------------------------------
 
 def load_vehicle(path=None, *, overrides: dict | None = None) -> LoadedVehicle:
@@ -133,14 +131,14 @@ def load_vehicle(path=None, *, overrides: dict | None = None) -> LoadedVehicle:
         source, raw = builtins.source(builtin), builtins.read_bytes(builtin)
     else:
         source = str(path)
-        raw = _read_bytes(Path(path), source)
+        raw = read_file_bytes(Path(path), source)
     try:
         text = raw.decode("utf-8-sig")  # a byte-order mark, as some editors write, is fine
     except UnicodeDecodeError as error:
         raise VehicleFileError(
             source, allowed=f"is not UTF-8 text (byte {error.start}); a vehicle file is TOML"
         ) from None
-    data = _parse_toml(text, source)
+    data = parse_toml(text, source)
     default_name = "reference vehicle" if path is None else Path(path).stem
     return parse_vehicle(data, source=source, overrides=overrides, default_name=default_name)
 
@@ -165,7 +163,9 @@ def reference_vehicle() -> Vehicle:
 MAX_FILE_SIZE = 1 << 20
 
 
-def _read_bytes(path: Path, source: str) -> bytes:
+def read_file_bytes(path: Path, source: str) -> bytes:
+    """The bytes of the file ``path`` (at most :data:`MAX_FILE_SIZE`), or a
+    :class:`VehicleFileError` naming ``source`` that says why it cannot be read."""
     try:
         info = path.stat()
         if stat.S_ISDIR(info.st_mode):
@@ -201,7 +201,9 @@ _TOML_POSITION = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
 _TOML_END = re.compile(r"\s*\(at end of document\)\s*$")
 
 
-def _parse_toml(text: str, source: str) -> dict:
+def parse_toml(text: str, source: str) -> dict:
+    """The TOML document ``text`` as a dict, or a :class:`VehicleFileError`
+    naming ``source`` with the line and column of a syntax error."""
     try:
         return tomllib.loads(text)
     except RecursionError:
@@ -268,7 +270,7 @@ def parse_vehicle(data: dict, source: str = "<vehicle data>", *,
             sections[key] = value
         else:
             where = f"[{key}]" if isinstance(value, dict) else key
-            shown = _NOTHING if isinstance(value, dict) else value
+            shown = NOTHING if isinstance(value, dict) else value
             raise VehicleFileError(source, where, shown, _unknown_top_level(key, value))
 
     values: dict[str, float | tuple] = {}  # field -> SI value

@@ -19,13 +19,14 @@ import warnings
 
 import numpy as np
 
+from cvtsim.errors import CvtsimWarning, ParameterError
 from cvtsim.model import phases
-from cvtsim.physics.cvt import GOVERNED, PHASES
 from cvtsim.model.limits import cannot_start_message, top_speed
 from cvtsim.model.model import Model
+from cvtsim.params.vehicle import RunSettings, Vehicle
+from cvtsim.physics.cvt import GOVERNED, PHASES
 from cvtsim.results.run import (CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, PhaseSpan,
-                       RunResult, SlipSpan)
-from cvtsim.params.vehicle import CvtsimWarning, ParameterError, RunSettings, Vehicle
+                                RunResult, SlipSpan)
 
 
 def _time_to_cover(gap, speed, accel):
