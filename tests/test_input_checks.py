@@ -13,8 +13,9 @@ from cvtsim.cli.main import main
 from cvtsim.units import parse_quantity, split_quantity
 from cvtsim.params.fields import FIELDS
 from cvtsim.params.vehicle import ParameterError
+from cvtsim.io.tomlfile import MAX_FILE_SIZE
 from cvtsim.io.vehiclefile import (
-    MAX_FILE_SIZE, SCHEMA, TABLE, VehicleFileError, field_location, field_unit, load_vehicle,
+    SCHEMA, TABLE, VehicleFileError, field_location, field_unit, load_vehicle,
     parse_input, reference,
 )
 from test_vehiclefile import REFERENCE_TEXT, error_of, variant, with_table

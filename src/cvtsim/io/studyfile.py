@@ -53,7 +53,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cvtsim.errors import ParameterError, StudyFileError, VehicleFileError
-from cvtsim.io.vehiclefile import load_vehicle, parse_input, parse_toml, read_file_bytes
+from cvtsim.io.tomlfile import decode_text, parse_toml, read_file_bytes
+from cvtsim.io.vehiclefile import load_vehicle, parse_input
 from cvtsim.params.fields import field_info
 from cvtsim.params.vehicle import RunSettings, Vehicle
 
@@ -205,18 +206,8 @@ def load_study(path, *, overrides: dict | None = None, vehicle=None) -> Study:
     name or a vehicle file's path, from the current folder) replaces it."""
     source = str(path)
     try:
-        raw = read_file_bytes(Path(path), source)
-    except VehicleFileError as error:
-        raise StudyFileError(source, allowed=error.allowed.replace("vehicle file",
-                                                                   "study file")) from None
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as error:
-        raise StudyFileError(source, allowed=f"is not UTF-8 text (byte {error.start}); "
-                             "a study file is TOML") from None
-    try:
-        data = parse_toml(text, source)
-    except VehicleFileError as error:
+        data = parse_toml(decode_text(read_file_bytes(Path(path), source), source), source)
+    except VehicleFileError as error:  # worded for a vehicle file
         raise StudyFileError(error.source, error.location,
                              allowed=error.allowed.replace("vehicle file", "study file")) from None
     if vehicle is not None:

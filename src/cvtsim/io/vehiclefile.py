@@ -47,9 +47,6 @@ import dataclasses
 import difflib
 import functools
 import math
-import re
-import stat
-import tomllib
 import warnings
 from pathlib import Path
 from typing import NamedTuple
@@ -57,12 +54,13 @@ from typing import NamedTuple
 from cvtsim.errors import NOTHING, CvtsimWarning, ParameterError, UnitError
 from cvtsim.errors import VehicleFileError, show_value  # noqa: F401 - re-exported: defined there
 from cvtsim.io import builtins
+from cvtsim.io.tomlfile import decode_text, parse_toml, read_file_bytes
 from cvtsim.params.fields import FIELDS, field_info, unknown_input
 from cvtsim.params.metadata import CHOICE, COEFFICIENTS
 from cvtsim.params.reading import check_choice
 from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.physics.engine import fit_torque_curve
-from cvtsim.units import KINDS, parse_quantity, split_quantity
+from cvtsim.units import KINDS, parse_quantity
 
 #: The value of engine.torque_table: a sub-table, fitted into torque_polynomial.
 TABLE = "table"
@@ -132,13 +130,7 @@ def load_vehicle(path=None, *, overrides: dict | None = None) -> LoadedVehicle:
     else:
         source = str(path)
         raw = read_file_bytes(Path(path), source)
-    try:
-        text = raw.decode("utf-8-sig")  # a byte-order mark, as some editors write, is fine
-    except UnicodeDecodeError as error:
-        raise VehicleFileError(
-            source, allowed=f"is not UTF-8 text (byte {error.start}); a vehicle file is TOML"
-        ) from None
-    data = parse_toml(text, source)
+    data = parse_toml(decode_text(raw, source), source)
     default_name = "reference vehicle" if path is None else Path(path).stem
     return parse_vehicle(data, source=source, overrides=overrides, default_name=default_name)
 
@@ -156,96 +148,6 @@ def reference_vehicle() -> Vehicle:
     3.9
     """
     return reference().vehicle
-
-
-#: The largest vehicle file read [bytes]: a complete file is a few kB, and a
-#: torque table of ten thousand points fits in a fraction of this.
-MAX_FILE_SIZE = 1 << 20
-
-
-def read_file_bytes(path: Path, source: str) -> bytes:
-    """The bytes of the file ``path`` (at most :data:`MAX_FILE_SIZE`), or a
-    :class:`VehicleFileError` naming ``source`` that says why it cannot be read."""
-    try:
-        info = path.stat()
-        if stat.S_ISDIR(info.st_mode):
-            raise VehicleFileError(source, allowed="is a directory, not a vehicle file")
-        if not stat.S_ISREG(info.st_mode):
-            raise VehicleFileError(
-                source, allowed="is not a regular file (a device, a pipe or a socket); "
-                "a vehicle file is a TOML text file")
-        if info.st_size > MAX_FILE_SIZE:
-            raise VehicleFileError(source, allowed=_too_big(info.st_size))
-        with path.open("rb") as file:
-            raw = file.read(MAX_FILE_SIZE + 1)
-    except FileNotFoundError:
-        raise VehicleFileError(source, allowed="no such file") from None
-    except IsADirectoryError:
-        raise VehicleFileError(source, allowed="is a directory, not a vehicle file") from None
-    except PermissionError:
-        raise VehicleFileError(source, allowed="permission denied") from None
-    except OSError as error:
-        raise VehicleFileError(source, allowed=f"cannot be read ({error.strerror or error})") \
-            from None
-    if len(raw) > MAX_FILE_SIZE:  # it grew while being read
-        raise VehicleFileError(source, allowed=_too_big(len(raw)))
-    return raw
-
-
-def _too_big(size: int) -> str:
-    return (f"is {size:,} bytes, more than a vehicle file can be "
-            f"({MAX_FILE_SIZE:,} bytes, 1 MiB); is it the right file?")
-
-
-_TOML_POSITION = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
-_TOML_END = re.compile(r"\s*\(at end of document\)\s*$")
-
-
-def parse_toml(text: str, source: str) -> dict:
-    """The TOML document ``text`` as a dict, or a :class:`VehicleFileError`
-    naming ``source`` with the line and column of a syntax error."""
-    try:
-        return tomllib.loads(text)
-    except RecursionError:
-        raise VehicleFileError(
-            source, allowed="TOML nested too deeply (arrays or tables hundreds of levels "
-            "inside one another); a vehicle file needs at most a list in a table") from None
-    except tomllib.TOMLDecodeError as error:
-        message = " ".join(str(error).split())
-        position = _TOML_POSITION.search(message)
-        hint = ""
-        if position:
-            line = int(position.group(1))
-            where = f"line {line}, column {position.group(2)}"
-            message = message[: position.start()]
-            hint = _syntax_hint(text.splitlines()[line - 1] if line <= len(text.splitlines())
-                                else "")
-        elif _TOML_END.search(message):
-            where = f"line {max(1, len(text.splitlines()))} (end of file)"
-            message = message[: _TOML_END.search(message).start()]
-        else:
-            where = "TOML"
-        raise VehicleFileError(
-            source, where,
-            allowed=f"TOML syntax error: {message[:1].lower()}{message[1:]}{hint}",
-        ) from None
-
-
-# key = 500 lb: a number and a unit, not quoted.
-_UNQUOTED_QUANTITY = re.compile(
-    r"^\s*(?P<key>[A-Za-z0-9_-]+)\s*=\s*(?P<value>[-+]?\.?\d[^\"'#\[\]{}]*?)\s*(?:#.*)?$")
-
-
-def _syntax_hint(line: str) -> str:
-    """A hint for a line that is a classic slip: a value with a unit unquoted."""
-    match = _UNQUOTED_QUANTITY.match(line)
-    if not match:
-        return ""
-    parts = split_quantity(match.group("value"))
-    if parts is None or not parts[1]:
-        return ""
-    key, value = match.group("key"), match.group("value").strip()
-    return f"; put a value with a unit in quotes: {key} = \"{value}\""
 
 
 def parse_vehicle(data: dict, source: str = "<vehicle data>", *,
