@@ -9,7 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from cvtsim.io.logs import SENTINELS, LogError, read_log
+from cvtsim.io.logclean import SENTINELS
+from cvtsim.io.logs import LogError, read_log
 from cvtsim.analysis.synthetic import format_log, synthetic_samples
 
 MPH = 0.44704

@@ -2,6 +2,10 @@
 
 >>> round(RPM_PER_RAD_S, 6)
 9.549297
+>>> round(road_speed_from_wheel_rpm(1000.0, 0.3), 6)
+31.415927
+>>> round(wheel_rpm_from_road_speed(31.415927, 0.3), 3)
+1000.0
 """
 
 from __future__ import annotations
@@ -21,6 +25,31 @@ BAJA_DISTANCE = 45.72
 #: Revolutions per minute in one radian per second: 60 / (2 pi).
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 
+#: Radians per second in one revolution per minute: 2 pi / 60.
+RAD_PER_S_PER_RPM = 2 * math.pi / 60.0
+
+
+def road_speed_from_wheel_rpm(wheel_speed_rpm, tyre_radius):
+    """The road speed [m/s] of a wheel turning at ``wheel_speed_rpm`` [rpm]
+    on a rolling radius ``tyre_radius`` [m]: v = omega r."""
+    return wheel_speed_rpm * RAD_PER_S_PER_RPM * tyre_radius
+
+
+def wheel_rpm_from_road_speed(speed, tyre_radius):
+    """The wheel speed [rpm] that rolls at ``speed`` [m/s] on a rolling
+    radius ``tyre_radius`` [m]: omega = v / r."""
+    return speed / tyre_radius / RAD_PER_S_PER_RPM
+
 #: The channels a logged run may have (cvtsim.io.logs), by name.
 LOG_CHANNELS = ("time", "speed", "distance", "wheel_speed_rpm", "engine_speed_rpm",
                 "acceleration")
+
+#: The unit each log channel is held in (and a unit-less column is taken to be in).
+LOG_CHANNEL_UNITS = {
+    "time": "s",
+    "speed": "m/s",
+    "distance": "m",
+    "wheel_speed_rpm": "rpm",
+    "engine_speed_rpm": "rpm",
+    "acceleration": "m/s^2",
+}

@@ -28,20 +28,12 @@ Columns are found by name (``RPM`` is the engine speed, ``Speed`` the speed,
 ``channels={"wheel_speed_rpm": "RPM2"}``. A column without a unit is in the
 channel's unit above (time in s).
 
-Cleaning: values that are not numbers, sentinels a logger writes for "no
-value" (2147483647 and the other integer extremes), values no car can
-have (negative speeds, more than 100 m/s, 30,000 rpm, 10 g), drop-outs (a
-short stretch of zeros in a channel that reads well above zero on both
-sides) and a GPS speed that reads zero while it has no fix (zeros next to
-a jump no car can make: all of them, as nothing tells the car at rest from
-the GPS without a fix; the start is then found from the wheels) are removed, each channel keeping its own sample
-times. The step of a quantised channel (a tachometer counting 60 rpm steps)
-is found and kept with it: it sets the channel's noise floor in a fit.
-
-The run starts where the wheel speed (else the speed, else the distance)
-leaves zero, and ends at its top speed before the driver lifts (the speed
-falls :data:`END_DROP` below its highest), or where the caller says
-(``window=(start, end)`` in the log's own time, s; either may be ``None``).
+Cleaning (:mod:`cvtsim.io.logclean`) removes what is no measurement
+(sentinels, values no car can have, drop-outs, a GPS without a fix), each
+channel keeping its own sample times, and finds the step of a quantised
+channel; the run in the log is found by :mod:`cvtsim.io.logrun` (from where
+the wheels leave zero to the top speed before the driver lifts, or the
+caller's ``window``).
 
 >>> from io import StringIO
 >>> log = read_log(StringIO("time [ms],speed [mph]\\n0,0\\n500,0\\n1000,2\\n1500,5\\n2000,9\\n"),
@@ -56,7 +48,6 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -64,21 +55,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cvtsim import units
+from cvtsim.constants import road_speed_from_wheel_rpm
 from cvtsim.constants import LOG_CHANNELS as CHANNELS
-from cvtsim.units import parse_quantity
 from cvtsim.errors import LogError, ParameterError  # noqa: F401 - re-exported: defined there
-
-#: Channels a log may have, in the order they are listed.
-
-#: The unit each channel is held in (and a unit-less column is taken to be in).
-CHANNEL_UNITS = {
-    "time": "s",
-    "speed": "m/s",
-    "distance": "m",
-    "wheel_speed_rpm": "rpm",
-    "engine_speed_rpm": "rpm",
-    "acceleration": "m/s^2",
-}
+from cvtsim.io.logclean import clean_channel, find_quantum
+from cvtsim.io.logrun import find_run
+from cvtsim.units import parse_quantity
 
 #: The kind of quantity each channel is (for :func:`cvtsim.units.parse_quantity`
 #: where it knows the kind; speed and acceleration are converted with pint).
@@ -104,49 +86,6 @@ ALIASES = {
     "acceleration": ("acceleration", "accel", "accelx", "longitudinal_acceleration", "ax"),
 }
 
-#: Values loggers write for "no sample": the extremes of 16- and 32-bit integers.
-SENTINELS = (2**31 - 1, -(2**31), 2**32 - 1, 2**16 - 1, 2**15 - 1, -(2**15))
-
-#: Values no car can have, per channel (in the channel's unit): outside, a
-#: sample is removed. 100 m/s, 30,000 rpm, 10 g (98.1 m/s^2).
-PLAUSIBLE = {
-    "speed": (0.0, 100.0),
-    "distance": (-1e6, 1e6),
-    "wheel_speed_rpm": (0.0, 30000.0),
-    "engine_speed_rpm": (0.0, 30000.0),
-    "acceleration": (-98.1, 98.1),
-}
-
-#: The largest longitudinal acceleration a logged speed may show between two
-#: samples (2 g, about twice what the grip of any Baja tyre allows): a jump
-#: to or from zero beyond it is a GPS without a fix or a sensor drop-out.
-MAX_PLAUSIBLE_ACCELERATION = 2 * 9.80665  # m/s^2
-
-#: ... beyond this margin, for a speed's noise (five times a GPS's 0.1 m/s) [m/s].
-JUMP_MARGIN = 0.5
-
-#: A stretch of zeros at most this long, with the channel well above zero on
-#: both sides, is a drop-out [s].
-MAX_DROPOUT = 0.5
-
-#: ... and the channel reads above this speed on both sides [m/s] (zeros
-#: amid a GPS's scatter at rest are the car at rest).
-DROPOUT_SPEED = 1.0
-
-#: The run ends at the top speed before the speed falls this far below its
-#: highest (a GPS scatters by 0.1 m/s; the model's wheels never fall while
-#: the car accelerates, not even after a slide) [m/s].
-END_DROP = 1.5
-
-#: The run starts where the moving channel first reaches this speed [m/s],
-#: back to its last sample at rest: zero for a wheel sensor, at most
-#: :data:`REST_SPEED` for a speed (a GPS scatters about zero at rest).
-START_SPEED = 0.5
-REST_SPEED = 0.15
-#: ... or where the distance first passes this [m], back to its last sample
-#: within a fifth of it of where it stood at the log's start.
-START_DISTANCE = 0.5
-
 
 @dataclass(frozen=True)
 class Log:
@@ -161,7 +100,7 @@ class Log:
 
     source: str
     times: dict  #: channel -> sample times [s]
-    data: dict  #: channel -> values, in CHANNEL_UNITS
+    data: dict  #: channel -> values, in LOG_CHANNEL_UNITS
     start_time: float
     end_time: float
     quantum: dict = field(default_factory=dict)
@@ -205,7 +144,7 @@ class Log:
             raise LogError(self.source, "wheel_speed_rpm", None,
                            "the log has no wheel speed to compute the speed from")
         return (self.times["wheel_speed_rpm"],
-                self.data["wheel_speed_rpm"] * (2 * math.pi / 60.0) * tyre_radius)
+                road_speed_from_wheel_rpm(self.data["wheel_speed_rpm"], tyre_radius))
 
     def summary(self) -> dict:
         return {
@@ -278,12 +217,12 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
     for channel, values in parsed.items():
         if channel == "time":
             continue
-        t, v, n_removed = _clean(channel, times_raw, values, time_ok)
+        t, v, n_removed = clean_channel(channel, times_raw, values, time_ok)
         if len(v) == 0:
             continue
         times[channel], data[channel] = t, v
         removed[channel] = n_removed
-        quantum[channel] = _quantum(v)
+        quantum[channel] = find_quantum(v)
     if not data:
         raise LogError(source, None, None,
                        "has a time column but no channel with a sample; the channels are "
@@ -292,8 +231,8 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
     if len(t_valid) < 2 or not np.all(np.diff(t_valid) >= 0):
         raise LogError(source, _label(*columns[mapping["time"]]), None,
                        "the time column must increase from row to row")
-    start, end, found_in = _find_run(source, times, data, window, float(t_valid[0]),
-                                     float(t_valid[-1]))
+    start, end, found_in = find_run(source, times, data, window, float(t_valid[0]),
+                                    float(t_valid[-1]))
     return Log(source=source, times=times, data=data, start_time=start, end_time=end,
                start_source=found_in,
                quantum=quantum, removed=removed,
@@ -453,147 +392,3 @@ def _column(rows: list[list[str]], index: int) -> np.ndarray:
                 except ValueError:
                     pass  # not a number: no sample
     return out
-
-
-# -- cleaning ----------------------------------------------------------------
-
-def _clean(channel: str, times: np.ndarray, values: np.ndarray, time_ok: np.ndarray):
-    """The channel's valid samples: ``(times, values, how many were removed)``."""
-    present = np.isfinite(values) & time_ok
-    n_present = int(np.sum(present))
-    t, v = times[present], values[present]
-    # Sentinels are written in the logger's own unit; compare before and after
-    # conversion alike by their size: no channel's unit makes one plausible.
-    ok = np.ones(len(v), dtype=bool)
-    lo, hi = PLAUSIBLE[channel]
-    ok &= (v >= lo) & (v <= hi)
-    for sentinel in SENTINELS:
-        ok &= ~np.isclose(v, sentinel, rtol=1e-9, atol=0.0)
-    t, v = t[ok], v[ok]
-    if channel in ("speed", "wheel_speed_rpm"):
-        keep = _drop_false_zeros(t, v, channel)
-        t, v = t[keep], v[keep]
-    return t, v, n_present - len(v)
-
-
-def _drop_false_zeros(t: np.ndarray, v: np.ndarray, channel: str) -> np.ndarray:
-    """Keep-mask without the zeros that are not the car at rest: a short
-    stretch of zeros with motion on both sides (a drop-out), and zeros next
-    to a jump no car can make (a GPS without a fix)."""
-    keep = np.ones(len(v), dtype=bool)
-    zero = v == 0
-    if not zero.any() or zero.all():
-        return keep
-    # to m/s for the jump test (wheel rpm with a nominal 0.3 m radius: the
-    # test only needs the order of magnitude)
-    speed = v if channel == "speed" else v * (2 * math.pi / 60) * 0.3
-    edges = np.flatnonzero(np.diff(np.r_[0, zero.astype(int), 0]))
-    for first, last in zip(edges[::2], edges[1::2] - 1):
-        before = first - 1
-        after = last + 1
-        jump_out = after < len(v) and speed[after] > \
-            MAX_PLAUSIBLE_ACCELERATION * (t[after] - t[last]) + JUMP_MARGIN
-        jump_in = before >= 0 and speed[before] > \
-            MAX_PLAUSIBLE_ACCELERATION * (t[first] - t[before]) + JUMP_MARGIN
-        short = before >= 0 and after < len(v) and t[after] - t[before] <= MAX_DROPOUT \
-            and min(speed[before], speed[after]) > DROPOUT_SPEED
-        if jump_out or jump_in or short:
-            keep[first:last + 1] = False
-    return keep
-
-
-def _quantum(v: np.ndarray) -> float:
-    """The step of a quantised channel (0 when it is not): the smallest
-    difference between its distinct values, if (nearly) every value is a
-    whole multiple of it."""
-    distinct = np.unique(v)
-    if len(distinct) < 3:
-        return 0.0
-    step = float(np.min(np.diff(distinct)))
-    if step <= 0:
-        return 0.0
-    multiples = (distinct - distinct[0]) / step
-    if np.all(np.abs(multiples - np.round(multiples)) < 1e-6) and \
-            len(distinct) < 0.9 * len(v):
-        return step
-    return 0.0
-
-
-# -- the run -------------------------------------------------------------------
-
-def _find_run(source, times, data, window, t_first, t_last):
-    start, end = (None, None) if window is None else window
-    if start is not None and end is not None and not end > start:
-        raise LogError(source, "window", f"{start}:{end}", "the end must come after the start")
-    if end is None:
-        end = t_last
-    elif not t_first < end <= t_last + 1e-9:
-        raise LogError(source, "window", end,
-                       f"the end must lie within the log, {t_first:g} to {t_last:g} s")
-    end_given = window is not None and window[1] is not None
-    if start is not None:
-        if not t_first <= start < t_last:
-            raise LogError(source, "window", start,
-                           f"the start must lie within the log, {t_first:g} to {t_last:g} s")
-        found_in = "window"
-    else:
-        found_in = next((c for c in ("wheel_speed_rpm", "speed", "distance") if c in data), None)
-        if found_in is None:
-            raise LogError(source, None, None,
-                           "has no wheel_speed_rpm, speed or distance to find the run's start in; "
-                           "give the run's window (--window START:END)")
-        start = _start_from(source, found_in, times[found_in], data[found_in], end)
-    if not end_given:
-        end = _end_from(times, data, start, end)
-    return float(start), float(end), found_in
-
-
-def _end_from(times, data, start, end) -> float:
-    """Where the run ends: the top of the speed (else the wheel speed)
-    before it first falls :data:`END_DROP` below its highest so far (the
-    driver lifted or braked), else ``end``."""
-    channel = next((c for c in ("speed", "wheel_speed_rpm") if c in data), None)
-    if channel is None:
-        return end
-    t, v = times[channel], data[channel]
-    if channel == "wheel_speed_rpm":
-        v = v * (2 * math.pi / 60) * 0.3  # nominal radius, for the threshold only
-    inside = (t >= start) & (t <= end)
-    t, v = t[inside], v[inside]
-    if len(v) < 2:
-        return end
-    highest = np.maximum.accumulate(v)
-    dropped = np.flatnonzero(v < highest - END_DROP)
-    if len(dropped) == 0:
-        return end
-    return float(t[int(np.argmax(v[:dropped[0]]))])
-
-
-def _start_from(source, channel, t, v, end) -> float:
-    """Where the channel leaves zero for good (its last zero sample before
-    it first reaches :data:`START_SPEED`)."""
-    if channel == "wheel_speed_rpm":
-        speed = v * (2 * math.pi / 60) * 0.3  # a nominal 0.3 m radius: for the thresholds only
-    elif channel == "speed":
-        speed = v
-    if channel == "distance":
-        at_start = float(np.median(v[:5]))  # a noisy distance: its level at the log's start
-        moving = (v - at_start) >= START_DISTANCE
-    else:
-        moving = speed >= START_SPEED
-    moving &= t <= end
-    if not moving.any():
-        top = float(np.max(v)) if len(v) else 0.0
-        raise LogError(source, channel, f"at most {top:.4g} {CHANNEL_UNITS[channel]}",
-                       "no run in the log: it never leaves zero (give a --window)")
-    first = int(np.argmax(moving))
-    if channel == "distance":
-        rest = np.flatnonzero(np.abs(v[:first + 1] - at_start) <= 0.2 * START_DISTANCE)
-    else:
-        at_rest = v <= 0 if channel == "wheel_speed_rpm" else speed <= REST_SPEED
-        rest = np.flatnonzero(at_rest[:first + 1])
-    if len(rest) == 0:
-        raise LogError(source, channel, f"{v[0]:.4g} {CHANNEL_UNITS[channel]} at {t[0]:g} s",
-                       "no run in the log: the car is already moving when it starts "
-                       "(give the run's start with --window START:END)")
-    return float(t[rest[-1]])
