@@ -2,7 +2,7 @@
 
     python benchmarks/bench_fit.py [--repeats 3]
 
-The log is synthetic (cvtsim.analysis.synthetic): the reference car at gearbox ratio
+The log is synthetic (cvtsim.analysis.calibration.synthetic): the reference car at gearbox ratio
 7.5 with six inputs moved from the reference file's values, 6 s of run at
 50 Hz (GPS speed, wheel speed, engine speed at 60 rpm steps), noised, with
 gaps and a random start. Four inputs are fitted from about the reference
@@ -19,10 +19,10 @@ import io
 import statistics
 import time
 
-from cvtsim.analysis.calibrate import fit
+from cvtsim.analysis.calibration.fitting import fit
 from cvtsim.io.logs import read_log
 from cvtsim.simulate import simulate
-from cvtsim.analysis.synthetic import synthetic_log
+from cvtsim.analysis.calibration.synthetic import synthetic_log
 from cvtsim.io.vehiclefile import reference_vehicle
 
 TARGET = 5.0  # s, for the four-input fit

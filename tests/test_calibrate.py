@@ -16,12 +16,17 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from cvtsim.analysis import calibrate
-from cvtsim.analysis.calibrate import FitError, compare_log, fit, write_calibrated_vehicle
+from cvtsim.analysis.calibration.bounds import default_bounds
+from cvtsim.analysis.calibration.calibrated import write_calibrated_vehicle
+from cvtsim.analysis.calibration.channels import FIT_CHANNELS
+from cvtsim.analysis.calibration.fitting import CORRELATION_LIMIT, fit
+from cvtsim.analysis.calibration.overlay import compare_log
+from cvtsim.analysis.calibration.trace import simulate_trace
 from cvtsim.cli.main import main
+from cvtsim.errors import FitError
 from cvtsim.io.logs import read_log
 from cvtsim.simulate import simulate
-from cvtsim.analysis.synthetic import format_log, synthetic_samples
+from cvtsim.analysis.calibration.synthetic import format_log, synthetic_samples
 from cvtsim.params.vehicle import RunSettings
 from cvtsim.io.vehiclefile import load_vehicle
 
@@ -78,7 +83,7 @@ def fits(true_car, log):
 # -- the simulated run as functions of time ------------------------------------------
 
 def test_the_interpolated_exact_run_matches_fine_time_stepping(true_car):
-    trace = calibrate.simulate_trace(true_car, 6.0)
+    trace = simulate_trace(true_car, 6.0)
     fine = simulate(true_car, settings=RunSettings(distance=1e5, max_time=6.0, time_step=1e-4),
                     solver="stepping").series
     keep = fine["time"] <= 6.0
@@ -139,7 +144,7 @@ def test_other_channels_fit_too(true_car, channels, free):
     # a tachometer cannot show where the car starts: a window 0.2 s early
     window = (s["start_time"] - 0.2, None) if channels == ("engine_speed_rpm",) else None
     log = read_log(io.StringIO(format_log(s)), source="other.csv", window=window)
-    assert log.channel_names == tuple(c for c in calibrate.FIT_CHANNELS if c in channels)
+    assert log.channel_names == tuple(c for c in FIT_CHANNELS if c in channels)
     result = fit(true_car.replace(**{n: GUESS[n] for n in free}), [log], free)
     assert result.warnings == ()
     for name, value, se in zip(result.free, result.values, result.standard_errors):
@@ -164,7 +169,7 @@ def test_inputs_that_cannot_be_told_apart_are_named(true_car, log):
     # act only through the short low-ratio phase, together.
     result = fit(true_car, [log], ["rolling_resistance_coefficient", "tyre_radius"],
                  channels=["engine_speed_rpm"])
-    assert abs(result.correlation[0, 1]) > calibrate.CORRELATION_LIMIT
+    assert abs(result.correlation[0, 1]) > CORRELATION_LIMIT
     assert any("cannot be told apart" in w for w in result.warnings)
 
 
@@ -202,16 +207,16 @@ def test_fit_errors_are_one_line(true_car, log):
 
 def test_default_bounds_keep_the_vehicle_valid(true_car):
     free = ("idle_speed", "engagement_speed", "shift_speed", "governed_speed")
-    bounds = {n: calibrate.default_bounds(true_car, n, free) for n in free}
+    bounds = {n: default_bounds(true_car, n, free) for n in free}
     # each engine speed stays on its side of the half-way points to its neighbours
     assert bounds["engagement_speed"][1] < bounds["shift_speed"][0]
     assert bounds["idle_speed"][1] < bounds["engagement_speed"][0]
     assert bounds["shift_speed"][1] < bounds["governed_speed"][0]
-    lo, hi = calibrate.default_bounds(true_car, "shift_speed")
+    lo, hi = default_bounds(true_car, "shift_speed")
     assert hi == true_car.governed_speed and lo > true_car.engagement_speed
-    assert calibrate.default_bounds(true_car, "gearbox_efficiency")[1] <= 1.0
+    assert default_bounds(true_car, "gearbox_efficiency")[1] <= 1.0
     for name in ("primary_inertia", "rolling_resistance_coefficient"):
-        lo, hi = calibrate.default_bounds(true_car, name)
+        lo, hi = default_bounds(true_car, name)
         assert lo == 0.0 and hi > getattr(true_car, name)
         true_car.replace(**{name: lo}), true_car.replace(**{name: hi})  # both valid
 
@@ -427,7 +432,7 @@ def test_figures_draw_the_overlay_and_the_shift_curve(fits, tmp_path):
 
 
 def test_the_log_modules_do_not_import_matplotlib():
-    code = ("import sys, cvtsim.io.logs, cvtsim.analysis.calibrate, cvtsim.cli.log, cvtsim.analysis.synthetic; "
+    code = ("import sys, cvtsim.io.logs, cvtsim.analysis.calibration.calibrated, cvtsim.cli.log, cvtsim.analysis.calibration.synthetic; "
             "assert 'matplotlib' not in sys.modules, 'matplotlib imported'")
     subprocess.run([sys.executable, "-c", code], check=True,
                    env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})

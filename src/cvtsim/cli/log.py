@@ -77,7 +77,7 @@ def _is_number(text: str) -> bool:
 
 
 def _channels_option(text, option: str):
-    from cvtsim.analysis.calibrate import FIT_CHANNELS  # noqa: PLC0415
+    from cvtsim.analysis.calibration.channels import FIT_CHANNELS  # noqa: PLC0415
     from cvtsim.cli.main import CliError  # noqa: PLC0415
 
     if text is None:
@@ -133,11 +133,11 @@ def _save_plot(result, path):
 
 
 def _write(path, text, option):
-    from cvtsim.analysis.calibrate import write_whole  # noqa: PLC0415
     from cvtsim.cli.main import CliError  # noqa: PLC0415
+    from cvtsim.io.files import write_new_file  # noqa: PLC0415
 
     try:
-        write_whole(path, text)
+        write_new_file(path, text, overwrite=True)
     except OSError as error:
         raise CliError(f"{option} = {path}: cannot write ({error.strerror or error})") from None
 
@@ -147,7 +147,7 @@ def _num(value, fmt="{:.4g}", unit=""):
 
 
 def format_comparison(comparison) -> str:
-    """The readable figures of a :class:`~cvtsim.analysis.calibrate.LogComparison`."""
+    """The readable figures of a :class:`~cvtsim.analysis.calibration.overlay.LogComparison`."""
     lines = [f"{comparison.name} against {len(comparison.overlays)} log(s)"]
     for o in comparison.overlays:
         speed = {"speed": "the logged speed", "wheel_speed_rpm": "the wheel speed x tyre_radius",
@@ -172,9 +172,9 @@ def format_comparison(comparison) -> str:
 
 
 def format_fit(result) -> str:
-    """The readable result of a :class:`~cvtsim.analysis.calibrate.FitResult`."""
+    """The readable result of a :class:`~cvtsim.analysis.calibration.fitting.FitResult`."""
     lines = [f"{result.comparison.name}: {', '.join(result.free)} fitted to "
-             f"{', '.join(result.sources)}", "", result.table(), ""]
+             f"{', '.join(result.sources)}", "", result.text_table(), ""]
     for name, stat in result.channels.items():
         lines.append(f"  {name:<18} {stat['samples']:>6} samples, noise {stat['noise']:.3g} "
                      f"{stat['unit']}, RMS residual {stat['rms_residual']:.3g} {stat['unit']}")
@@ -235,7 +235,7 @@ def compare_log_command(vehicle, logs, channel, unit, window, distance, csv_path
       cvtsim compare-log my_car.toml run3.csv
       cvtsim compare-log my_car.toml rc_export.log --channel engine_speed_rpm=RPM --plot run3.png
     """
-    from cvtsim.analysis.calibrate import compare_log  # noqa: PLC0415
+    from cvtsim.analysis.calibration.overlay import compare_log  # noqa: PLC0415
     from cvtsim.cli.main import QuantityParam  # noqa: PLC0415
 
     loaded = _load_vehicle(vehicle)
@@ -317,7 +317,9 @@ def fit_command(vehicle, logs, free, bound, use, channel, unit, window, out_path
       cvtsim fit my_car.toml run3.csv --free engagement_speed,shift_speed
       cvtsim fit my_car.toml run3.csv run4.csv --free shift_speed,rolling_resistance_coefficient,tyre_radius --out calibrated.toml
     """
-    from cvtsim.analysis.calibrate import check_free, fit, write_calibrated_vehicle  # noqa: PLC0415
+    from cvtsim.analysis.calibration.bounds import check_free  # noqa: PLC0415
+    from cvtsim.analysis.calibration.calibrated import write_calibrated_vehicle  # noqa: PLC0415
+    from cvtsim.analysis.calibration.fitting import fit  # noqa: PLC0415
     from cvtsim.cli.main import CliError  # noqa: PLC0415
 
     names = [n.strip() for n in free.split(",") if n.strip()]

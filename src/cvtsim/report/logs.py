@@ -2,7 +2,7 @@
 against the model (speed, distance and engine speed over time, the shift
 curve with the model's CVT phases, each channel's residual, and the error
 figures of ``cvtsim compare-log``), and, with inputs to fit, the fit's table
-(``cvtsim fit``). Computed here through :mod:`cvtsim.analysis.calibrate`, drawn by
+(``cvtsim fit``). Computed here through :mod:`cvtsim.analysis.calibration`, drawn by
 :mod:`cvtsim.viz.log_plots`, written by :func:`cvtsim.report.build.write_report`.
 
 With a fit, the report is of the calibrated vehicle: the fitted values take
@@ -21,7 +21,9 @@ import html
 from dataclasses import dataclass
 from pathlib import Path
 
-from cvtsim.analysis import calibrate
+from cvtsim.analysis.calibration.bounds import check_free
+from cvtsim.analysis.calibration.fitting import FitResult, fit
+from cvtsim.analysis.calibration.overlay import LogComparison, compare_log
 from cvtsim.viz import log_plots as plots_log
 from cvtsim.io.logs import Log, read_log
 from cvtsim.params.vehicle import ParameterError, Vehicle
@@ -53,12 +55,12 @@ def planned_files(fit: bool = False) -> list[str]:
 @dataclass(frozen=True)
 class LogSection:
     """The logs against the vehicle reported on: ``comparison`` (a
-    :class:`~cvtsim.analysis.calibrate.LogComparison`), ``fit`` (a
-    :class:`~cvtsim.analysis.calibrate.FitResult`, or None) and ``vehicle``, the
+    :class:`~cvtsim.analysis.calibration.overlay.LogComparison`), ``fit`` (a
+    :class:`~cvtsim.analysis.calibration.fitting.FitResult`, or None) and ``vehicle``, the
     vehicle the rest of the report studies (the fitted one after a fit)."""
 
-    comparison: calibrate.LogComparison
-    fit: calibrate.FitResult | None
+    comparison: LogComparison
+    fit: FitResult | None
     vehicle: Vehicle
 
     @property
@@ -128,7 +130,7 @@ def check_fit_free(free) -> tuple[str, ...] | None:
         raise ParameterError("fit_free", free, "name at least one vehicle input to fit, "
                              "e.g. shift_speed")
     try:
-        return calibrate.check_free(names)
+        return check_free(names)
     except ValueError as error:
         raise ParameterError("fit_free", getattr(error, "value", free),
                              str(getattr(error, "allowed", error))) from None
@@ -141,9 +143,9 @@ def log_section(vehicle: Vehicle, logs, fit_free=None, *, name: str = "vehicle",
     logs = as_logs(logs)
     free = check_fit_free(fit_free)
     if free is None:
-        comparison = calibrate.compare_log(vehicle, logs, name=name, distance=distance)
+        comparison = compare_log(vehicle, logs, name=name, distance=distance)
         return LogSection(comparison, None, vehicle)
-    result = calibrate.fit(vehicle, logs, free, name=name, distance=distance)
+    result = fit(vehicle, logs, free, name=name, distance=distance)
     return LogSection(result.comparison, result, result.vehicle)
 
 

@@ -5,7 +5,7 @@ written here, from that description, and nowhere else.
 
 A CSV header cell is ``name [unit]`` (``name`` alone for a column without a
 unit); a cell is written by its column's formatter (:func:`number_cell`,
-:func:`flag_cell`, :func:`text_cell`)."""
+:func:`significant_cell`, :func:`flag_cell`, :func:`text_cell`)."""
 
 from __future__ import annotations
 
@@ -43,6 +43,20 @@ def number_cell(value) -> str:
         return ""
     value = float(value)
     return f"{value:.10g}" if math.isfinite(value) else ""
+
+
+def significant_cell(digits: int) -> Callable:
+    """A cell writer of numbers to ``digits`` significant digits (``%g``),
+    an infinite or NaN one as Python writes it (``inf``, ``nan``); empty for
+    None.
+
+    >>> significant_cell(4)(2.2712345), significant_cell(4)(float("inf"))
+    ('2.271', 'inf')
+    """
+    def cell(value) -> str:
+        return "" if value is None else f"{float(value):.{digits}g}"
+
+    return cell
 
 
 def flag_cell(value) -> str:

@@ -1,7 +1,7 @@
 """Figures of logged runs against the model: the overlay of speed, distance
 and engine speed over time, and the shift curve (engine speed against
 vehicle speed) with the model's CVT phases. They draw
-:class:`cvtsim.analysis.calibrate.LogComparison` and :class:`~cvtsim.analysis.calibrate.FitResult`
+:class:`cvtsim.analysis.calibration.overlay.LogComparison` and :class:`~cvtsim.analysis.calibration.fitting.FitResult`
 objects and compute nothing.
 
 As :mod:`cvtsim.viz.plots`: Agg-backed figures, never ``pyplot``; each function
@@ -41,7 +41,7 @@ def _new_axes(figsize=(7.0, 4.5)):
 
 
 def plot_comparison(comparison, kind: str = "overview", ax=None):
-    """Draw a :class:`~cvtsim.analysis.calibrate.LogComparison`: ``kind`` is one of
+    """Draw a :class:`~cvtsim.analysis.calibration.overlay.LogComparison`: ``kind`` is one of
     :data:`KINDS` or ``"overview"`` (all four on one Figure)."""
     if kind == "overview":
         fig = Figure(figsize=(11.0, 7.5), layout="constrained")
@@ -101,7 +101,7 @@ RESIDUAL_LABELS = {"speed": "speed [m/s]", "distance": "distance [m]",
 
 
 def plot_residuals(comparison):
-    """The errors of a :class:`~cvtsim.analysis.calibrate.LogComparison`: each
+    """The errors of a :class:`~cvtsim.analysis.calibration.overlay.LogComparison`: each
     channel's residual (log less model, :meth:`LogOverlay.residuals`) against
     time, one Axes a channel the logs have, one curve a log (``gid``
     ``"residual"``) about a zero line (``"zero"``). Returns the Figure."""
@@ -128,7 +128,7 @@ def plot_residuals(comparison):
 
 
 def plot_fit(result, kind: str = "overview", ax=None):
-    """Draw a :class:`~cvtsim.analysis.calibrate.FitResult`: its logs against the
+    """Draw a :class:`~cvtsim.analysis.calibration.fitting.FitResult`: its logs against the
     fitted vehicle (as :func:`plot_comparison`)."""
     drawn = plot_comparison(result.comparison, kind=kind, ax=ax)
     fitted = ", ".join(f"{n} = {v:.4g}" for n, v in zip(result.free, result.values))

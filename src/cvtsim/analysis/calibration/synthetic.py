@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from cvtsim.constants import STANDARD_GRAVITY, wheel_rpm_from_road_speed
 from cvtsim.params.vehicle import RunSettings, Vehicle
 
 #: Noise (standard deviation) of each channel, in its log unit (defaults of
@@ -31,7 +32,6 @@ DEFAULT_NOISE = {"speed": 0.1, "wheel_speed_rpm": 2.0, "engine_speed_rpm": 40.0,
 DEFAULT_QUANTUM = {"engine_speed_rpm": 60.0, "wheel_speed_rpm": 1.0}
 
 _MPH = 0.44704
-_G = 9.80665
 
 #: Header of each channel in the plain CSV and in a RaceCapture export, and
 #: the factor from SI (rpm) to the log's unit.
@@ -40,7 +40,7 @@ _COLUMNS = {
     "distance": ("distance [ft]", ('"Distance"', '"ft"', "0", "10000"), 1 / 0.3048),
     "wheel_speed_rpm": ("wheel_speed_rpm [rpm]", ('"RPM2"', '"rpm"', "0", "5000"), 1.0),
     "engine_speed_rpm": ("engine_speed_rpm [rpm]", ('"RPM"', '""', "0", "10000"), 1.0),
-    "acceleration": ("acceleration [g]", ('"AccelX"', '"G"', "-3.0", "3.0"), 1 / _G),
+    "acceleration": ("acceleration [g]", ('"AccelX"', '"G"', "-3.0", "3.0"), 1 / STANDARD_GRAVITY),
 }
 
 
@@ -50,13 +50,12 @@ def synthetic_samples(vehicle: Vehicle, *, duration: float = 6.0, rate: float = 
                       noise: dict | None = None, quantum: dict | None = None,
                       gaps: int = 3, seed: int = 0) -> dict:
     """The samples of a synthetic log: ``{"time": [s], channel: values in
-    CHANNEL_UNITS, "start_time": the run's true start [s]}``.
+    LOG_CHANNEL_UNITS, "start_time": the run's true start [s]}``.
 
     ``lead`` is the time at rest before the run starts (default: random,
     0.5 to 3 s); ``gaps`` stretches of 0.1 to 0.3 s are missing (the logger
     dropped them).
     """
-    from cvtsim.physics.cvt import RPM_PER_RAD_S  # noqa: PLC0415
     from cvtsim.simulate import simulate  # noqa: PLC0415
 
     rng = np.random.default_rng(seed)
@@ -85,9 +84,9 @@ def synthetic_samples(vehicle: Vehicle, *, duration: float = 6.0, rate: float = 
         "speed": np.where(since < 0, 0.0, at("speed")),
         "distance": np.where(since < 0, 0.0, at("distance")),
         "wheel_speed_rpm": np.where(since < 0, 0.0,
-                                    at("wheel_speed") / vehicle.tyre_radius * RPM_PER_RAD_S),
+                                    wheel_rpm_from_road_speed(at("wheel_speed"), vehicle.tyre_radius)),
         "engine_speed_rpm": at("engine_speed"),
-        # an accelerometer filtered over 40 ms (cvtsim.analysis.calibrate.ACCELERATION_WINDOW)
+        # an accelerometer filtered over 40 ms (cvtsim.analysis.calibration.trace.ACCELERATION_WINDOW)
         "acceleration": np.where(since < -0.02, 0.0,
                                  (np.interp(since + 0.02, st, s["speed"][keep], left=0.0)
                                   - np.interp(since - 0.02, st, s["speed"][keep], left=0.0)) / 0.04),

@@ -1,0 +1,94 @@
+"""The free inputs of a fit and their bounds: which vehicle inputs may be
+fitted, and the range each may take so that every trial vehicle is valid."""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+
+from cvtsim.errors import FitError
+from cvtsim.params.vehicle import Vehicle
+
+#: Default bounds of the inputs the fit knows best, as factors of the start
+#: value (see :func:`default_bounds`).
+_BOUND_FACTORS = {
+    "tyre_radius": (0.7, 1.3),
+    "idle_clutch_torque": (0.2, 3.0),
+    "rolling_resistance_coefficient": (0.0, 4.0),
+    "mass": (0.5, 2.0),
+}
+_EFFICIENCIES = ("gearbox_efficiency", "cv_joint_efficiency", "cvt_efficiency_fixed",
+                 "cvt_efficiency_shifting")
+_MAY_BE_ZERO = ("primary_inertia", "transmission_inertia", "driveshaft_inertia",
+                "rolling_resistance_coefficient", "drag_coefficient", "frontal_area",
+                "aero_center_height")
+#: Inertias that may be far from their start value (the reference car's are
+#: a hundredth of a measured Baja pulley's): bounded by this at least [kg m^2].
+_INERTIA_UPPER = 0.05
+
+
+_NUMERIC_FIELDS = tuple(f.name for f in dataclasses.fields(Vehicle) if f.name != "torque_polynomial")
+
+
+def check_free(free) -> tuple[str, ...]:
+    """The free inputs' names, each a numeric :class:`Vehicle` field."""
+    names = tuple(n.strip() for n in free if n.strip())
+    for name in names:
+        if name == "torque_polynomial":
+            raise FitError("free", name, "the torque curve is not fitted; measure it on a "
+                           "dynamometer, or fit the inputs that are single numbers")
+        if name not in _NUMERIC_FIELDS:
+            close = difflib.get_close_matches(name, _NUMERIC_FIELDS, n=1)
+            hint = f"; did you mean {close[0]}?" if close else \
+                "; the inputs are the vehicle file's keys, e.g. engagement_speed, tyre_radius"
+            raise FitError("free", name, f"unknown vehicle input{hint}")
+    seen = set()
+    for name in names:
+        if name in seen:
+            raise FitError("free", name, "given twice")
+        seen.add(name)
+    return names
+
+
+def default_bounds(vehicle: Vehicle, name: str, free=()) -> tuple[float, float]:
+    """Bounds of a free input that keep every trial vehicle valid: a range
+    about its start value (0.5 to 2 times by default; see the module's
+    table), cut to what the vehicle allows (engine speeds in their order,
+    efficiencies in (0, 1], ...). Two free engine speeds meet half-way."""
+    x0 = getattr(vehicle, name)
+    lo_f, hi_f = _BOUND_FACTORS.get(name, (0.5, 2.0))
+    lo, hi = sorted((x0 * lo_f, x0 * hi_f))  # a negative input (a hitch force) too
+    if x0 == 0:
+        lo, hi = 0.0, 1.0
+    if name in ("primary_inertia", "transmission_inertia", "driveshaft_inertia"):
+        lo, hi = 0.0, max(hi, _INERTIA_UPPER)
+    elif name in _MAY_BE_ZERO:
+        lo = 0.0
+    if name == "rolling_resistance_coefficient":
+        hi = max(hi, 0.2)
+    if name in _EFFICIENCIES:
+        hi = min(hi, 1.0)
+    speeds = {"idle_speed": vehicle.idle_speed, "engagement_speed": vehicle.engagement_speed,
+              "shift_speed": vehicle.shift_speed, "governed_speed": vehicle.governed_speed}
+    order = list(speeds)
+    if name in speeds:
+        k = order.index(name)
+        margin = 1.0  # rpm: the order is strict (idle < engagement < shift)
+        if k > 0:
+            below = order[k - 1]
+            limit = speeds[below] if below not in free else 0.5 * (speeds[below] + x0)
+            lo = max(lo, limit + margin)
+        if k < len(order) - 1:
+            above = order[k + 1]
+            limit = speeds[above] if above not in free else 0.5 * (speeds[above] + x0)
+            if name == "shift_speed" and above not in free:
+                hi = min(hi, limit)  # shift_speed may equal governed_speed
+            else:
+                hi = min(hi, limit - margin)
+    if name == "kinetic_friction":
+        hi = min(hi, vehicle.static_friction)
+    if name == "cvt_high_ratio":
+        hi = min(hi, vehicle.cvt_low_ratio * (1 - 1e-6))
+    if name == "cvt_low_ratio":
+        lo = max(lo, vehicle.cvt_high_ratio * (1 + 1e-6))
+    return float(lo), float(hi)
