@@ -55,8 +55,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cvtsim import units
-from cvtsim.constants import road_speed_from_wheel_rpm
 from cvtsim.constants import LOG_CHANNELS as CHANNELS
+from cvtsim.constants import road_speed_from_wheel_rpm
 from cvtsim.errors import LogError, ParameterError  # noqa: F401 - re-exported: defined there
 from cvtsim.io.logclean import clean_channel, find_quantum
 from cvtsim.io.logrun import find_run

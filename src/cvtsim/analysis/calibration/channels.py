@@ -107,7 +107,6 @@ def prepare_channels(log: Log, channels, noise: dict) -> list[PreparedChannel]:
     return out
 
 
-
 def check_channels(channels) -> tuple[str, ...]:
     """The channels to fit to (default :data:`FIT_CHANNELS`), each a known one."""
     channels = tuple(FIT_CHANNELS if channels is None else channels)

@@ -116,7 +116,6 @@ class FitResult(Exportable):
         return plots_log.plot_fit(self, kind=kind, **kwargs)
 
 
-
 def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=None,
         noise: dict | None = None, name: str = "vehicle", distance: float = BAJA_DISTANCE,
         multistart: bool = True) -> FitResult:

@@ -79,7 +79,6 @@ class LogOverlay:
         }
 
 
-
 @dataclass(frozen=True)
 class LogComparison(Exportable):
     """Logs against the simulated run of one vehicle (``cvtsim compare-log``)."""

@@ -142,7 +142,6 @@ class Problem:
         return jac
 
 
-
 def as_logs(logs) -> list[Log]:
     """One log or several, as a non-empty list."""
     logs = [logs] if isinstance(logs, Log) else list(logs)
