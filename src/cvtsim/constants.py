@@ -4,6 +4,10 @@
 (9.549297, 0.10471976)
 >>> BAJA_DISTANCE
 45.72
+>>> round(road_speed_from_wheel_rpm(1000.0, 0.3), 6)
+31.415927
+>>> round(wheel_rpm_from_road_speed(31.415927, 0.3), 3)
+1000.0
 """
 
 from __future__ import annotations
@@ -45,6 +49,28 @@ M_S_PER_MPH = 0.44704
 #: Kilometres per hour in one metre per second, exact.
 KMH_PER_M_S = 3.6
 
+def road_speed_from_wheel_rpm(wheel_speed_rpm, tyre_radius):
+    """The road speed [m/s] of a wheel turning at ``wheel_speed_rpm`` [rpm]
+    on a rolling radius ``tyre_radius`` [m]: v = omega r."""
+    return wheel_speed_rpm * RAD_S_PER_RPM * tyre_radius
+
+
+def wheel_rpm_from_road_speed(speed, tyre_radius):
+    """The wheel speed [rpm] that rolls at ``speed`` [m/s] on a rolling
+    radius ``tyre_radius`` [m]: omega = v / r."""
+    return speed / tyre_radius / RAD_S_PER_RPM
+
+
 #: The channels a logged run may have (cvtsim.io.logs), by name.
 LOG_CHANNELS = ("time", "speed", "distance", "wheel_speed_rpm", "engine_speed_rpm",
                 "acceleration")
+
+#: The unit each log channel is held in (and a unit-less column is taken to be in).
+LOG_CHANNEL_UNITS = {
+    "time": "s",
+    "speed": "m/s",
+    "distance": "m",
+    "wheel_speed_rpm": "rpm",
+    "engine_speed_rpm": "rpm",
+    "acceleration": "m/s^2",
+}
