@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from cvtsim.simulate import designs_of, simulate, simulate_batch
 from cvtsim.params.vehicle import ParameterError, RunSettings
-from test_stepping import vehicles
+from tests.support.strategies import vehicles
 
 RUN = RunSettings(time_step=2e-3, max_time=120.0)
 
@@ -47,6 +47,7 @@ def _same_as_single_runs(vehicle, batch, rows):
                 assert got == pytest.approx(want, abs=TOL, rel=TOL), (name, i)
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(vehicles(), st.sampled_from(sorted(SCALED)), st.integers(0, 2**32 - 1))
 def test_a_batch_varying_any_input_gives_the_single_runs(vehicle, name, seed):

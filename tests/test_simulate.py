@@ -10,11 +10,12 @@ from hypothesis import HealthCheck, given, settings
 from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
 from cvtsim.simulate import BatchSummary, simulate, simulate_batch
 from cvtsim.params.vehicle import ParameterError, RunSettings
-from test_stepping import vehicles
+from tests.support.strategies import vehicles
 
 RUN = RunSettings(time_step=2e-3, max_time=120.0)
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(vehicles())
 def test_exact_solver_finishes_or_says_why_and_agrees_with_stepping(vehicle):
@@ -38,6 +39,7 @@ def test_exact_solver_finishes_or_says_why_and_agrees_with_stepping(vehicle):
         assert stepping.traversal_time == pytest.approx(exact.traversal_time, rel=1e-2)
 
 
+@pytest.mark.slow
 def test_batch_matches_single_runs_for_both_solvers(reference):
     ratios = [6.0, 7.23, 8.03, 9.0]
     for solver in ("exact", "stepping"):

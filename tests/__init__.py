@@ -1,0 +1,1 @@
+"""The tests, one folder a package of cvtsim; the top-level modules (units, simulate) here."""

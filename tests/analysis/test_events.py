@@ -1,0 +1,92 @@
+"""Hill climb and sled pull (cvtsim.analysis.events)."""
+
+import math
+
+import pytest
+
+from cvtsim.analysis import events
+from cvtsim.simulate import simulate
+from cvtsim.params.vehicle import ParameterError, RunSettings
+
+SHORT = RunSettings(distance=10.0, max_time=30.0)
+
+
+@pytest.fixture(scope="module")
+def car(reference):
+    return reference.replace(traction_check="force")
+
+
+def test_steepest_grade_is_a_transition(car):
+    tol = math.radians(0.1)
+    climb = events.steepest_grade(car, 8.03, SHORT, tolerance=tol, samples=13)
+    assert climb.grade is not None and 0 < climb.grade < math.radians(60)
+    assert climb.run.completed
+    # Just steeper (by the tolerance, twice) it does not make the distance.
+    steeper = events.hill_run(car, climb.grade + 2 * tol, 8.03, SHORT)
+    assert not steeper.completed
+    assert '"grade_deg"' in climb.to_json()
+
+
+def test_sled_pull_stalls_sooner_the_faster_the_pull_grows(car):
+    pulls = [events.sled_pull(car.replace(hitch_force_longitudinal=300.0, hitch_force_growth=k),
+                              8.03) for k in (10.0, 40.0)]
+    assert all(p.stalled for p in pulls)
+    assert pulls[0].distance_pulled > pulls[1].distance_pulled > 0
+    for p, k in zip(pulls, (10.0, 40.0)):
+        assert p.final_hitch_force == pytest.approx(300.0 + k * p.distance_pulled)
+        assert p.series["speed"][-1] == pytest.approx(events.STALL_SPEED, abs=1e-6)
+    assert '"distance_pulled"' in pulls[0].to_json()
+
+
+def test_sled_pull_with_a_constant_pull_agrees_with_the_exact_solver(car):
+    # No growth: the pull is a plain hitch, and the distance the integrator
+    # covers in the exact run's traversal time is the run's distance (to the
+    # integrator's tolerance, 1e-8 relative, and its handling of the phase
+    # kinks: 1 mm).
+    hitched = car.replace(hitch_force_longitudinal=200.0)
+    run = simulate(hitched, 7.0, RunSettings(max_time=run_time(hitched)))
+    pull = events.sled_pull(hitched, 7.0, RunSettings(max_time=run.traversal_time))
+    assert not pull.stalled
+    assert pull.distance_pulled == pytest.approx(run.settings.distance, abs=1e-3)
+
+
+def run_time(vehicle):
+    return simulate(vehicle, 7.0).traversal_time + 1.0
+
+
+def test_a_pull_it_cannot_start_against(car):
+    pull = events.sled_pull(car.replace(hitch_force_longitudinal=1500.0), 8.03)
+    assert pull.stalled and pull.distance_pulled == 0.0
+    assert "cannot start" in pull.message
+
+
+def test_hitch_force_growth_is_checked(car):
+    with pytest.raises(ParameterError, match="hitch_force_growth"):
+        car.replace(hitch_force_growth=-1.0)
+
+
+def test_a_run_refuses_a_growing_pull(car):
+    with pytest.raises(ParameterError, match="hitch_force_growth.*sled pull"):
+        simulate(car.replace(hitch_force_growth=5.0), 8.03)
+
+
+# -- a car that cannot start, in every command ---------------------------------------
+
+@pytest.mark.slow
+def test_every_command_says_a_car_cannot_start(capsys, tmp_path):
+    from tests.support.cli import invoke, variant
+
+    car = variant(tmp_path, ("grade", 'grade = "35 deg"'),
+                  ("traction_check", 'traction_check = "force"'))
+    for args, said in ((("run", car), "cannot_start"),
+                       (("sweep", car, "--ratios", "6:10:1"), "cannot start at 5 of 5"),
+                       (("optimize", car), "cannot start"),
+                       (("compare", car, "reference"), "")):
+        code, out, err = invoke(capsys, *args)
+        assert code == 0, (args, err)
+        assert "Traceback" not in out + err
+        assert said in out, (args, out)
+    out_dir = tmp_path / "review"
+    code, out, err = invoke(capsys, "report", car, "--out", str(out_dir))
+    assert code == 0 and "Traceback" not in out + err
+    assert "cannot start" in (out_dir / "report.html").read_text()

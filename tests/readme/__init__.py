@@ -1,0 +1,1 @@
+"""The README's examples and figures, checked against what the tool prints."""
