@@ -18,12 +18,12 @@ import pytest
 
 from cvtsim.analysis import calibrate
 from cvtsim.analysis.calibrate import FitError, compare_log, fit, write_calibrated_vehicle
+from cvtsim.analysis.synthetic import format_log, synthetic_samples
 from cvtsim.cli.main import main
 from cvtsim.io.logs import read_log
-from cvtsim.simulate import simulate
-from cvtsim.analysis.synthetic import format_log, synthetic_samples
-from cvtsim.params.vehicle import RunSettings
 from cvtsim.io.vehiclefile import load_vehicle
+from cvtsim.params.vehicle import RunSettings
+from cvtsim.simulate import simulate
 
 #: The car that made the logs: the reference car at 7.5 (it does not slip)
 #: with six inputs away from the reference file's values.
@@ -435,7 +435,8 @@ def test_figures_draw_the_overlay_and_the_shift_curve(fits, tmp_path):
 
 
 def test_the_log_modules_do_not_import_matplotlib():
-    code = ("import sys, cvtsim.io.logs, cvtsim.analysis.calibrate, cvtsim.cli.log, cvtsim.analysis.synthetic; "
+    code = ("import sys, cvtsim.io.logs, cvtsim.analysis.calibrate, cvtsim.cli.log, "
+            "cvtsim.analysis.synthetic; "
             "assert 'matplotlib' not in sys.modules, 'matplotlib imported'")
     subprocess.run([sys.executable, "-c", code], check=True,
                    env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})

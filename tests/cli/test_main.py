@@ -5,15 +5,13 @@ import json
 import re
 import subprocess
 import sys
-from importlib import resources
 
 import pytest
 
-from cvtsim.cli import main as cli
-from cvtsim.cli.main import main
 from cvtsim.analysis.estimate import analytic_estimate
-from cvtsim.simulate import simulate
+from cvtsim.cli import main as cli
 from cvtsim.io.vehiclefile import load_vehicle
+from cvtsim.simulate import simulate
 from tests.support.cli import invoke, user_error, variant, with_table
 from tests.support.vehiclefiles import REFERENCE_TEXT
 
@@ -215,7 +213,8 @@ def test_unknown_key(tmp_path, capsys):
 
 
 def test_unknown_key_in_the_wrong_section(tmp_path, capsys):
-    path = variant(tmp_path, ("cg_height", ""), ("drag_coefficient", "drag_coefficient = 0.7\ncg_height = 0.5"))
+    path = variant(tmp_path, ("cg_height", ""),
+                   ("drag_coefficient", "drag_coefficient = 0.7\ncg_height = 0.5"))
     assert user_error(capsys, "run", path).endswith(
         "aero.cg_height = 0.5: unknown key; did you mean [chassis] cg_height?")
 

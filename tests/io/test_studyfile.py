@@ -1,7 +1,6 @@
 """Study files: what they read, and one line for each thing wrong in one."""
 
 import math
-from pathlib import Path
 
 import pytest
 

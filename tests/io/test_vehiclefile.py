@@ -1,19 +1,23 @@
 import dataclasses
-import re
 import tomllib
-from importlib import resources
 
 import numpy as np
 import pytest
 
+from cvtsim.io.vehiclefile import (
+    FIELD_SECTION,
+    SCHEMA,
+    VehicleFileError,
+    load_vehicle,
+    parse_vehicle,
+    reference,
+    reference_vehicle,
+)
+from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
 from cvtsim.physics.engine import PAPER_TORQUE_POLYNOMIAL, engine_torque
 from cvtsim.units import parse_quantity
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
-from cvtsim.io.vehiclefile import (FIELD_SECTION, SCHEMA, VehicleFileError, load_vehicle,
-                                parse_vehicle, reference, reference_vehicle)
-from tests.support.vehiclefiles import REFERENCE_TEXT, error_of, variant, with_table
 from tests.support.paths import ROOT
-
+from tests.support.vehiclefiles import REFERENCE_TEXT, error_of, variant, with_table
 
 # -- the schema and the reference file ----------------------------------------
 
@@ -137,7 +141,7 @@ def test_directory_is_not_a_file(tmp_path):
 def test_toml_syntax_error_gives_the_line(tmp_path):
     path = variant(tmp_path, ("wheelbase", "wheelbase = = 1.5"))
     line = REFERENCE_TEXT.splitlines().index(
-        next(l for l in REFERENCE_TEXT.splitlines() if l.startswith("wheelbase"))) + 1
+        next(text for text in REFERENCE_TEXT.splitlines() if text.startswith("wheelbase"))) + 1
     assert f": line {line}, column " in str(error_of(path))
     assert "TOML syntax error" in str(error_of(path))
 
@@ -260,7 +264,8 @@ def test_nan_and_infinity(tmp_path, key, line, expected):
      'chassis.cg_to_front_axle = "10 m": must lie inside the wheelbase'),
     ([("cg_to_front_axle", "cg_to_front_axle = -0.1")],
      "chassis.cg_to_front_axle = -0.1: must lie inside the wheelbase"),
-    ([("cg_height", 'cg_height = "10 m"')], "chassis.wheelbase = \"1.50 m\": must exceed static_friction * cg_height"),
+    ([("cg_height", 'cg_height = "10 m"')],
+     "chassis.wheelbase = \"1.50 m\": must exceed static_friction * cg_height"),
     ([("torque_polynomial", "torque_polynomial = [-1.0, 1.0]")],
      "engine.torque_polynomial = [-1.0, 1.0]: must give positive torque"),
     ([("time_step", 'time_step = "2 s"')], 'run.time_step = "2 s": must be at most 1 s'),
@@ -325,7 +330,6 @@ def test_section_must_be_a_table(tmp_path):
 # -- the sign conventions of the road inputs, as written and as modelled ---------------
 
 def test_road_sign_conventions_are_written_where_users_read(tmp_path):
-    from pathlib import Path
 
     from cvtsim.io import vehiclefile as module
 
@@ -342,8 +346,8 @@ def test_road_sign_conventions_are_the_models(reference):
     # what the words above promise: uphill and a backward pull slow the car;
     # uphill, a backward pull above the ground and a downward push on the
     # hitch put load on the driven rear axle
-    from cvtsim.simulate import simulate
     from cvtsim.physics.traction import rear_axle_load
+    from cvtsim.simulate import simulate
 
     base = simulate(reference, 8.0).traversal_time
     assert simulate(reference.replace(grade=0.05), 8.0).traversal_time > base

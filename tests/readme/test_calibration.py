@@ -5,7 +5,6 @@ lines are in what the command prints."""
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import pytest
 
@@ -46,7 +45,6 @@ def walkthrough(tmp_path_factory):
     assert make_log.startswith('python -c "')
     code = make_log[len('python -c "'):].rstrip().rstrip('"')
     import os
-
     import shutil
 
     (folder / "examples").mkdir()

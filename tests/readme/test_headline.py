@@ -1,7 +1,6 @@
 """The README's headline: what `cvtsim optimize` prints for the reference
 vehicle, to the printed digits (7.2300, 8.0314, 5.0633 s, 1.37 %)."""
 
-from pathlib import Path
 
 import pytest
 

@@ -1,7 +1,6 @@
 """The README's tuning example: what `cvtsim tune examples/tune-baja2025.toml`
 prints, line by line, to the printed digits."""
 
-from pathlib import Path
 
 import pytest
 

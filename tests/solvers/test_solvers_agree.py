@@ -9,8 +9,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
 from cvtsim.analysis import study
-from cvtsim.simulate import simulate, simulate_batch
 from cvtsim.params.vehicle import RunSettings, Vehicle
+from cvtsim.simulate import simulate, simulate_batch
 from tests.support.strategies import vehicles
 
 # Cars found by fuzzing (uniform draws over the ranges of test_stepping.vehicles).
@@ -177,8 +177,9 @@ def test_no_point_of_a_dense_sweep_beats_the_least_time(vehicle):
     best = np.nanmin(np.where(np.isfinite(times), times, np.nan)) if np.isfinite(times).any() \
         else math.inf
     # The search's runs are the same exact runs (to rounding, 1e-12 s); a
-    # point of the 400 between the search's 400 dense points (denser: they span the slip region only) can still land
-    # in a narrower dip than they resolve: TOLERANCE bounds that.
+    # point of the 400 between the search's 400 dense points (denser: they span
+    # the slip region only) can still land in a narrower dip than they resolve:
+    # TOLERANCE bounds that.
     assert minimum.traversal_time <= best * (1 + DENSE_TOLERANCE)
 
 
