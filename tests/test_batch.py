@@ -114,6 +114,7 @@ def test_a_design_that_is_no_vehicle_is_refused_with_its_row(reference):
         designs_of(reference, {"mass": [1.0, 2.0], "gearbox_ratio": [1.0, 2.0, 3.0]})
 
 
+@pytest.mark.slow
 def test_progress_moves_with_the_work(reference):
     """A large batch reports progress piece by piece, not 0 % then 100 %."""
     seen = []

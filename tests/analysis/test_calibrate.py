@@ -77,6 +77,7 @@ def fits(true_car, log):
 
 # -- the simulated run as functions of time ------------------------------------------
 
+@pytest.mark.slow
 def test_the_interpolated_exact_run_matches_fine_time_stepping(true_car):
     trace = calibrate.simulate_trace(true_car, 6.0)
     fine = simulate(true_car, settings=RunSettings(distance=1e5, max_time=6.0, time_step=1e-4),
@@ -157,6 +158,7 @@ def test_other_channels_fit_too(true_car, channels, free):
                    for w in both.warnings)
 
 
+@pytest.mark.slow
 def test_inputs_that_cannot_be_told_apart_are_named(true_car, log):
     # The primary and transmission inertias enter the model only as their sum
     # (eqs 13-15): no log can separate them.
@@ -171,6 +173,7 @@ def test_inputs_that_cannot_be_told_apart_are_named(true_car, log):
     assert any("cannot be told apart" in w for w in result.warnings)
 
 
+@pytest.mark.slow
 def test_a_slide_in_the_clutching_phase_is_named(true_car):
     # At ratio 11 the tyres slide from launch; the slide locks the clutch, so
     # the engagement speed barely matters: the fit must say so.

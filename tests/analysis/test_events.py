@@ -16,6 +16,7 @@ def car(reference):
     return reference.replace(traction_check="force")
 
 
+@pytest.mark.slow
 def test_steepest_grade_is_a_transition(car):
     tol = math.radians(0.1)
     climb = events.steepest_grade(car, 8.03, SHORT, tolerance=tol, samples=13)

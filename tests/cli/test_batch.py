@@ -22,6 +22,7 @@ def test_set_changes_the_run_as_the_file_would(capsys):
     assert json.loads(out)["traversal_time"] == simulate(car).traversal_time
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [["run"], ["estimate"], ["vehicle"], ["optimize"],
                                      ["sweep", "--ratios", "8"], ["compare", "reference"]])
 def test_every_command_takes_set(capsys, command):

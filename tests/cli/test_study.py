@@ -112,6 +112,7 @@ def test_report_bad_ratio(capsys, tmp_path):
     assert not os.path.exists(tmp_path / "r" / "report.html")
 
 
+@pytest.mark.slow
 def test_compare_reference_with_a_heavier_car(capsys, tmp_path):
     heavy = variant(tmp_path, ("mass", 'mass = "260 kg"'), ("name", 'name = "heavy"'))
     code, out, err = invoke(capsys, "compare", "reference", heavy, "--json")
@@ -137,6 +138,7 @@ def test_compare_missing_file(capsys, tmp_path):
     assert "none.toml" in line
 
 
+@pytest.mark.slow
 def test_optimize_and_compare_write_csv_without_overwriting(capsys, tmp_path):
     path = tmp_path / "optima.csv"
     code, _, err = invoke(capsys, "optimize", "--csv", str(path))
@@ -201,6 +203,7 @@ def test_compare_refuses_a_file_with_itself(capsys, tmp_path, monkeypatch):
     assert "twice" in user_error(capsys, "compare", car, "link.toml")
 
 
+@pytest.mark.slow
 def test_compare_output_is_readable(capsys, tmp_path):
     measured = variant(tmp_path, ("primary_inertia", 'primary_inertia = "0.0116 kg*m^2"'),
                        ("transmission_inertia", 'transmission_inertia = "0.00485 kg*m^2"'),

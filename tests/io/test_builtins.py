@@ -142,6 +142,7 @@ def test_cvtsim_run_baja2025(capsys, baja):
     assert code == 0 and out.startswith(BAJA_NAME) and "gearbox ratio 8.32" in out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args", [
     ["estimate", "baja2025"],
     ["vehicle", "baja2025"],
@@ -276,6 +277,7 @@ def test_init_names_a_vehicle_with_quotes_safely(capsys, tmp_path):
 README = ROOT / "README.md"
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not README.is_file(), reason="the README is beside the tests in a checkout")
 def test_readme_shows_what_optimize_baja2025_prints(capsys, baja):
     text = README.read_text(encoding="utf-8")

@@ -132,6 +132,7 @@ def test_exact_traversal_converged(reference):
         np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-6, equal_nan=True, err_msg=name)
 
 
+@pytest.mark.slow
 def test_batch_equals_single_runs(reference):
     """The batch and a single run do the same arithmetic, elementwise; only
     the sliding integrator's steps may round differently, so 1e-12 s."""
@@ -153,6 +154,7 @@ def test_batch_equals_single_runs(reference):
         assert run.wheel_slip == batch.wheel_slip[k]
 
 
+@pytest.mark.slow
 def test_same_limits_as_an_independent_scan(reference):
     """Top speed and slip onset agree with an independent scalar root finder
     (256 samples a phase and Brent to 1e-13 m/s, tests/support/scan_reference.py):
@@ -311,6 +313,7 @@ def test_slipping_ratio(reference):
                                rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_series(reference):
     """The time series has every column, runs in time order from rest to the
     end of the run, holds every phase change at its boundary speed, and passes
@@ -343,6 +346,7 @@ def test_series(reference):
                                                          abs=1e-9)
 
 
+@pytest.mark.slow
 def test_blocks_and_processes_change_nothing(reference):
     """More ratios than one block and than a batch one process takes, in one
     process and shared out to two: each ratio's arithmetic is the same, so
@@ -697,6 +701,7 @@ def _hang_guard(seconds):
     signal.alarm(seconds)
 
 
+@pytest.mark.slow
 def test_grip_right_after_a_slide_does_not_slip_again_forever():
     # A vehicle from the random-vehicle tests: after its slide the tyres grip
     # where the slip margin is zero to rounding; evaluated again it came out
@@ -741,6 +746,7 @@ def test_a_run_that_slips_without_end_is_stopped_with_a_message():
     assert run.traversal_time is None
 
 
+@pytest.mark.slow
 def test_sliding_wheels_pass_a_phase_of_no_width():
     # shift speed = governed speed: no overdrive. Sliding wheels that reach the
     # end of shifting are at the governor at once; they used to run on in

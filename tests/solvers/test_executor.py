@@ -274,6 +274,7 @@ def cluster():
         yield local
 
 
+@pytest.mark.slow
 def test_dask_executor_by_address_same_results_in_order(cluster):
     with get_executor(scheduler=cluster.scheduler_address) as dask:
         assert isinstance(dask, DaskExecutor)
@@ -282,6 +283,7 @@ def test_dask_executor_by_address_same_results_in_order(cluster):
         assert dask.map(TORQUE, []) == []
 
 
+@pytest.mark.slow
 def test_dask_executor_leaves_a_given_client_open(cluster):
     distributed = pytest.importorskip("distributed")
     with distributed.Client(cluster, set_as_default=False) as client:
@@ -291,6 +293,7 @@ def test_dask_executor_leaves_a_given_client_open(cluster):
         assert same(DaskExecutor(client).map(TORQUE, CHUNKS), expected())
 
 
+@pytest.mark.slow
 def test_an_error_on_a_dask_worker_reaches_the_caller(cluster):
     with DaskExecutor(cluster.scheduler_address) as dask:
         with pytest.raises(ValueError, match="third chunk"):
@@ -299,6 +302,7 @@ def test_an_error_on_a_dask_worker_reaches_the_caller(cluster):
             dask.map(bad_mass, [np.array([-1.0])])
 
 
+@pytest.mark.slow
 def test_a_batch_on_a_local_cluster_gives_the_local_rows(cluster, reference):
     """A batch of runs (a third of them slip) split into chunks: the rows on
     the dask worker are the rows of the local worker processes, exactly."""

@@ -126,6 +126,7 @@ def test_a_slide_to_max_time_before_the_top_speed_is_part_of_the_run():
     assert exact.traversal_time == pytest.approx(stepping.traversal_time, rel=1e-4)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solver", ["exact", "stepping"])
 def test_tyres_that_spin_at_rest_are_a_slip_in_both_solvers(solver):
     # Fuzzed: the stepping solver listed the wheels spinning at rest as a

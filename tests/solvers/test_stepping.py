@@ -119,6 +119,7 @@ def test_table1_top_speeds_from_runs(reference):
         assert simulate_stepping(reference, ratio).top_speed == pytest.approx(speed, rel=7e-4)
 
 
+@pytest.mark.slow
 def test_slip_starts_where_the_traction_check_says(reference):
     ratio = 9.0
     model = Model.of(reference, ratio)

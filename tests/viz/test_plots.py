@@ -57,6 +57,7 @@ FUNCTIONS = {"acceleration": plots.plot_acceleration, "velocity": plots.plot_vel
              "speed_diagram": plots.plot_speed_diagram}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", list(FUNCTIONS))
 def test_paper_figures_have_one_curve_per_ratio_and_labelled_axes(kind):
     ax = FUNCTIONS[kind](list(runs()))
@@ -290,6 +291,7 @@ def test_compare_plot_draws_each_vehicle_twice():
     assert len(by_gid(ax, "distance")) == 1
 
 
+@pytest.mark.slow
 def test_the_model_never_imports_matplotlib():
     code = ("import sys\n"
             "import cvtsim, cvtsim.model.model, cvtsim.simulate, cvtsim.analysis.study, cvtsim.results.run, "
