@@ -25,7 +25,7 @@ EXAMPLES = ROOT / "examples"
 SAME_RUN = 1e-9
 # The tuning study's sled pulls are the batch pull (DOP853 at rtol 1e-9); the
 # single sled_pull integrates the same model by solve_ivp at rtol 1e-8, and the
-# two agree to about 3e-7 (tests/test_sled_batch.py holds them to 1e-6).
+# two agree to about 3e-7 (tests/analysis/test_sled_batch.py holds them to 1e-6).
 SAME_PULL = 1e-6
 
 

@@ -13,7 +13,7 @@ from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.simulate import simulate, simulate_batch
 from tests.support.strategies import vehicles
 
-# Cars found by fuzzing (uniform draws over the ranges of test_stepping.vehicles).
+# Cars found by fuzzing (uniform draws over the ranges of tests.support.strategies.vehicles).
 COMMON = dict(traction_check="force")
 #: Resistance-limited top speed (never reached); the model's first onset,
 #: 7.30 m/s at ratio 2.676, comes after the 150 ft are covered (6.02 m/s);
