@@ -18,12 +18,12 @@ import pytest
 
 from cvtsim.analysis import calibrate
 from cvtsim.analysis.calibrate import FitError, compare_log, fit, write_calibrated_vehicle
-from cvtsim.analysis.synthetic import format_log, synthetic_samples
 from cvtsim.cli.main import main
 from cvtsim.io.logs import read_log
-from cvtsim.io.vehiclefile import load_vehicle
-from cvtsim.params.vehicle import RunSettings
 from cvtsim.simulate import simulate
+from cvtsim.analysis.synthetic import format_log, synthetic_samples
+from cvtsim.params.vehicle import RunSettings
+from cvtsim.io.vehiclefile import load_vehicle
 
 #: The car that made the logs: the reference car at 7.5 (it does not slip)
 #: with six inputs away from the reference file's values.

@@ -10,18 +10,12 @@ import warnings
 import pytest
 
 from cvtsim.cli.main import main
-from cvtsim.io.vehiclefile import (
-    MAX_FILE_SIZE,
-    SCHEMA,
-    TABLE,
-    field_location,
-    field_unit,
-    load_vehicle,
-    parse_input,
-    reference,
-)
-from cvtsim.params.vehicle import FIELDS, ParameterError
 from cvtsim.units import parse_quantity, split_quantity
+from cvtsim.params.vehicle import FIELDS, ParameterError
+from cvtsim.io.vehiclefile import (
+    MAX_FILE_SIZE, SCHEMA, TABLE, field_location, field_unit, load_vehicle,
+    parse_input, reference,
+)
 from tests.support.vehiclefiles import REFERENCE_TEXT, error_of, variant, with_table
 
 FOOT = 0.3048  # m, exact

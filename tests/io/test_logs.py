@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from cvtsim.analysis.synthetic import format_log, synthetic_samples
 from cvtsim.io.logs import SENTINELS, LogError, read_log
+from cvtsim.analysis.synthetic import format_log, synthetic_samples
 
 MPH = 0.44704
 G0 = 9.80665

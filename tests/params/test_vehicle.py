@@ -9,22 +9,19 @@ import numpy as np
 import pytest
 
 from cvtsim import constants
-from cvtsim.io.vehiclefile import reference_vehicle
+
+from cvtsim.physics import cvt
+
+from cvtsim.physics import traction
+
 from cvtsim.params import vehicle
-from cvtsim.params.vehicle import (
-    FIELDS,
-    CvtsimWarning,
-    ParameterError,
-    RunSettings,
-    Vehicle,
-    check_gearbox_ratio,
-    check_gearbox_ratios,
-    check_settings,
-    check_vehicle,
-    field_info,
-)
-from cvtsim.physics import cvt, traction
 from cvtsim.units import KINDS
+from cvtsim.params.vehicle import (
+    FIELDS, CvtsimWarning, ParameterError, RunSettings, Vehicle, check_gearbox_ratio,
+    check_gearbox_ratios,
+    check_settings, check_vehicle, field_info,
+)
+from cvtsim.io.vehiclefile import reference_vehicle
 
 INCH = 0.0254  # m, exact by definition
 FOOT = 0.3048  # m, exact
