@@ -438,8 +438,7 @@ def test_figures_draw_the_overlay_and_the_shift_curve(fits, tmp_path):
 
 
 def test_the_log_modules_do_not_import_matplotlib():
-    code = ("import sys, cvtsim.io.logs, cvtsim.analysis.calibrate, cvtsim.cli.log, "
-            "cvtsim.analysis.synthetic; "
+    code = ("import sys, cvtsim.io.logs, cvtsim.analysis.calibrate, cvtsim.cli.log, cvtsim.analysis.synthetic; "
             "assert 'matplotlib' not in sys.modules, 'matplotlib imported'")
     subprocess.run([sys.executable, "-c", code], check=True,
                    env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})

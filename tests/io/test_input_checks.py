@@ -13,7 +13,7 @@ from cvtsim.cli.main import main
 from cvtsim.units import parse_quantity, split_quantity
 from cvtsim.params.vehicle import FIELDS, ParameterError
 from cvtsim.io.vehiclefile import (
-    MAX_FILE_SIZE, SCHEMA, TABLE, field_location, field_unit, load_vehicle,
+    MAX_FILE_SIZE, SCHEMA, TABLE, VehicleFileError, field_location, field_unit, load_vehicle,
     parse_input, reference,
 )
 from tests.support.vehiclefiles import REFERENCE_TEXT, error_of, variant, with_table

@@ -17,6 +17,7 @@ from cvtsim.viz import log_plots as plots_log
 from cvtsim.report import build as report
 
 from cvtsim.report import logs as report_log
+from cvtsim.io.logs import read_log
 from cvtsim.analysis.synthetic import format_log, synthetic_samples
 from cvtsim.params.vehicle import ParameterError, RunSettings
 
