@@ -22,8 +22,8 @@ import time
 
 import numpy as np
 
-from cvtsim.simulate import simulate_batch
 from cvtsim.io.vehiclefile import reference_vehicle
+from cvtsim.simulate import simulate_batch
 
 
 def median_time(fn, repeats, warmup=True):

@@ -20,10 +20,10 @@ import statistics
 import time
 
 from cvtsim.analysis.calibration.fitting import fit
-from cvtsim.io.logs import read_log
-from cvtsim.simulate import simulate
 from cvtsim.analysis.calibration.synthetic import synthetic_log
+from cvtsim.io.logs import read_log
 from cvtsim.io.vehiclefile import reference_vehicle
+from cvtsim.simulate import simulate
 
 TARGET = 5.0  # s, for the four-input fit
 TRUE = dict(engagement_speed=1900.0, shift_speed=3500.0, rolling_resistance_coefficient=0.05,

@@ -27,11 +27,11 @@ import time
 
 import numpy as np
 
-from cvtsim.solvers.executor import available_cpus
-from cvtsim.solvers.exact import Accuracy, simulate_exact, summarize_exact
-from cvtsim.solvers.stepping import simulate_stepping
-from cvtsim.params.vehicle import GRAVITY, RunSettings
 from cvtsim.io.vehiclefile import reference_vehicle
+from cvtsim.params.vehicle import GRAVITY, RunSettings
+from cvtsim.solvers.exact import Accuracy, simulate_exact, summarize_exact
+from cvtsim.solvers.executor import available_cpus
+from cvtsim.solvers.stepping import simulate_stepping
 
 #: Processes a large exact batch is shared out to on this machine.
 WORKERS = available_cpus()

@@ -6,8 +6,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cvtsim.simulate import designs_of, simulate, simulate_batch
 from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.simulate import designs_of, simulate, simulate_batch
 from tests.support.strategies import vehicles
 
 RUN = RunSettings(time_step=2e-3, max_time=120.0)

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
+from cvtsim.params.vehicle import ParameterError, RunSettings
 from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
 from cvtsim.simulate import BatchSummary, simulate, simulate_batch
-from cvtsim.params.vehicle import ParameterError, RunSettings
 from tests.support.strategies import vehicles
 
 RUN = RunSettings(time_step=2e-3, max_time=120.0)

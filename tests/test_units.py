@@ -2,8 +2,8 @@ import math
 
 import pytest
 
-from cvtsim.units import KINDS, STANDARD_GRAVITY, UnitError, format_quantity, parse_quantity
 from cvtsim.params.vehicle import ParameterError
+from cvtsim.units import KINDS, STANDARD_GRAVITY, UnitError, format_quantity, parse_quantity
 
 INCH = 0.0254  # m, exact by definition (1959)
 POUND = 0.45359237  # kg, exact by definition (1959)

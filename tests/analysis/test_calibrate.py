@@ -21,14 +21,14 @@ from cvtsim.analysis.calibration.calibrated import write_calibrated_vehicle
 from cvtsim.analysis.calibration.channels import FIT_CHANNELS
 from cvtsim.analysis.calibration.fitting import CORRELATION_LIMIT, fit
 from cvtsim.analysis.calibration.overlay import compare_log
+from cvtsim.analysis.calibration.synthetic import format_log, synthetic_samples
 from cvtsim.analysis.calibration.trace import simulate_trace
 from cvtsim.cli.main import main
 from cvtsim.errors import FitError
 from cvtsim.io.logs import read_log
-from cvtsim.simulate import simulate
-from cvtsim.analysis.calibration.synthetic import format_log, synthetic_samples
-from cvtsim.params.vehicle import RunSettings
 from cvtsim.io.vehiclefile import load_vehicle
+from cvtsim.params.vehicle import RunSettings
+from cvtsim.simulate import simulate
 
 #: The car that made the logs: the reference car at 7.5 (it does not slip)
 #: with six inputs away from the reference file's values.
@@ -443,7 +443,8 @@ def test_figures_draw_the_overlay_and_the_shift_curve(fits, tmp_path):
 
 
 def test_the_log_modules_do_not_import_matplotlib():
-    code = ("import sys, cvtsim.io.logs, cvtsim.analysis.calibration.calibrated, cvtsim.cli.log, cvtsim.analysis.calibration.synthetic; "
+    code = ("import sys, cvtsim.io.logs, cvtsim.analysis.calibration.calibrated, cvtsim.cli.log, "
+            "cvtsim.analysis.calibration.synthetic; "
             "assert 'matplotlib' not in sys.modules, 'matplotlib imported'")
     subprocess.run([sys.executable, "-c", code], check=True,
                    env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})

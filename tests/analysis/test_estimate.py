@@ -2,8 +2,8 @@
 
 import pytest
 
-from cvtsim.physics.engine import engine_torque
 from cvtsim.analysis.estimate import analytic_estimate
+from cvtsim.physics.engine import engine_torque
 
 
 def test_eq8_by_hand(reference):

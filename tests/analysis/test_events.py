@@ -5,8 +5,8 @@ import math
 import pytest
 
 from cvtsim.analysis import events
-from cvtsim.simulate import simulate
 from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.simulate import simulate
 
 SHORT = RunSettings(distance=10.0, max_time=30.0)
 

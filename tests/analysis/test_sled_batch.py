@@ -9,6 +9,7 @@ import pytest
 from cvtsim.analysis import events
 from cvtsim.params.vehicle import ParameterError, RunSettings
 
+
 #: Random designs: any input may vary per row, as in simulate_batch.
 def random_designs(rng, n):
     return {

@@ -19,12 +19,12 @@ import numpy as np
 import pytest
 
 from cvtsim.analysis import study
-from cvtsim.physics.engine import engine_torque
 from cvtsim.analysis.estimate import analytic_ratio
-from cvtsim.model.model import Model
-from cvtsim.simulate import BatchSummary, simulate, simulate_batch
 from cvtsim.model.limits import slip_onset
+from cvtsim.model.model import Model
 from cvtsim.params.vehicle import GRAVITY, ParameterError, RunSettings
+from cvtsim.physics.engine import engine_torque
+from cvtsim.simulate import BatchSummary, simulate, simulate_batch
 
 SOLVER = "stepping"
 FAST = RunSettings(time_step=0.005)

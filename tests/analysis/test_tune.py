@@ -9,12 +9,11 @@ import numpy as np
 import pytest
 
 from cvtsim.analysis import events
-
 from cvtsim.analysis.tuning import scoring, tune
 from cvtsim.cli.main import main
-from cvtsim.simulate import simulate
 from cvtsim.io.studyfile import load_study, parse_study
 from cvtsim.params.vehicle import ParameterError
+from cvtsim.simulate import simulate
 from tests.support.paths import ROOT
 
 EXAMPLES = ROOT / "examples"
@@ -352,8 +351,8 @@ def test_the_slip_screen_agrees_with_the_runs(car, grade):
     """A design ruled out for spinning its tyres is ruled out without its
     run (the scanner's onset from rest): the same verdict as the full run's
     wheel_slip, design by design, across the traction limit."""
-    from cvtsim.simulate import simulate_batch
     from cvtsim.io.vehiclefile import load_vehicle
+    from cvtsim.simulate import simulate_batch
 
     vehicle = load_vehicle(car).vehicle.replace(grade=grade)
     ratios, shifts = np.meshgrid(np.linspace(4.0, 12.0, 41), [3000.0, 3400.0, 3800.0])

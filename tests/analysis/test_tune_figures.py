@@ -9,6 +9,7 @@ from cvtsim.cli.main import main
 from cvtsim.io.studyfile import parse_study
 from cvtsim.params.vehicle import ParameterError
 
+
 @pytest.fixture(scope="module")
 def result():
     return tune.tune(parse_study({

@@ -8,8 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from cvtsim.simulate import simulate
 from cvtsim.io.vehiclefile import reference_vehicle
+from cvtsim.simulate import simulate
 from tests.support.cli import invoke, user_error
 
 

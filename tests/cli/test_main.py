@@ -8,10 +8,10 @@ import sys
 
 import pytest
 
-from cvtsim.cli import main as cli
 from cvtsim.analysis.estimate import analytic_estimate
-from cvtsim.simulate import simulate
+from cvtsim.cli import main as cli
 from cvtsim.io.vehiclefile import load_vehicle
+from cvtsim.simulate import simulate
 from tests.support.cli import invoke, user_error, variant, with_table
 from tests.support.vehiclefiles import REFERENCE_TEXT
 

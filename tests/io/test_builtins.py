@@ -9,13 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.support.cli import invoke, user_error
-
-from cvtsim.io import builtins
-
 from cvtsim.cli import vehicles as cli_vehicles
-from cvtsim.simulate import simulate
+from cvtsim.io import builtins
 from cvtsim.io.vehiclefile import VehicleFileError, load_vehicle
+from cvtsim.simulate import simulate
+from tests.support.cli import invoke, user_error
 from tests.support.paths import ROOT
 
 #: The Baja SAE chart of the Kohler CH440 (UW-Madison and McMaster Baja

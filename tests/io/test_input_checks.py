@@ -10,14 +10,19 @@ import warnings
 import pytest
 
 from cvtsim.cli.main import main
-from cvtsim.units import parse_quantity, split_quantity
-from cvtsim.params.fields import FIELDS
-from cvtsim.params.vehicle import ParameterError
 from cvtsim.io.tomlfile import MAX_FILE_SIZE
 from cvtsim.io.vehiclefile import (
-    SCHEMA, TABLE, VehicleFileError, field_location, field_unit, load_vehicle,
-    parse_input, reference,
+    SCHEMA,
+    TABLE,
+    field_location,
+    field_unit,
+    load_vehicle,
+    parse_input,
+    reference,
 )
+from cvtsim.params.fields import FIELDS
+from cvtsim.params.vehicle import ParameterError
+from cvtsim.units import parse_quantity, split_quantity
 from tests.support.vehiclefiles import REFERENCE_TEXT, error_of, variant, with_table
 
 FOOT = 0.3048  # m, exact

@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
+from cvtsim.analysis.calibration.synthetic import format_log, synthetic_samples
 from cvtsim.io.logclean import SENTINELS
 from cvtsim.io.logs import LogError, read_log
-from cvtsim.analysis.calibration.synthetic import format_log, synthetic_samples
 
 MPH = 0.44704
 G0 = 9.80665

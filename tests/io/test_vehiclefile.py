@@ -4,14 +4,20 @@ import tomllib
 import numpy as np
 import pytest
 
+from cvtsim.io.vehiclefile import (
+    FIELD_SECTION,
+    SCHEMA,
+    VehicleFileError,
+    load_vehicle,
+    parse_vehicle,
+    reference,
+    reference_vehicle,
+)
+from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
 from cvtsim.physics.engine import PAPER_TORQUE_POLYNOMIAL, engine_torque
 from cvtsim.units import parse_quantity
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
-from cvtsim.io.vehiclefile import (FIELD_SECTION, SCHEMA, VehicleFileError, load_vehicle,
-                                parse_vehicle, reference, reference_vehicle)
-from tests.support.vehiclefiles import REFERENCE_TEXT, error_of, variant, with_table
 from tests.support.paths import ROOT
-
+from tests.support.vehiclefiles import REFERENCE_TEXT, error_of, variant, with_table
 
 # -- the schema and the reference file ----------------------------------------
 
@@ -340,8 +346,8 @@ def test_road_sign_conventions_are_the_models(reference):
     # what the words above promise: uphill and a backward pull slow the car;
     # uphill, a backward pull above the ground and a downward push on the
     # hitch put load on the driven rear axle
-    from cvtsim.simulate import simulate
     from cvtsim.physics.traction import rear_axle_load
+    from cvtsim.simulate import simulate
 
     base = simulate(reference, 8.0).traversal_time
     assert simulate(reference.replace(grade=0.05), 8.0).traversal_time > base

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from cvtsim.model.model import Model
 from cvtsim.physics import cvt
 from cvtsim.physics.engine import engine_torque
-from cvtsim.model.model import Model
 
 
 def test_scalar_and_array_paths_agree(reference):

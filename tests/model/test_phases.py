@@ -5,14 +5,11 @@ function changes every result."""
 import numpy as np
 import pytest
 
-from cvtsim.physics import cvt
-
-from cvtsim.physics import engine
-
 from cvtsim.model import phases
 from cvtsim.model.model import Model
-from cvtsim.simulate import simulate, simulate_batch
 from cvtsim.params.vehicle import RunSettings
+from cvtsim.physics import cvt, engine
+from cvtsim.simulate import simulate, simulate_batch
 
 RUN = RunSettings(time_step=1e-3)
 

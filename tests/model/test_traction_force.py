@@ -6,14 +6,14 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings, strategies as st
-
-from cvtsim.physics import cvt
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from cvtsim.analysis import study
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
-from cvtsim.simulate import simulate
 from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.physics import cvt
+from cvtsim.simulate import simulate
 from tests.support.strategies import vehicles
 
 #: A gripping row may sit above the traction limit by the margin at which the

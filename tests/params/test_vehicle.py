@@ -9,19 +9,18 @@ import numpy as np
 import pytest
 
 from cvtsim import constants
-
-from cvtsim.physics import cvt
-
-from cvtsim.physics import traction
-
+from cvtsim.io.vehiclefile import reference_vehicle
 from cvtsim.params import metadata, validation, vehicle
-from cvtsim.units import KINDS
 from cvtsim.params.checks import (
-    check_gearbox_ratio, check_gearbox_ratios, check_settings, check_vehicle,
+    check_gearbox_ratio,
+    check_gearbox_ratios,
+    check_settings,
+    check_vehicle,
 )
 from cvtsim.params.fields import FIELDS, field_info
 from cvtsim.params.vehicle import CvtsimWarning, ParameterError, RunSettings, Vehicle
-from cvtsim.io.vehiclefile import reference_vehicle
+from cvtsim.physics import cvt, traction
+from cvtsim.units import KINDS
 
 INCH = 0.0254  # m, exact by definition
 FOOT = 0.3048  # m, exact

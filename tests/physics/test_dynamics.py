@@ -2,8 +2,13 @@
 
 import pytest
 
-from cvtsim.physics.dynamics import (acceleration, effective_mass, equivalent_inertia, tractive_force,
-                             wheel_angular_acceleration)
+from cvtsim.physics.dynamics import (
+    acceleration,
+    effective_mass,
+    equivalent_inertia,
+    tractive_force,
+    wheel_angular_acceleration,
+)
 
 
 def test_eq6_and_eq15_by_hand():

@@ -3,8 +3,15 @@
 import numpy as np
 import pytest
 
-from cvtsim.physics.engine import (PAPER_TORQUE_POLYNOMIAL, derivative_coefficients, engine_power,
-                           engine_torque, engine_torque_slope, fit_torque_curve, polyval)
+from cvtsim.physics.engine import (
+    PAPER_TORQUE_POLYNOMIAL,
+    derivative_coefficients,
+    engine_power,
+    engine_torque,
+    engine_torque_slope,
+    fit_torque_curve,
+    polyval,
+)
 
 
 def test_eq16_at_engagement_by_hand():

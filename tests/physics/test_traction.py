@@ -2,9 +2,14 @@
 
 import pytest
 
-from cvtsim.physics.traction import (available_tractive_force, rear_axle_load, static_moment,
-                             traction_limit, traction_limited_rear_axle_load)
 from cvtsim.params.vehicle import GRAVITY
+from cvtsim.physics.traction import (
+    available_tractive_force,
+    rear_axle_load,
+    static_moment,
+    traction_limit,
+    traction_limited_rear_axle_load,
+)
 
 W, B, L, H, MU = 2224.9, 0.8732, 1.5, 0.5, 0.9
 

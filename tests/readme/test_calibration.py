@@ -45,7 +45,6 @@ def walkthrough(tmp_path_factory):
     assert make_log.startswith('python -c "')
     code = make_log[len('python -c "'):].rstrip().rstrip('"')
     import os
-
     import shutil
 
     (folder / "examples").mkdir()

@@ -13,8 +13,8 @@ import re
 
 import pytest
 
-from cvtsim.report import build as report
 from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.report import build as report
 
 SOLVER = "exact"  # the report's structure is the same for both; exact is quick
 FAST = RunSettings(time_step=0.005)  # the report's structure does not depend on the step

@@ -12,15 +12,11 @@ import re
 import numpy as np
 import pytest
 
-from cvtsim.viz import log_plots as plots_log
-
-from cvtsim.report import build as report
-
-from cvtsim.report import logs as report_log
-from cvtsim.io.logs import read_log
 from cvtsim.analysis.calibration.synthetic import format_log, synthetic_samples
 from cvtsim.params.vehicle import ParameterError, RunSettings
-
+from cvtsim.report import build as report
+from cvtsim.report import logs as report_log
+from cvtsim.viz import log_plots as plots_log
 from tests.support.cli import invoke
 
 SOLVER = "exact"

@@ -12,12 +12,10 @@ import io
 import numpy as np
 import pytest
 
-from cvtsim.viz import plots
-
-from cvtsim.report import build as report
-
 from cvtsim.analysis import study
 from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.report import build as report
+from cvtsim.viz import plots
 
 SOLVER = "exact"  # the sweep's structure is the same for both; exact is quick
 SETTINGS = RunSettings()

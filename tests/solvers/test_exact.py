@@ -12,19 +12,18 @@ import math
 
 import numpy as np
 import pytest
-
-from tests.support import scan_reference
-from tests.support.exact_reference import slip_reference
 from scipy.integrate import quad
 
-from cvtsim.physics.cvt import OVERDRIVE, PHASES
-from cvtsim.model.model import Model
-from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, SERIES_COLUMNS
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
 from cvtsim.model.limits import slip_onset, top_speed
+from cvtsim.model.model import Model
+from cvtsim.params.vehicle import RunSettings, Vehicle
+from cvtsim.physics.cvt import OVERDRIVE, PHASES
+from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, SERIES_COLUMNS
 from cvtsim.solvers.exact import Accuracy, simulate_exact, summarize_exact
 from cvtsim.solvers.stepping import simulate_stepping
-from cvtsim.params.vehicle import RunSettings, Vehicle
+from tests.support import scan_reference
+from tests.support.exact_reference import slip_reference
 
 #: A discretisation far finer than the default, as the converged reference:
 #: 3x the Gauss-Legendre nodes, ~3x the panels, 5x the sign-change samples,

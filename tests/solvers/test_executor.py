@@ -8,6 +8,8 @@ import sys
 import numpy as np
 import pytest
 
+from cvtsim.params.vehicle import ParameterError
+from cvtsim.simulate import simulate_batch
 from cvtsim.solvers import executor as ex
 from cvtsim.solvers.executor import (
     DaskExecutor,
@@ -17,8 +19,6 @@ from cvtsim.solvers.executor import (
     get_executor,
     split,
 )
-from cvtsim.simulate import simulate_batch
-from cvtsim.params.vehicle import ParameterError
 
 # Eq 16's shape with the paper's coefficients: any pure numpy function would do.
 COEFFICIENTS = [-1.4879e-6, 8.3945e-3, 7.8578]

@@ -9,12 +9,13 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from cvtsim.model.model import Model
+from cvtsim.params.vehicle import RunSettings
 from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
 from cvtsim.simulate import simulate
-from cvtsim.params.vehicle import RunSettings
 from tests.support.strategies import vehicles
 
 #: max_time bounds the longest legitimate run (a slide that lasts to it); at

@@ -9,8 +9,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
 from cvtsim.analysis import study
-from cvtsim.simulate import simulate, simulate_batch
 from cvtsim.params.vehicle import RunSettings, Vehicle
+from cvtsim.simulate import simulate, simulate_batch
 from tests.support.strategies import vehicles
 
 # Cars found by fuzzing (uniform draws over the ranges of tests.support.strategies.vehicles).

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from cvtsim.physics import cvt
-from cvtsim.model.model import Model
-from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
 from cvtsim.model.limits import slip_onset, top_speed
-from cvtsim.solvers.stepping import simulate_stepping
+from cvtsim.model.model import Model
 from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.physics import cvt
+from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
+from cvtsim.solvers.stepping import simulate_stepping
 from tests.support.strategies import vehicles
 
 NO_SLIP_RATIO = 7.5  # between the reference's analytic (7.23) and slip-onset (8.03) ratios

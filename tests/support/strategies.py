@@ -1,6 +1,7 @@
 """Hypothesis strategies shared by the property tests."""
 
-from hypothesis import assume, strategies as st
+from hypothesis import assume
+from hypothesis import strategies as st
 
 from cvtsim.params.vehicle import ParameterError, Vehicle
 

@@ -14,11 +14,10 @@ import pytest
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from cvtsim.viz import plots
-
 from cvtsim.analysis import study
-from cvtsim.simulate import simulate
 from cvtsim.params.vehicle import RunSettings
+from cvtsim.simulate import simulate
+from cvtsim.viz import plots
 
 SOLVER = "stepping"
 FAST = RunSettings(time_step=0.005)  # figures' structure does not depend on the step
@@ -308,9 +307,9 @@ def test_the_model_never_imports_matplotlib():
 
 
 def test_traction_figure_shows_each_ratio_against_the_limit():
-    from cvtsim.model.model import Model
-    from cvtsim.model.limits import slip_onset
     from cvtsim.io.vehiclefile import reference_vehicle
+    from cvtsim.model.limits import slip_onset
+    from cvtsim.model.model import Model
 
     car = reference_vehicle()
     grip, slip = 7.5, 9.0
