@@ -9,7 +9,7 @@ from importlib import resources
 
 import pytest
 
-from cvtsim.cli import main as cli
+from cvtsim.cli import _common as cli
 from cvtsim.cli.main import main
 from cvtsim.analysis.estimate import analytic_estimate
 from cvtsim.simulate import simulate
@@ -144,7 +144,7 @@ def test_csv_writes_the_time_series(tmp_path, capsys):
 
 
 def test_csv_refuses_to_overwrite_without_a_terminal(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(cli, "_stdin_is_terminal", lambda: False)
+    monkeypatch.setattr(cli, "stdin_is_terminal", lambda: False)
     target = tmp_path / "run.csv"
     target.write_text("precious")
     line = user_error(capsys, "run", "--csv", str(target))
@@ -153,7 +153,7 @@ def test_csv_refuses_to_overwrite_without_a_terminal(tmp_path, capsys, monkeypat
 
 
 def test_csv_force_overwrites(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(cli, "_stdin_is_terminal", lambda: False)
+    monkeypatch.setattr(cli, "stdin_is_terminal", lambda: False)
     target = tmp_path / "run.csv"
     target.write_text("precious")
     code, _, _ = invoke(capsys, "run", "--solver", "stepping", "--csv", str(target), "--force")
@@ -162,7 +162,7 @@ def test_csv_force_overwrites(tmp_path, capsys, monkeypatch):
 
 @pytest.mark.parametrize("answer, overwritten", [("y\n", True), ("n\n", False)])
 def test_csv_asks_on_a_terminal(tmp_path, capsys, monkeypatch, answer, overwritten):
-    monkeypatch.setattr(cli, "_stdin_is_terminal", lambda: True)
+    monkeypatch.setattr(cli, "stdin_is_terminal", lambda: True)
     monkeypatch.setattr(sys, "stdin", io.StringIO(answer))
     target = tmp_path / "run.csv"
     target.write_text("precious")

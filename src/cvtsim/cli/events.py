@@ -1,7 +1,8 @@
 """The Baja events on the command line: ``cvtsim sled`` (a pull growing with
 distance, to the stall) and ``cvtsim hill`` (the steepest grade climbed).
 Registered on the :func:`cvtsim.cli.main.cli` group by :func:`register`; they use
-its helpers and its error handling (one line, exit status 2)."""
+the helpers of :mod:`cvtsim.cli._common` and its error handling (one line, exit
+status 2)."""
 
 from __future__ import annotations
 
@@ -10,8 +11,8 @@ import math
 
 import click
 
-from cvtsim.cli.main import (QuantityParam, apply_run_options, json_option, load, ratio_option,
-                  set_option, vehicle_argument)
+from cvtsim.cli._common import (CliError, QuantityParam, apply_run_options, json_option, load,
+                                ratio_option, set_option, vehicle_argument)
 
 
 def format_sled(pull, name: str, vehicle) -> str:
@@ -59,7 +60,6 @@ def sled_command(vehicle, sets, ratio, max_time, as_json):
     if max_time is not None:
         import dataclasses  # noqa: PLC0415
 
-        from cvtsim.cli.main import CliError  # noqa: PLC0415
         from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
 
         try:
@@ -96,7 +96,6 @@ def hill_command(vehicle, sets, ratio, distance, max_grade, as_json):
       cvtsim hill baja2025 --distance "100 ft" --json
     """
     from cvtsim.analysis import events  # noqa: PLC0415
-    from cvtsim.cli.main import CliError  # noqa: PLC0415
 
     if max_grade >= math.pi / 2:
         raise CliError(f"--max-grade = {math.degrees(max_grade):g} deg: must be less than 90 deg")

@@ -1,22 +1,19 @@
 """The log commands of ``cvtsim``: ``compare-log`` (a logged run against the
 model) and ``fit`` (vehicle inputs fitted to logged runs). Registered on the
-:func:`cvtsim.cli.main.cli` group by :func:`register`; they use its helpers and
-its error handling (one line, exit status 2)."""
+:func:`cvtsim.cli.main.cli` group by :func:`register`; they use the helpers of
+:mod:`cvtsim.cli._common` and its error handling (one line, exit status 2)."""
 
 from __future__ import annotations
 
 import click
 
+from cvtsim.cli._common import (REFERENCE_WORD, CliError, QuantityParam, check_new_file, load,
+                                write_text)
 from cvtsim.constants import LOG_CHANNELS as CHANNELS
-
-#: The word that names the packaged vehicle.
-REFERENCE_WORD = "reference"
 
 
 def _pairs(values, option: str, what: str) -> dict:
     """``("a=B", ...)`` -> ``{"a": "B"}``; a malformed one is a CliError."""
-    from cvtsim.cli.main import CliError  # noqa: PLC0415
-
     out = {}
     for text in values:
         name, sep, value = text.partition("=")
@@ -31,8 +28,6 @@ def _pairs(values, option: str, what: str) -> dict:
 
 def _channel_pairs(values, option: str, what: str) -> dict:
     """``--channel``/``--unit`` pairs keyed by a known channel name."""
-    from cvtsim.cli.main import CliError  # noqa: PLC0415
-
     mapping = _pairs(values, option, what)
     for name, value in mapping.items():
         if name not in CHANNELS:
@@ -43,7 +38,6 @@ def _channel_pairs(values, option: str, what: str) -> dict:
 
 def _window(text):
     """``START:END`` in the log's time [s] (either may be empty)."""
-    from cvtsim.cli.main import CliError  # noqa: PLC0415
     from cvtsim.units import UnitError, parse_quantity  # noqa: PLC0415
 
     if text is None:
@@ -78,7 +72,6 @@ def _is_number(text: str) -> bool:
 
 def _channels_option(text, option: str):
     from cvtsim.analysis.calibrate import FIT_CHANNELS  # noqa: PLC0415
-    from cvtsim.cli.main import CliError  # noqa: PLC0415
 
     if text is None:
         return None
@@ -93,13 +86,10 @@ def _channels_option(text, option: str):
 
 
 def _load_vehicle(path):
-    from cvtsim.cli.main import load  # noqa: PLC0415
-
     return load(None if path == REFERENCE_WORD else path)
 
 
 def _read_logs(paths, channel, unit, window):
-    from cvtsim.cli.main import CliError  # noqa: PLC0415
     from cvtsim.io.logs import read_log  # noqa: PLC0415
 
     channels, units, win = _channel_pairs(channel, "--channel", "COLUMN"), _channel_pairs(unit, "--unit", "UNIT"), _window(window)
@@ -112,15 +102,12 @@ def _read_logs(paths, channel, unit, window):
 
 
 def _check_outputs(force, **paths):
-    from cvtsim.cli.main import check_new_file  # noqa: PLC0415
-
     for option, path in paths.items():
         if path is not None:
             check_new_file(path, force, option)
 
 
 def _save_plot(result, path):
-    from cvtsim.cli.main import CliError  # noqa: PLC0415
     from cvtsim.viz.log_plots import save_figure  # noqa: PLC0415
 
     suffix = path.rsplit(".", 1)[-1].lower() if "." in path else ""
@@ -130,16 +117,6 @@ def _save_plot(result, path):
         save_figure(result.plot(), path)
     except OSError as error:
         raise CliError(f"--plot = {path}: cannot write ({error.strerror or error})") from None
-
-
-def _write(path, text, option):
-    from cvtsim.analysis.calibrate import write_whole  # noqa: PLC0415
-    from cvtsim.cli.main import CliError  # noqa: PLC0415
-
-    try:
-        write_whole(path, text)
-    except OSError as error:
-        raise CliError(f"{option} = {path}: cannot write ({error.strerror or error})") from None
 
 
 def _num(value, fmt="{:.4g}", unit=""):
@@ -236,7 +213,6 @@ def compare_log_command(vehicle, logs, channel, unit, window, distance, csv_path
       cvtsim compare-log my_car.toml rc_export.log --channel engine_speed_rpm=RPM --plot run3.png
     """
     from cvtsim.analysis.calibrate import compare_log  # noqa: PLC0415
-    from cvtsim.cli.main import QuantityParam  # noqa: PLC0415
 
     loaded = _load_vehicle(vehicle)
     length = loaded.settings.distance if distance is None else \
@@ -245,7 +221,7 @@ def compare_log_command(vehicle, logs, channel, unit, window, distance, csv_path
     _check_outputs(force, **{"--csv": csv_path, "--plot": plot_path})
     result = compare_log(loaded.vehicle, parsed, name=loaded.name, distance=length)
     if csv_path is not None:
-        _write(csv_path, result.to_csv(), "--csv")
+        write_text(csv_path, result.to_csv(), "--csv")
     if plot_path is not None:
         _save_plot(result, plot_path)
     if as_json:
@@ -262,7 +238,6 @@ def _param(name):
 
 
 def _bounds_map(values, free) -> dict:
-    from cvtsim.cli.main import CliError  # noqa: PLC0415
     from cvtsim.units import UnitError, parse_quantity  # noqa: PLC0415
     from cvtsim.io.vehiclefile import FIELD_SECTION, SCHEMA  # noqa: PLC0415
 
@@ -318,7 +293,6 @@ def fit_command(vehicle, logs, free, bound, use, channel, unit, window, out_path
       cvtsim fit my_car.toml run3.csv run4.csv --free shift_speed,rolling_resistance_coefficient,tyre_radius --out calibrated.toml
     """
     from cvtsim.analysis.calibrate import check_free, fit, write_calibrated_vehicle  # noqa: PLC0415
-    from cvtsim.cli.main import CliError  # noqa: PLC0415
 
     names = [n.strip() for n in free.split(",") if n.strip()]
     if not names:
@@ -370,7 +344,6 @@ def report_log_options(command):
 def report_logs(logs, channel, unit, window, fit_free):
     """``(logs read, inputs to fit)`` for ``cvtsim report`` (None for either
     when not given); every problem a one-line CliError or LogError."""
-    from cvtsim.cli.main import CliError  # noqa: PLC0415
     from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
 
     if not logs:

@@ -7,6 +7,8 @@ import math
 
 import click
 
+from cvtsim.cli import _common as cli
+
 #: Pareto designs listed in the text (all are in --json and --csv).
 PARETO_SHOWN = 15
 
@@ -40,7 +42,6 @@ def tune_command(study_path, csv_path, force, workers, as_json, vehicle, sets):
       cvtsim tune my_study.toml --set mass=260kg --json
       cvtsim tune examples/tune-reference.toml --vehicle my_car_calibrated.toml
     """
-    from cvtsim.cli import main as cli  # noqa: PLC0415 (cli imports this module)
     from cvtsim.io.studyfile import load_study  # noqa: PLC0415
     from cvtsim.analysis.tuning.tune import tune  # noqa: PLC0415
 
@@ -64,12 +65,6 @@ def tune_command(study_path, csv_path, force, workers, as_json, vehicle, sets):
         result = tune(study, progress=progress if bar.is_shown else None, workers=workers)
         bar.finish()
     cli.emit(result, as_json, lambda: format_tune(result), csv_path, "designs")
-
-
-def _cell(value, digits: int) -> str:
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "-"
-    return f"{value:.{digits}f}"
 
 
 def _digits(name: str) -> int:
@@ -102,26 +97,26 @@ def format_tune(result) -> str:
     for name in result.inputs:
         d = _digits(name)
         row(f"{name} [{field_info(name).unit}]",
-            value(best, lambda k: _cell(result.inputs[name][k], d)),
-            _cell(result.inputs[name][cur], d))
+            value(best, lambda k: cli.fixed(result.inputs[name][k], d)),
+            cli.fixed(result.inputs[name][cur], d))
     for e in s.events:
         m = result.metrics[e.kind]
         row(f"{e.kind}: {e.metric.replace('_', ' ')} [{e.unit}]",
-            value(best, lambda k: _cell(m[k], 4)), _cell(m[cur], 4))
+            value(best, lambda k: cli.fixed(m[k], 4)), cli.fixed(m[cur], 4))
         slip = result.wheel_slip[e.kind]
         row("  wheel slip", value(best, lambda k: "yes" if slip[k] else "no"),
             "yes" if slip[cur] else "no")
         row(f"  points (of {e.weight:g})",
-            value(best, lambda k: _cell(result.points[e.kind][k], 2)),
-            _cell(result.points[e.kind][cur], 2))
+            value(best, lambda k: cli.fixed(result.points[e.kind][k], 2)),
+            cli.fixed(result.points[e.kind][cur], 2))
         if e.kind == "hill_climb" and result.steepest_grades:
             g = result.steepest_grades
             row("  steepest grade [deg]",
-                _cell(None if g.get("best") is None else math.degrees(g["best"]), 2),
-                _cell(None if g.get("current") is None else math.degrees(g["current"]), 2))
+                cli.fixed(None if g.get("best") is None else math.degrees(g["best"]), 2),
+                cli.fixed(None if g.get("current") is None else math.degrees(g["current"]), 2))
     total = sum(e.weight for e in s.events)
-    row(f"score (of {total:g})", value(best, lambda k: _cell(result.score[k], 2)),
-        _cell(result.score[cur], 2))
+    row(f"score (of {total:g})", value(best, lambda k: cli.fixed(result.score[k], 2)),
+        cli.fixed(result.score[cur], 2))
     if not result.feasible[cur]:
         lines.append(f"the current design is not feasible: {result.violation[cur]}")
     if best is None:
@@ -138,9 +133,9 @@ def format_tune(result) -> str:
     widths = [max(10, len(h)) for h in heads]
     lines.append("  ".join(f"{h:>{w}}" for h, w in zip(heads, widths)))
     for k in front[:PARETO_SHOWN]:
-        cells = [_cell(result.inputs[n][k], _digits(n)) for n in result.inputs]
-        cells += [_cell(result.metrics[e.kind][k], 4) for e in weighted]
-        cells.append(_cell(result.score[k], 2) + ("  <- best" if k == best else ""))
+        cells = [cli.fixed(result.inputs[n][k], _digits(n)) for n in result.inputs]
+        cells += [cli.fixed(result.metrics[e.kind][k], 4) for e in weighted]
+        cells.append(cli.fixed(result.score[k], 2) + ("  <- best" if k == best else ""))
         lines.append("  ".join(f"{c:>{w}}" for c, w in zip(cells, widths)))
     return "\n".join(lines)
 

@@ -7,11 +7,12 @@ from __future__ import annotations
 import json
 import os
 import re
-import tempfile
 
 import click
 
+from cvtsim.cli._common import CliError
 from cvtsim.io import builtins
+from cvtsim.io.files import write_new_file
 
 #: The line of a packaged file that names its vehicle.
 _NAME_LINE = re.compile(r'^name = ".*"[^\n]*$', re.MULTILINE)
@@ -57,8 +58,6 @@ def init_command(path, builtin, as_json):
       cvtsim init my_car.toml --from baja2025
       cvtsim run my_car.toml
     """
-    from cvtsim.cli.main import CliError  # noqa: PLC0415 (cli imports this module)
-
     if not builtins.is_builtin(builtin):
         raise CliError(f"--from = {builtin}: not a built-in vehicle; the built-ins are "
                        f"{', '.join(builtins.BUILTINS)} (cvtsim vehicles)")
@@ -72,7 +71,7 @@ def init_command(path, builtin, as_json):
         raise CliError(f"NAME.toml = {path}: the folder {folder} does not exist")
     text = starter_text(builtin, _stem(path))
     try:
-        _write_new(path, text)
+        write_new_file(path, text)
     except FileExistsError:
         raise CliError(f"NAME.toml = {path}: file exists; cvtsim init never overwrites a "
                        "file: choose another name") from None
@@ -105,34 +104,6 @@ def starter_text(builtin: str, name: str) -> str:
     if count == 0:
         text = f"{line}\n\n{text}"
     return header + text
-
-
-def _write_new(path: str, text: str) -> None:
-    """Write ``text`` whole to a new file ``path``: into a temporary file
-    beside it, then linked into place, which fails if ``path`` exists."""
-    folder = os.path.dirname(os.path.abspath(path))
-    handle, temporary = tempfile.mkstemp(prefix=".cvtsim-init-", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8", newline="") as out:
-            out.write(text)
-        os.chmod(temporary, 0o666 & ~_umask())
-        try:
-            os.link(temporary, path)  # atomic, and never over an existing file
-        except FileExistsError:
-            raise
-        except OSError:  # no hard links on this file system
-            if os.path.lexists(path):
-                raise FileExistsError(path) from None
-            os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def register(group: click.Group) -> None:

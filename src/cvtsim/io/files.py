@@ -8,28 +8,58 @@ import os
 import tempfile
 
 
-def write_new_file(path, text: str, overwrite: bool = False) -> None:
-    """Write ``text`` to ``path`` whole or not at all: into a temporary file
-    beside it, then renamed into place. Raises :class:`FileExistsError` if
-    ``path`` exists and ``overwrite`` is false, :class:`IsADirectoryError` if
-    it is a folder."""
+def write_new_file(path, text: str | bytes, overwrite: bool = False) -> None:
+    """Write ``text`` (or bytes) to ``path`` whole or not at all: into a
+    temporary file beside it, then moved into place, with the permissions of
+    any new file (the umask's). Raises :class:`FileExistsError` if ``path``
+    exists and ``overwrite`` is false (checked again as the file is moved into
+    place: a hard link, which never replaces a file, where the file system has
+    them), :class:`IsADirectoryError` if it is a folder."""
     path = os.fspath(path)
     if os.path.isdir(path):
         raise IsADirectoryError(f"{path} is a folder; give a file name")
     if not overwrite and os.path.lexists(path):
-        raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
+        raise _exists(path)
     folder, name = os.path.split(os.path.abspath(path))
-    handle = tempfile.NamedTemporaryFile("w", encoding="utf-8", newline="", dir=folder,
+    binary = isinstance(text, bytes)
+    handle = tempfile.NamedTemporaryFile("wb" if binary else "w",
+                                         encoding=None if binary else "utf-8",
+                                         newline=None if binary else "", dir=folder,
                                          prefix=f".{name}.", suffix=".tmp", delete=False)
     try:
         with handle:
             handle.write(text)
-        if not overwrite and os.path.lexists(path):  # appeared meanwhile
-            raise FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
-        os.replace(handle.name, path)
-    except BaseException:
-        os.unlink(handle.name)
-        raise
+        os.chmod(handle.name, 0o666 & ~umask())  # mkstemp's file is private; a new file is not
+        if overwrite:
+            os.replace(handle.name, path)
+        else:
+            _link_into_place(handle.name, path)
+    finally:
+        if os.path.lexists(handle.name):  # not moved, or linked: the temporary goes
+            os.unlink(handle.name)
+
+
+def _exists(path: str) -> FileExistsError:
+    return FileExistsError(f"{path} already exists; pass overwrite=True to replace it")
+
+
+def _link_into_place(temporary: str, path: str) -> None:
+    """``temporary`` as the new file ``path``, never over an existing one."""
+    try:
+        os.link(temporary, path)  # atomic, and never over an existing file
+    except FileExistsError:
+        raise _exists(path) from None
+    except OSError:  # no hard links on this file system
+        if os.path.lexists(path):
+            raise _exists(path) from None
+        os.replace(temporary, path)
+
+
+def umask() -> int:
+    """The process's file mode creation mask (read without changing it)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_or_return(text: str, path, overwrite: bool = False) -> str | None:
