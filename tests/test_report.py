@@ -180,7 +180,7 @@ def _interrupted(tmp_path, monkeypatch, out):
     def interrupt(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(report, "_html_page", interrupt)
+    monkeypatch.setattr(report, "html_page", interrupt)
     with pytest.raises(KeyboardInterrupt):
         report.write_report(reference_car(), FAST, out_dir=out, solver=SOLVER, overwrite=True)
 

@@ -26,6 +26,8 @@ from cvtsim.viz import log_plots as plots_log
 from cvtsim.io.logs import Log, read_log
 from cvtsim.params.vehicle import ParameterError, Vehicle
 from cvtsim.io.vehiclefile import field_unit
+from cvtsim.report.page import figure_html
+from cvtsim.report.tables import html_table
 
 #: The section's figures, in page order.
 LOG_FIGURES = ("log_speed", "log_distance", "log_engine_speed", "log_shift_curve",
@@ -94,13 +96,11 @@ class LogSection:
         else:
             parts.append(f"<p>{logs} against the vehicle's simulated run, each log's start "
                          "fitted (nothing else).</p>")
-        parts.append(_table(*_error_rows(self.comparison)))
+        parts.append(html_table(*_error_rows(self.comparison)))
         if self.fit is not None:
             parts += _fit_parts(self.fit)
         for name in LOG_FIGURES:
-            parts.append(f'<figure id="{name}"><img alt="{esc(CAPTIONS[name])}" '
-                         f'src="data:image/png;base64,{embedded[name]}">'
-                         f"<figcaption>{esc(CAPTIONS[name])}</figcaption></figure>")
+            parts.append(figure_html(name, CAPTIONS[name], embedded[name]))
         return "\n".join(parts)
 
 
@@ -173,9 +173,9 @@ def _fit_parts(fit) -> list[str]:
     rows = [[n, f"{x0:.6g}", f"{v:.6g}", f"{e:.3g}", field_unit(n)]
             for n, x0, v, e in zip(fit.free, fit.initial, fit.values, fit.standard_errors)]
     parts = ["<h3>Fitted inputs</h3>",
-             _table(["input", "start", "fitted", "std. error", "unit"], rows)]
+             html_table(["input", "start", "fitted", "std. error", "unit"], rows)]
     if len(fit.free) > 1:
-        parts.append(_table(["correlation", *fit.free],
+        parts.append(html_table(["correlation", *fit.free],
                             [[n, *(f"{c:.3f}" for c in row)]
                              for n, row in zip(fit.free, fit.correlation)]))
     rms = "-" if fit.rms_speed_error is None else f"{fit.rms_speed_error:.4g} m/s"
@@ -187,11 +187,3 @@ def _fit_parts(fit) -> list[str]:
         parts.append("<ul>" + "".join(f"<li>{esc(w)}</li>" for w in fit.warnings) + "</ul>")
     return parts
 
-
-def _table(headings, rows) -> str:
-    esc = html.escape
-    out = ["<table>", "<tr>" + "".join(f"<th>{esc(h)}</th>" for h in headings) + "</tr>"]
-    for row in rows:
-        out.append("<tr>" + "".join(f"<td>{esc(str(c))}</td>" for c in row) + "</tr>")
-    out.append("</table>")
-    return "\n".join(out)
