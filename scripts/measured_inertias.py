@@ -3,7 +3,7 @@ secondary (0.00485 kg m^2) in place of the file's, under each inertia model
 and each traction check: the traction-limited ratio and the least-time ratio
 with their 150 ft times (the README's table). Prints the Markdown table."""
 
-from cvtsim.analysis import study
+from cvtsim.analysis.optimum import optimize
 from cvtsim.io.vehiclefile import reference_vehicle
 
 MEASURED = {"primary_inertia": 0.0116, "transmission_inertia": 0.00485}  # kg m^2
@@ -16,8 +16,8 @@ def cell(ratio, time, status="none"):
 def figures():
     """{(traction_check, inertia_model): OptimumResult}."""
     car = reference_vehicle().replace(**MEASURED)
-    return {(check, inertia): study.optimize(car.replace(traction_check=check,
-                                                         inertia_model=inertia))
+    return {(check, inertia): optimize(car.replace(traction_check=check,
+                                                   inertia_model=inertia))
             for check in ("paper", "force") for inertia in ("paper", "per_shaft")}
 
 

@@ -4,7 +4,7 @@ behind a 300 lbf sled (the README's table). Prints the Markdown table."""
 
 import math
 
-from cvtsim.analysis import study
+from cvtsim.analysis.traction_limit import traction_limited_ratio
 from cvtsim.io.vehiclefile import reference_vehicle
 
 LBF = 4.4482216152605  # N
@@ -20,7 +20,7 @@ def figures():
         for check in ("paper", "force"):
             for inertia in ("paper", "per_shaft"):
                 v = car.replace(traction_check=check, inertia_model=inertia, **changes)
-                limit = study.traction_limited_ratio(v)
+                limit = traction_limited_ratio(v)
                 if limit.found:
                     text = f"{limit.ratio:.4f}, {limit.run.traversal_time:.4f} s"
                     out[road, check, inertia] = (limit.ratio, limit.run.traversal_time, text)

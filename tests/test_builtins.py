@@ -287,21 +287,21 @@ def test_readme_shows_what_optimize_baja2025_prints(capsys, baja):
     assert code == 0
     assert shown.strip() == out.strip()
     # The figures of the paragraph below it, to the digits it gives.
-    from cvtsim.analysis import study
+    from cvtsim.analysis.optimum import optimize
     from cvtsim.simulate import simulate
 
     paragraph = section[section.index("The file charges each rotating part"):
                         section.index("## Solvers")]
     paragraph = " ".join(paragraph.split())
     car = baja.vehicle
-    best = study.optimize(car)
+    best = optimize(car)
     assert (f"the traction-limited ratio is {best.traction_limited_ratio:.2f} "
             f"({best.traction_limited_run.traversal_time:.3f} s over 150 ft)") in paragraph
     assert (f"least-time ratio, {best.min_time_ratio:.2f} "
             f"({best.summary()['min_time_traversal_time']:.3f} s over 150 ft, against "
             f"{simulate(car).traversal_time:.3f} s at the file's starting ratio of "
             f"{car.gearbox_ratio:g})") in paragraph
-    lumped = study.optimize(car.replace(inertia_model="paper"))
+    lumped = optimize(car.replace(inertia_model="paper"))
     assert lumped.summary()["traction_limit_status"] == "never_slips"
     assert (f"least time would come at {lumped.min_time_ratio:.2f}, "
             f"{lumped.summary()['min_time_traversal_time']:.3f} s") in paragraph

@@ -7,7 +7,8 @@ import re
 import numpy as np
 import pytest
 
-from cvtsim.analysis import study
+from cvtsim.analysis.optimum import optimize
+from cvtsim.analysis.sweep import sweep
 from cvtsim.io.vehiclefile import load_vehicle, reference_vehicle
 from test_cli import invoke, user_error, variant
 
@@ -23,7 +24,7 @@ def test_sweep_json_has_a_row_per_ratio_matching_the_api(capsys):
     rows = data["runs"]
     ratios = [row["gearbox_ratio"] for row in rows]
     np.testing.assert_allclose(ratios, [7.0, 7.5, 8.0])
-    api = study.sweep(reference_vehicle(), [7.0, 7.5, 8.0])
+    api = sweep(reference_vehicle(), [7.0, 7.5, 8.0])
     np.testing.assert_allclose([row["traversal_time"] for row in rows], api.traversal_time,
                                rtol=1e-12)
     for row in rows:
@@ -175,7 +176,7 @@ def test_csv_dash_writes_to_standard_output(capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     code, out, err = invoke(capsys, "sweep", "--ratios", "7,8", "--csv", "-")
     assert code == 0, err
-    assert out == study.sweep(reference_vehicle(), [7.0, 8.0]).to_csv()
+    assert out == sweep(reference_vehicle(), [7.0, 8.0]).to_csv()
     assert os.listdir(tmp_path) == []  # no file called "-"
     line = user_error(capsys, "sweep", "--ratios", "7,8", "--csv", "-", "--json")
     assert "--csv = -" in line and "--json" in line
@@ -209,7 +210,7 @@ def test_compare_output_is_readable(capsys, tmp_path):
     assert "transmission_inertia [kg m^2]" in out and "0.00485" in out  # not 0.0049
     assert "never_slips" not in out and "never slips" in out
     assert "at the least-time ratio" in out
-    loaded = study.optimize(load_vehicle(measured).vehicle)
+    loaded = optimize(load_vehicle(measured).vehicle)
     assert f"{loaded.min_time_ratio:.4f}" in out
     assert max(len(line) for line in out.splitlines()) <= 100
     assert "A: Verulkar et al. 2018 SAE Baja car (reference)" in out

@@ -16,7 +16,9 @@ from matplotlib.figure import Figure
 
 from cvtsim.viz import plots
 
-from cvtsim.analysis import study
+from cvtsim.analysis import sweep as sweeps
+from cvtsim.analysis.compare import compare
+from cvtsim.analysis.traction_limit import traction_limited_ratio
 from cvtsim.simulate import simulate
 from cvtsim.params.vehicle import RunSettings
 
@@ -35,7 +37,7 @@ def reference_car():
 def runs():
     """Three runs: two grip, the mildest-to-most aggressive, one slips."""
     car = reference_car()
-    traction = study.traction_limited_ratio(car, FAST, SOLVER)
+    traction = traction_limited_ratio(car, FAST, SOLVER)
     ratios = (0.9 * traction.ratio, traction.ratio, 1.2 * traction.ratio)
     return tuple(simulate(car, g, FAST, SOLVER) for g in ratios)
 
@@ -217,7 +219,7 @@ def synthetic_sweep(slip):
     ratios = np.linspace(5.0, 12.0, len(slip))
     n = len(ratios)
     nan = np.full(n, np.nan)
-    return study.SweepResult(ratios, 5.0 + (ratios - 8.0) ** 2 / 10, nan, nan, nan, nan,
+    return sweeps.SweepResult(ratios, 5.0 + (ratios - 8.0) ** 2 / 10, nan, nan, nan, nan,
                              np.asarray(slip, dtype=bool), nan,
                              np.array(["completed"] * n, dtype=object),
                              vehicle=None, settings=FAST, solver=SOLVER)
@@ -271,7 +273,7 @@ def test_missing_optima_are_left_out():
 
 
 def test_result_plots_forward_to_the_plotting_module():
-    sweep = study.sweep(reference_car(), "6:10:1", FAST, SOLVER)
+    sweep = sweeps.sweep(reference_car(), "6:10:1", FAST, SOLVER)
     fig = sweep.plot()
     assert isinstance(fig, Figure)  # as run.plot(): every result's plot() gives a Figure
     ax, = fig.axes
@@ -281,8 +283,8 @@ def test_result_plots_forward_to_the_plotting_module():
 
 def test_compare_plot_draws_each_vehicle_twice():
     car = reference_car()
-    result = study.compare([("a", car, FAST), ("b", car.replace(mass=car.mass + 30), FAST)],
-                           gearbox_ratio=8.0, solver=SOLVER)
+    result = compare([("a", car, FAST), ("b", car.replace(mass=car.mass + 30), FAST)],
+                     gearbox_ratio=8.0, solver=SOLVER)
     ax, = result.plot().axes
     assert len(run_lines(ax)) == 4
     assert ax.get_ylabel() == "velocity [m/s]"
@@ -292,7 +294,9 @@ def test_compare_plot_draws_each_vehicle_twice():
 
 def test_the_model_never_imports_matplotlib():
     code = ("import sys\n"
-            "import cvtsim, cvtsim.model.model, cvtsim.simulate, cvtsim.analysis.study, cvtsim.results.run, "
+            "import cvtsim, cvtsim.model.model, cvtsim.simulate, cvtsim.results.run, "
+            "cvtsim.analysis.ratios, cvtsim.analysis.sweep, cvtsim.analysis.traction_limit, "
+            "cvtsim.analysis.min_time, cvtsim.analysis.optimum, cvtsim.analysis.compare, "
             "cvtsim.analysis.estimate, cvtsim.solvers.stepping\n"
             "from cvtsim.io.vehiclefile import reference_vehicle\n"
             "from cvtsim.simulate import simulate\n"

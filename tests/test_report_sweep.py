@@ -16,7 +16,8 @@ from cvtsim.viz import plots
 
 from cvtsim.report import build as report
 
-from cvtsim.analysis import study
+from cvtsim.analysis.optimum import optimize
+from cvtsim.analysis.ratios import SWEEP_POINTS, parse_sweep_ratios, sweep_ratios
 from cvtsim.params.vehicle import ParameterError, RunSettings
 
 SOLVER = "exact"  # the sweep's structure is the same for both; exact is quick
@@ -31,7 +32,7 @@ def reference_car():
 
 @functools.cache
 def optimum():
-    return study.optimize(reference_car(), SETTINGS, SOLVER)
+    return optimize(reference_car(), SETTINGS, SOLVER)
 
 
 def span_of(patch):
@@ -133,18 +134,18 @@ def test_figures_7_and_8_mark_each_runs_distance_and_fig_6_colours_and_the_limit
 def test_sweep_ratios_take_the_users_range_and_add_the_dense_points_inside_it():
     o = optimum()
     onset, slipping = o.traction_limited_ratio, o.traction.slipping_ratio
-    ratios = study.sweep_ratios(o, "6:10:0.5")
+    ratios = sweep_ratios(o, "6:10:0.5")
     grid = np.arange(6.0, 10.01, 0.5)
     assert set(grid.tolist()) <= set(ratios.tolist())
     assert onset in ratios and slipping in ratios
     assert ratios.min() == 6.0 and ratios.max() == 10.0
     # START:STOP alone: 33 geometric ratios, ends included
-    geometric = study.sweep_ratios(o, "7:9")
+    geometric = sweep_ratios(o, "7:9")
     assert geometric[0] == 7.0 and geometric[-1] == pytest.approx(9.0)
-    assert np.count_nonzero(~np.isin(geometric, np.geomspace(7, 9, study.SWEEP_POINTS))) == (
-        len(geometric) - study.SWEEP_POINTS)
+    assert np.count_nonzero(~np.isin(geometric, np.geomspace(7, 9, SWEEP_POINTS))) == (
+        len(geometric) - SWEEP_POINTS)
     # a range that leaves the onset out gets no points about it
-    far = study.sweep_ratios(o, "12:14:1")
+    far = sweep_ratios(o, "12:14:1")
     assert far.tolist() == [12.0, 13.0, 14.0]
 
 
@@ -153,7 +154,7 @@ def test_sweep_ratios_take_the_users_range_and_add_the_dense_points_inside_it():
     ("7", "at least two"), ("", "empty"), ("0:5", "greater than zero")])
 def test_bad_sweep_ratios_are_refused_with_the_field(text, words):
     with pytest.raises(ParameterError, match="sweep_ratios") as info:
-        study.parse_sweep_ratios(text)
+        parse_sweep_ratios(text)
     assert words in str(info.value)
 
 
@@ -174,7 +175,7 @@ def test_cli_report_takes_a_sweep_range(capsys, tmp_path):
     rows = list(csv.DictReader(io.StringIO((out / "sweep.csv").read_text())))
     ratios = [float(r["gearbox_ratio [-]"]) for r in rows]
     assert min(ratios) == 7.0 and max(ratios) == pytest.approx(9.0)
-    assert len(ratios) > study.SWEEP_POINTS  # the dense points about the onset added
+    assert len(ratios) > SWEEP_POINTS  # the dense points about the onset added
 
 
 def test_cli_report_refuses_a_bad_sweep_range_in_one_line(capsys, tmp_path):

@@ -5,7 +5,7 @@ import os
 
 import pytest
 
-from cvtsim.analysis import study
+from cvtsim.analysis import sweep as sweeps
 from cvtsim.results.run import write_new_file
 from cvtsim.simulate import simulate
 
@@ -29,7 +29,7 @@ def test_to_csv_refuses_an_existing_file(run, tmp_path):
 def test_every_result_to_csv_refuses_an_existing_file(reference, tmp_path):
     target = tmp_path / "out.csv"
     target.write_text("precious")
-    sweep = study.sweep(reference, [7.0, 8.0])
+    sweep = sweeps.sweep(reference, [7.0, 8.0])
     with pytest.raises(FileExistsError):
         sweep.to_csv(target)
     assert target.read_text() == "precious"
@@ -71,7 +71,7 @@ def test_run_to_pandas(run):
 
 def test_sweep_to_pandas(reference):
     pytest.importorskip("pandas")
-    sweep = study.sweep(reference, [7.0, 8.0, 9.0])
+    sweep = sweeps.sweep(reference, [7.0, 8.0, 9.0])
     frame = sweep.to_pandas()
     assert list(frame["gearbox_ratio"]) == [7.0, 8.0, 9.0]
     assert (frame["traversal_time"].to_numpy() == sweep.traversal_time).all()

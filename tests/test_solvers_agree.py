@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 
-from cvtsim.analysis import study
+from cvtsim.analysis.min_time import min_time_ratio
+from cvtsim.analysis.optimum import optimize
+from cvtsim.analysis.traction_limit import slips, traction_limited_ratio
 from cvtsim.simulate import simulate, simulate_batch
 from cvtsim.params.vehicle import RunSettings, Vehicle
 from test_stepping import vehicles
@@ -80,13 +82,13 @@ def test_a_slip_after_the_run_is_over_does_not_limit_the_ratio():
     vehicle = car(SLOW_SLIDER)
     for solver in ("exact", "stepping"):
         assert not simulate(vehicle, 2.6761279032991148, STEP, solver).wheel_slip
-    limit = study.traction_limited_ratio(vehicle, STEP, "exact")
+    limit = traction_limited_ratio(vehicle, STEP, "exact")
     assert limit.found and limit.ratio > 2.7
     assert not simulate(vehicle, limit.ratio, STEP, "exact").wheel_slip
     assert simulate(vehicle, limit.slipping_ratio, STEP, "exact").wheel_slip
     # ... where the onset lies before the distance: the run slips.
-    assert not study.slips(vehicle, limit.ratio, STEP)
-    assert study.slips(vehicle, limit.slipping_ratio, STEP)
+    assert not slips(vehicle, limit.ratio, STEP)
+    assert slips(vehicle, limit.slipping_ratio, STEP)
 
 
 def test_a_sliding_car_that_cannot_hold_its_speed_stands_rather_than_reverses():
@@ -148,7 +150,7 @@ MARGIN = 0.03
 @given(vehicles())
 def test_exact_and_stepping_agree_on_slip_away_from_the_onset(vehicle):
     run_settings = RunSettings(time_step=1e-3, max_time=40.0)
-    limit = study.traction_limited_ratio(vehicle, run_settings, "exact")
+    limit = traction_limited_ratio(vehicle, run_settings, "exact")
     assume(limit.found)
     for ratio in (limit.ratio * (1 - MARGIN), limit.slipping_ratio * (1 + MARGIN)):
         with warnings.catch_warnings():
@@ -166,7 +168,7 @@ def test_exact_and_stepping_agree_on_slip_away_from_the_onset(vehicle):
 def test_no_point_of_a_dense_sweep_beats_the_least_time(vehicle):
     # (max_time bounds the slides that last to it, the slow runs of a sweep)
     run_settings = RunSettings(max_time=30.0)
-    minimum = study.min_time_ratio(vehicle, run_settings, "exact")
+    minimum = min_time_ratio(vehicle, run_settings, "exact")
     assume(minimum.ratio is not None)
     ratios = minimum.sweep.gearbox_ratio
     grid = np.geomspace(ratios.min(), ratios.max(), 400)
@@ -180,7 +182,7 @@ def test_no_point_of_a_dense_sweep_beats_the_least_time(vehicle):
 
 
 #: Relative time the least-time search may leave to a 400-point sweep (see
-#: study.DENSE_POINTS): measured on fuzzed cars.
+#: cvtsim.analysis.min_time.DENSE_POINTS): measured on fuzzed cars.
 DENSE_TOLERANCE = 1e-9
 
 
@@ -188,7 +190,7 @@ DENSE_TOLERANCE = 1e-9
 
 def test_the_stepping_optimize_agrees_with_itself(reference):
     settings = RunSettings(time_step=2e-3)
-    result = study.optimize(reference, settings, "stepping")
+    result = optimize(reference, settings, "stepping")
     limit = result.traction
     assert limit.found
     assert not simulate(reference, limit.ratio, settings, "stepping").wheel_slip

@@ -18,7 +18,15 @@ import types
 import numpy as np
 import pytest
 
-from cvtsim.analysis import study
+from cvtsim.analysis import min_time
+from cvtsim.analysis.compare import compare
+from cvtsim.analysis.min_time import COARSE_POINTS, min_time_ratio
+from cvtsim.analysis.optimum import optimize
+from cvtsim.analysis.ratios import parse_ratios
+from cvtsim.analysis.sweep import SWEEP_COLUMNS, sweep
+from cvtsim.analysis.traction_limit import (CANNOT_START_AT_ANY_RATIO, FOUND, NEVER_SLIPS,
+                                            RATIO_TOLERANCE, SLIPS_AT_EVERY_RATIO, TractionLimit,
+                                            ratio_tolerance, traction_limited_ratio)
 from cvtsim.physics.engine import engine_torque
 from cvtsim.analysis.estimate import analytic_ratio
 from cvtsim.model.model import Model
@@ -28,7 +36,7 @@ from cvtsim.params.vehicle import GRAVITY, ParameterError, RunSettings
 
 SOLVER = "stepping"
 FAST = RunSettings(time_step=0.005)
-TOL = study.RATIO_TOLERANCE
+TOL = RATIO_TOLERANCE
 
 
 def reference_car():
@@ -73,20 +81,20 @@ def onset_ratio_by_hand(v, torque, efficiency):
 
 def test_range_includes_stop_on_the_grid_despite_float_rounding():
     # 0.1 is not exact in binary: (0.3 - 0.1) / 0.1 = 1.9999999999999998.
-    assert study.parse_ratios("0.1:0.3:0.1").tolist() == pytest.approx([0.1, 0.2, 0.3])
-    assert study.parse_ratios("0.1:0.3:0.1")[-1] == 0.3
-    assert study.parse_ratios("6:10:0.1").size == 41
+    assert parse_ratios("0.1:0.3:0.1").tolist() == pytest.approx([0.1, 0.2, 0.3])
+    assert parse_ratios("0.1:0.3:0.1")[-1] == 0.3
+    assert parse_ratios("6:10:0.1").size == 41
 
 
 def test_range_stops_before_stop_off_the_grid():
-    assert study.parse_ratios("1:2:0.3").tolist() == pytest.approx([1.0, 1.3, 1.6, 1.9])
+    assert parse_ratios("1:2:0.3").tolist() == pytest.approx([1.0, 1.3, 1.6, 1.9])
 
 
 def test_single_point_range_and_lists_keep_their_order():
-    assert study.parse_ratios("8:8:0.5").tolist() == [8.0]
-    assert study.parse_ratios(" 8.03, 7.23 ,9").tolist() == [8.03, 7.23, 9.0]
-    assert study.parse_ratios("7.5").tolist() == [7.5]
-    assert study.parse_ratios("1e1").tolist() == [10.0]
+    assert parse_ratios("8:8:0.5").tolist() == [8.0]
+    assert parse_ratios(" 8.03, 7.23 ,9").tolist() == [8.03, 7.23, 9.0]
+    assert parse_ratios("7.5").tolist() == [7.5]
+    assert parse_ratios("1e1").tolist() == [10.0]
 
 
 @pytest.mark.parametrize("text, says", [
@@ -112,21 +120,21 @@ def test_single_point_range_and_lists_keep_their_order():
 ])
 def test_bad_ratios_are_refused_with_the_reason(text, says):
     with pytest.raises(ParameterError) as info:
-        study.parse_ratios(text)
+        parse_ratios(text)
     assert info.value.field == "ratios"
     assert says in str(info.value)
 
 
 def test_ratios_must_be_text():
     with pytest.raises(ParameterError):
-        study.parse_ratios(8.0)
+        parse_ratios(8.0)
 
 
 # -- sweep -------------------------------------------------------------------------
 
 def test_sweep_tabulates_every_ratio_and_exports():
     car = reference_car()
-    result = study.sweep(car, "7:9:1", FAST, SOLVER)
+    result = sweep(car, "7:9:1", FAST, SOLVER)
     assert len(result) == 3
     batch = simulate_batch(car, [7.0, 8.0, 9.0], FAST, SOLVER)
     np.testing.assert_array_equal(result.traversal_time, batch.traversal_time)
@@ -139,13 +147,13 @@ def test_sweep_tabulates_every_ratio_and_exports():
     assert len(lines) == 4
     data = json.loads(result.to_json())
     assert [r["gearbox_ratio"] for r in data["runs"]] == [7.0, 8.0, 9.0]
-    assert set(data["runs"][0]) == {name for name, _ in study.SWEEP_COLUMNS}
+    assert set(data["runs"][0]) == {name for name, _ in SWEEP_COLUMNS}
     assert result.rows()[2]["wheel_slip"] == bool(batch.wheel_slip[2])
 
 
 def test_sweep_reports_progress_and_writes_csv(tmp_path):
     seen = []
-    result = study.sweep(reference_car(), [8.0, 7.0], FAST, SOLVER, progress=seen.append)
+    result = sweep(reference_car(), [8.0, 7.0], FAST, SOLVER, progress=seen.append)
     assert seen[-1] == 2
     path = tmp_path / "sweep.csv"
     assert result.to_csv(path) is None
@@ -155,7 +163,7 @@ def test_sweep_reports_progress_and_writes_csv(tmp_path):
 @pytest.mark.parametrize("ratios", ["", "9:7:0.5", [], [7.0, -1.0], [7.0, float("nan")]])
 def test_sweep_refuses_bad_ratios(ratios):
     with pytest.raises(ParameterError):
-        study.sweep(reference_car(), ratios, FAST, SOLVER)
+        sweep(reference_car(), ratios, FAST, SOLVER)
 
 
 # -- traction-limited ratio ----------------------------------------------------------
@@ -175,7 +183,7 @@ def check_bracket(car, result):
 
 def test_reference_traction_limit_is_bracketed_to_the_tolerance():
     car = reference_car()
-    result = study.traction_limited_ratio(car, FAST, SOLVER)
+    result = traction_limited_ratio(car, FAST, SOLVER)
     check_bracket(car, result)
     assert result.start_ratio == pytest.approx(analytic_ratio(car), rel=1e-12)
     assert simulate(car, result.ratio + 0.1, FAST, SOLVER).wheel_slip
@@ -191,7 +199,7 @@ def test_slip_at_the_end_of_clutching_found_where_computed_by_hand():
     assert 0.85 * float(engine_torque(np.linspace(1800, 3600, 1000),
                                       car.torque_polynomial).max()) < torque
     expected = onset_ratio_by_hand(car, torque, car.gearbox_efficiency * car.cv_joint_efficiency)
-    result = study.traction_limited_ratio(car, FAST, SOLVER)
+    result = traction_limited_ratio(car, FAST, SOLVER)
     check_bracket(car, result)
     # Rolling resistance makes the onset lie above eq 8's ratio, so the
     # bracket had to grow from there.
@@ -218,7 +226,7 @@ def test_slip_in_the_low_phase_shrinks_the_bracket_below_eq_8():
     speeds = np.linspace(car.engagement_speed, car.shift_speed, 100001)
     peak = float(engine_torque(speeds, car.torque_polynomial).max())
     expected = onset_ratio_by_hand(car, peak, car.gearbox_efficiency * car.cv_joint_efficiency)
-    result = study.traction_limited_ratio(car, FAST, SOLVER)
+    result = traction_limited_ratio(car, FAST, SOLVER)
     check_bracket(car, result)
     assert result.ratio < result.start_ratio
     assert slips(car, result.start_ratio)
@@ -233,8 +241,8 @@ def test_never_slips_is_a_clear_outcome():
     # = T eta / (2 sqrt(M I_e)), under 1 m/s^2 for I_e = 0.5 kg m^2,
     # far below eq 28's limit.
     car = reference_car().replace(primary_inertia=0.5)
-    result = study.traction_limited_ratio(car, FAST, SOLVER)
-    assert result.status == study.NEVER_SLIPS
+    result = traction_limited_ratio(car, FAST, SOLVER)
+    assert result.status == NEVER_SLIPS
     assert result.ratio is None and result.slipping_ratio is None
     assert not slips(car, result.search_range[1])
     assert "do not slip" in result.message
@@ -242,10 +250,10 @@ def test_never_slips_is_a_clear_outcome():
 
 def test_slips_at_every_ratio_is_a_clear_outcome():
     car = reference_car()
-    found = study.traction_limited_ratio(car, FAST, SOLVER)
-    result = study.traction_limited_ratio(car, FAST, SOLVER,
-                                          min_ratio=1.5 * found.slipping_ratio)
-    assert result.status == study.SLIPS_AT_EVERY_RATIO
+    found = traction_limited_ratio(car, FAST, SOLVER)
+    result = traction_limited_ratio(car, FAST, SOLVER,
+                                    min_ratio=1.5 * found.slipping_ratio)
+    assert result.status == SLIPS_AT_EVERY_RATIO
     assert result.ratio is None
     assert slips(car, result.search_range[0])
     assert "slip at every" in result.message
@@ -255,7 +263,7 @@ def test_slips_at_every_ratio_is_a_clear_outcome():
                                     {"min_ratio": -1.0}, {"min_ratio": 5.0, "max_ratio": 4.0}])
 def test_bad_search_options_are_refused(kwargs):
     with pytest.raises(ParameterError):
-        study.traction_limited_ratio(reference_car(), FAST, SOLVER, **kwargs)
+        traction_limited_ratio(reference_car(), FAST, SOLVER, **kwargs)
 
 
 # -- least-time ratio ------------------------------------------------------------------
@@ -275,27 +283,27 @@ def fine_sweep_check(car, minimum, half_width=0.1, step=0.01):
 
 def test_least_time_ratio_is_least_over_a_fine_sweep():
     car = reference_car()
-    traction = study.traction_limited_ratio(car, FAST, SOLVER)
-    minimum = study.min_time_ratio(car, FAST, SOLVER, traction=traction)
+    traction = traction_limited_ratio(car, FAST, SOLVER)
+    minimum = min_time_ratio(car, FAST, SOLVER, traction=traction)
     fine_sweep_check(car, minimum)
     # The traction-limited run is one of the candidates.
     assert minimum.traversal_time <= traction.run.traversal_time
-    assert len(minimum.sweep) >= study.COARSE_POINTS
+    assert len(minimum.sweep) >= COARSE_POINTS
 
 
 def test_least_time_ratio_may_lie_past_the_slip_onset():
     # Sliding as hard as gripping (mu_k = mu): slip costs little, so the
     # least time lies among the slipping ratios.
     car = reference_car().replace(kinetic_friction=reference_car().static_friction)
-    traction = study.traction_limited_ratio(car, FAST, SOLVER)
-    minimum = study.min_time_ratio(car, FAST, SOLVER, traction=traction)
+    traction = traction_limited_ratio(car, FAST, SOLVER)
+    minimum = min_time_ratio(car, FAST, SOLVER, traction=traction)
     assert minimum.ratio > traction.slipping_ratio
     assert minimum.wheel_slip
     fine_sweep_check(car, minimum)
 
 
 def synthetic(monkeypatch, time_of):
-    """Replace the simulations seen by :mod:`cvtsim.analysis.study` by ``time_of(g)``
+    """Replace the simulations seen by :mod:`cvtsim.analysis.min_time` by ``time_of(g)``
     -> (traversal time, slips), to test the search itself."""
     def fake_batch(vehicle, ratios, settings=None, solver=None, progress=None):
         ratios = np.atleast_1d(np.asarray(ratios, dtype=float))
@@ -309,13 +317,13 @@ def synthetic(monkeypatch, time_of):
         t, s = time_of(float(ratio))
         return types.SimpleNamespace(traversal_time=t, wheel_slip=s)
 
-    monkeypatch.setattr(study, "simulate_batch", fake_batch)
-    monkeypatch.setattr(study, "simulate", fake_run)
+    monkeypatch.setattr(min_time, "simulate_batch", fake_batch)
+    monkeypatch.setattr(min_time, "simulate", fake_run)
 
 
 def fake_traction(ratio):
-    return study.TractionLimit(study.FOUND, "", ratio, ratio + 0.5 * TOL, TOL, ratio,
-                               (ratio / 64, ratio * 64), 0, None, None, None)
+    return TractionLimit(FOUND, "", ratio, ratio + 0.5 * TOL, TOL, ratio,
+                         (ratio / 64, ratio * 64), 0, None, None, None)
 
 
 def test_a_minimum_at_the_jump_of_the_slip_onset_is_found(monkeypatch):
@@ -327,7 +335,7 @@ def test_a_minimum_at_the_jump_of_the_slip_onset_is_found(monkeypatch):
         return 1.0 + (g - 10.0) ** 2 / 100 + (0.3 if g > onset else 0.0), g > onset
 
     synthetic(monkeypatch, time_of)
-    minimum = study.min_time_ratio(None, FAST, SOLVER, traction=fake_traction(onset))
+    minimum = min_time_ratio(None, FAST, SOLVER, traction=fake_traction(onset))
     assert minimum.ratio == pytest.approx(onset, abs=TOL)
     assert not minimum.wheel_slip
 
@@ -337,7 +345,7 @@ def test_a_minimum_in_the_slip_region_is_refined_to_the_tolerance(monkeypatch):
         return 1.0 + (g - 11.3) ** 2 / 100 + (0.01 if g > 8.0 else 0.0), g > 8.0
 
     synthetic(monkeypatch, time_of)
-    minimum = study.min_time_ratio(None, FAST, SOLVER, traction=fake_traction(8.0))
+    minimum = min_time_ratio(None, FAST, SOLVER, traction=fake_traction(8.0))
     assert minimum.ratio == pytest.approx(11.3, abs=TOL)
     assert minimum.wheel_slip
 
@@ -348,7 +356,7 @@ def test_the_coarse_bracket_moves_when_the_minimum_is_at_its_end(monkeypatch):
         return 1.0 + (math.log(g) - math.log(40.0)) ** 2, False
 
     synthetic(monkeypatch, time_of)
-    minimum = study.min_time_ratio(None, FAST, SOLVER, traction=fake_traction(8.0))
+    minimum = min_time_ratio(None, FAST, SOLVER, traction=fake_traction(8.0))
     assert minimum.ratio == pytest.approx(40.0, abs=TOL)
     assert minimum.sweep.gearbox_ratio.max() > 40.0
 
@@ -358,7 +366,7 @@ def test_runs_that_cover_no_distance_are_never_the_minimum(monkeypatch):
         return (float("nan"), False) if g < 9.0 else (1.0 + (g - 7.0) ** 2, False)
 
     synthetic(monkeypatch, time_of)
-    minimum = study.min_time_ratio(None, FAST, SOLVER, traction=fake_traction(8.0))
+    minimum = min_time_ratio(None, FAST, SOLVER, traction=fake_traction(8.0))
     assert minimum.ratio == pytest.approx(9.0, rel=0.08)  # the coarse grid's 7 % spacing
     assert math.isfinite(minimum.traversal_time)
 
@@ -372,12 +380,12 @@ OPTIMUM_KEYS = {"analytic_ratio", "traction_limited_ratio", "min_time_ratio",
 
 def test_optimize_gives_the_three_ratios_and_the_improvement():
     car = reference_car()
-    result = study.optimize(car, FAST, SOLVER)
+    result = optimize(car, FAST, SOLVER)
     data = json.loads(result.to_json())
     assert OPTIMUM_KEYS <= set(data)
     assert data == json.loads(json.dumps(result.summary()))
     assert result.analytic_ratio == pytest.approx(analytic_ratio(car), rel=1e-12)
-    alone = study.traction_limited_ratio(car, FAST, SOLVER)
+    alone = traction_limited_ratio(car, FAST, SOLVER)
     # The stepping solver's steps (5 ms) pass over the shortest slides: its
     # own grip/slip pair lies at or above the model's (issue 10, item 7).
     assert result.traction_limited_ratio >= alone.ratio
@@ -397,13 +405,13 @@ def test_optimize_gives_the_three_ratios_and_the_improvement():
 def test_compare_shows_what_differs_and_each_result():
     car = reference_car()
     heavier = car.replace(mass=car.mass + 20.0)
-    result = study.compare([("base", car, FAST), ("heavier", heavier, FAST)],
-                           gearbox_ratio=8.0, solver=SOLVER)
+    result = compare([("base", car, FAST), ("heavier", heavier, FAST)],
+                     gearbox_ratio=8.0, solver=SOLVER)
     assert result.labels == ["base", "heavier"]
     assert set(result.differences) == {"mass"}
     assert result.differences["mass"] == {"base": car.mass, "heavier": heavier.mass}
     for entry, vehicle in zip(result.entries, (car, heavier)):
-        assert entry.traction.ratio == study.traction_limited_ratio(vehicle, FAST, SOLVER).ratio
+        assert entry.traction.ratio == traction_limited_ratio(vehicle, FAST, SOLVER).ratio
         assert entry.at_named_ratio.gearbox_ratio == 8.0
         assert entry.at_traction_limit.gearbox_ratio == entry.traction.ratio
     data = json.loads(result.to_json())
@@ -418,8 +426,8 @@ def test_compare_shows_what_differs_and_each_result():
 def test_compare_uses_each_vehicles_own_ratio_by_default_and_sees_settings():
     car = reference_car()
     other = car.with_ratio(7.5)
-    result = study.compare([("a", car, FAST), ("b", other, RunSettings(time_step=0.004))],
-                           solver=SOLVER)
+    result = compare([("a", car, FAST), ("b", other, RunSettings(time_step=0.004))],
+                     solver=SOLVER)
     assert [e.named_ratio for e in result.entries] == [car.gearbox_ratio, 7.5]
     assert set(result.differences) == {"gearbox_ratio", "time_step"}
 
@@ -442,21 +450,21 @@ def test_compare_refuses_bad_input(vehicles, ratio):
     elif vehicles == "ok":
         vehicles = [("a", car, FAST)]
     with pytest.raises(ParameterError):
-        study.compare(vehicles, gearbox_ratio=ratio, solver=SOLVER)
+        compare(vehicles, gearbox_ratio=ratio, solver=SOLVER)
 
 
 # -- the API the CLI wires in ---------------------------------------------------------
 
 @pytest.mark.parametrize("function, parameters", [
-    (study.parse_ratios, ["text"]),
-    (study.sweep, ["vehicle", "ratios", "settings", "solver", "progress", "designs",
-                   "executor", "scheduler"]),
-    (study.traction_limited_ratio, ["vehicle", "settings", "solver", "tolerance",
-                                    "min_ratio", "max_ratio"]),
-    (study.min_time_ratio, ["vehicle", "settings", "solver", "traction", "tolerance",
-                            "progress"]),
-    (study.optimize, ["vehicle", "settings", "solver", "progress"]),
-    (study.compare, ["vehicles", "gearbox_ratio", "solver"]),
+    (parse_ratios, ["text"]),
+    (sweep, ["vehicle", "ratios", "settings", "solver", "progress", "designs",
+             "executor", "scheduler"]),
+    (traction_limited_ratio, ["vehicle", "settings", "solver", "tolerance",
+                              "min_ratio", "max_ratio"]),
+    (min_time_ratio, ["vehicle", "settings", "solver", "traction", "tolerance",
+                      "progress"]),
+    (optimize, ["vehicle", "settings", "solver", "progress"]),
+    (compare, ["vehicles", "gearbox_ratio", "solver"]),
 ])
 def test_documented_arguments_exist(function, parameters):
     assert list(inspect.signature(function).parameters) == parameters
@@ -464,7 +472,7 @@ def test_documented_arguments_exist(function, parameters):
 
 def test_unknown_keyword_arguments_are_refused():
     with pytest.raises(TypeError):
-        study.optimize(reference_car(), FAST, SOLVER, ratios="7:9:1")
+        optimize(reference_car(), FAST, SOLVER, ratios="7:9:1")
 
 
 def test_optimum_and_compare_export_csv():
@@ -474,13 +482,13 @@ def test_optimum_and_compare_export_csv():
     from cvtsim.io.vehiclefile import reference_vehicle
 
     car = reference_vehicle()
-    optimum = study.optimize(car)
+    optimum = optimize(car)
     rows = list(_csv.DictReader(_io.StringIO(optimum.to_csv())))
     assert [r["optimum [-]"] for r in rows] == ["analytic", "traction_limited", "min_time"]
     assert float(rows[1]["gearbox_ratio [-]"]) == pytest.approx(optimum.traction_limited_ratio,
                                                                 rel=1e-9)
     heavy = car.replace(mass=250.0)
-    result = study.compare([("ref", car, None), ("heavy", heavy, None)])
+    result = compare([("ref", car, None), ("heavy", heavy, None)])
     rows = list(_csv.DictReader(_io.StringIO(result.to_csv())))
     assert len(rows) == 4  # two vehicles, each at its traction-limited and its own ratio
     assert {r["mass [kg]"] for r in rows} == {"226.8", "250"}
@@ -492,14 +500,14 @@ def test_a_car_that_cannot_start_at_any_ratio_is_said_so(reference):
     # Issue 10, item 9: a 1e9 N hitch: no ratio slips because no ratio moves
     # the car; "traction does not limit the ratio" was the answer.
     car = reference.replace(hitch_force_longitudinal=1e9)
-    limit = study.traction_limited_ratio(car)
-    assert limit.status == study.CANNOT_START_AT_ANY_RATIO and limit.ratio is None
+    limit = traction_limited_ratio(car)
+    assert limit.status == CANNOT_START_AT_ANY_RATIO and limit.ratio is None
     assert limit.message.startswith("the car cannot start at any gearbox ratio up to ")
     assert "traction does not limit" not in limit.message
     # A car that moves and never slips still says so.
-    assert study.traction_limited_ratio(
+    assert traction_limited_ratio(
         reference.replace(primary_inertia=0.0116, transmission_inertia=0.00485)).status \
-        == study.NEVER_SLIPS
+        == NEVER_SLIPS
 
 
 def test_the_ratio_tolerance_is_relative_below_one(reference):
@@ -507,10 +515,10 @@ def test_the_ratio_tolerance_is_relative_below_one(reference):
     # gearbox ratio is about 0.008, and the absolute 1e-3 was 12 % of it. Below
     # a ratio of 1 the default resolution is 1e-3 of the ratio; above it the
     # paper's 1e-3 (so the reference car's answers do not move).
-    assert study.ratio_tolerance(8.03) == study.RATIO_TOLERANCE
-    assert study.ratio_tolerance(0.008) == pytest.approx(8e-6)
+    assert ratio_tolerance(8.03) == RATIO_TOLERANCE
+    assert ratio_tolerance(0.008) == pytest.approx(8e-6)
     car = reference.replace(final_drive_ratio=1000.0)
-    limit = study.traction_limited_ratio(car)
+    limit = traction_limited_ratio(car)
     assert limit.found and limit.ratio < 0.01
     assert limit.slipping_ratio - limit.ratio <= 1e-3 * limit.ratio
     assert not slips(car, limit.ratio) and slips(car, limit.slipping_ratio)

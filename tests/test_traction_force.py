@@ -10,7 +10,8 @@ from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from cvtsim.physics import cvt
 
-from cvtsim.analysis import study
+from cvtsim.analysis.optimum import optimize
+from cvtsim.analysis.traction_limit import traction_limited_ratio
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
 from cvtsim.simulate import simulate
 from cvtsim.params.vehicle import ParameterError, RunSettings
@@ -68,7 +69,7 @@ def hill_and_sled_vehicles(draw):
 def test_force_check_holds_on_hills_and_behind_sleds(vehicle):
     run = simulate(vehicle, None, RunSettings(max_time=30.0))
     _check_rows(run)
-    limit = study.traction_limited_ratio(vehicle, RunSettings(max_time=30.0))
+    limit = traction_limited_ratio(vehicle, RunSettings(max_time=30.0))
     assume(limit.found)
     _check_rows(limit.run)
     assert not limit.run.wheel_slip
@@ -86,7 +87,7 @@ def test_half_a_percent_above_the_traction_limited_ratio_slips(reference):
     for car in (reference, reference.replace(traction_check="force"),
                 reference.replace(traction_check="force", grade=math.radians(10.0)),
                 reference.replace(traction_check="force", hitch_force_longitudinal=500.0)):
-        limit = study.traction_limited_ratio(car)
+        limit = traction_limited_ratio(car)
         assert limit.found
         assert simulate(car, limit.ratio * 1.005).wheel_slip
 
@@ -110,7 +111,7 @@ def test_a_narrow_slip_band_is_not_the_traction_limit():
         idle_clutch_torque=3.0, gearbox_ratio=3.0, gearbox_efficiency=1.0,
         cv_joint_efficiency=1.0, primary_inertia=0.0, transmission_inertia=0.0,
         wheel_inertia=0.125)
-    limit = study.traction_limited_ratio(car, RunSettings(max_time=30.0))
+    limit = traction_limited_ratio(car, RunSettings(max_time=30.0))
     assert simulate(car, limit.ratio * 1.005, RunSettings(max_time=30.0)).wheel_slip
 
 
@@ -125,15 +126,15 @@ def test_a_grade_and_a_hitch_lower_the_traction_limited_ratio(reference):
     adds the load and forgets the force, so it says the opposite (the issue:
     8.58 level, 12.2 on 15 deg, 17.6 behind 300 lbf)."""
     car = reference.replace(traction_check="force")
-    level = study.traction_limited_ratio(car).ratio
-    hill = study.traction_limited_ratio(car.replace(grade=math.radians(15.0))).ratio
-    sled = study.traction_limited_ratio(
+    level = traction_limited_ratio(car).ratio
+    hill = traction_limited_ratio(car.replace(grade=math.radians(15.0))).ratio
+    sled = traction_limited_ratio(
         car.replace(hitch_force_longitudinal=150 * 4.4482216152605, hitch_height=0.3)).ratio
     assert hill < level - 0.1
     assert sled < level - 0.1
     # The paper's reading, for contrast: higher on the hill.
     paper = reference.replace(grade=math.radians(15.0))
-    assert study.traction_limited_ratio(paper).ratio > study.traction_limited_ratio(reference).ratio
+    assert traction_limited_ratio(paper).ratio > traction_limited_ratio(reference).ratio
 
 
 def test_paper_check_reproduces_the_papers_figures(reference):
@@ -141,7 +142,7 @@ def test_paper_check_reproduces_the_papers_figures(reference):
     # 7.2300, 8.0314, 5.0633 s and 1.37 % (README, Quick start); rounding to the
     # printed digits.
     assert reference.traction_check == "paper" and reference.grade == 0.0
-    best = study.optimize(reference)
+    best = optimize(reference)
     assert round(best.analytic_ratio, 4) == 7.2300
     assert round(best.traction_limited_ratio, 4) == 8.0314
     assert round(best.traction_limited_traversal_time, 4) == 5.0633

@@ -582,11 +582,11 @@ def vehicle_command(vehicle, sets, as_json, as_toml):
 # -- choosing the ratio (sweep, optimize, report, compare) ----------------------
 
 def _parse_ratios_option(text: str, option: str = "--ratios"):
-    from cvtsim.analysis import study  # noqa: PLC0415
+    from cvtsim.analysis.ratios import parse_ratios  # noqa: PLC0415
     from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
 
     try:
-        return study.parse_ratios(text)
+        return parse_ratios(text)
     except ParameterError as error:
         raise CliError(f"{option} = {text}: {error.allowed}") from None
 
@@ -683,7 +683,7 @@ def format_sweep(result, name: str, every_row: bool = True) -> str:
 def parse_vary(texts) -> dict:
     """``--vary KEY=START:STOP:STEP`` (or ``KEY=V1,V2,...``), repeatable, as
     ``{field: values}`` (each value read as the vehicle file reads it)."""
-    from cvtsim.analysis import study  # noqa: PLC0415
+    from cvtsim.analysis.ratios import parse_ratios  # noqa: PLC0415
     from cvtsim.params.vehicle import ParameterError, field_info  # noqa: PLC0415
     from cvtsim.io.vehiclefile import parse_input  # noqa: PLC0415
 
@@ -701,7 +701,7 @@ def parse_vary(texts) -> dict:
                 if len(parts) != 3:
                     raise ParameterError(key, spec, "must be START:STOP:STEP")
                 start, stop, step = (parse_input(key, x) for x in parts)
-                values = study.parse_ratios(f"{start!r}:{stop!r}:{step!r}")
+                values = parse_ratios(f"{start!r}:{stop!r}:{step!r}")
             else:
                 values = [parse_input(key, x) for x in spec.split(",") if x.strip()]
         except ParameterError as error:
@@ -743,7 +743,7 @@ def sweep_command(vehicle, sets, ratios, vary, scheduler, distance, time_step, s
     """
     import numpy as np  # noqa: PLC0415
 
-    from cvtsim.analysis import study  # noqa: PLC0415
+    from cvtsim.analysis.sweep import sweep  # noqa: PLC0415
 
     solver = check_solver(solver)
     grid = parse_vary(vary)
@@ -763,10 +763,10 @@ def sweep_command(vehicle, sets, ratios, vary, scheduler, distance, time_step, s
     bar, update = _progress(count, enabled=not as_json)
     run = dict(designs=designs, settings=settings, solver=solver, scheduler=scheduler)
     if bar is None:
-        result = study.sweep(loaded.vehicle, **run)
+        result = sweep(loaded.vehicle, **run)
     else:
         with bar:
-            result = study.sweep(loaded.vehicle, progress=update, **run)
+            result = sweep(loaded.vehicle, progress=update, **run)
     every_row = csv_path is None  # the rows went to a file: show the best only
     emit(result, as_json, lambda: format_sweep(result, loaded.name, every_row), csv_path,
          f"{len(result)} rows")
@@ -807,7 +807,8 @@ def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force
       cvtsim optimize my_car.toml --json
       cvtsim optimize --solver stepping --dt "1 ms"
     """
-    from cvtsim.analysis import study  # noqa: PLC0415
+    from cvtsim.analysis.min_time import COARSE_POINTS, ZOOM_POINTS  # noqa: PLC0415
+    from cvtsim.analysis.optimum import optimize  # noqa: PLC0415
 
     solver = check_solver(solver)
     loaded = load(vehicle, sets=sets)
@@ -815,7 +816,7 @@ def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force
     check_csv(csv_path, force, as_json)
     # The stepping solver takes seconds: show the search move (its length is
     # not known in advance; about one coarse sweep and six levels of zoom).
-    bar = progress_bar(1 + study.COARSE_POINTS + 6 * study.ZOOM_POINTS, "searching",
+    bar = progress_bar(1 + COARSE_POINTS + 6 * ZOOM_POINTS, "searching",
                enabled=solver == "stepping" and not as_json)
 
     def progress(count):
@@ -823,8 +824,8 @@ def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force
         bar.update(count - bar.pos)
 
     with bar:
-        result = study.optimize(loaded.vehicle, settings, solver,
-                                progress=progress if bar.is_shown else None)
+        result = optimize(loaded.vehicle, settings, solver,
+                          progress=progress if bar.is_shown else None)
         bar.finish()
     emit(result, as_json, lambda: format_optimum(result, loaded.name), csv_path, "optima")
 
@@ -875,7 +876,7 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
     solver = check_solver(solver)
     extra = None if ratios is None else _parse_ratios_option(ratios)
     if sweep_ratios is not None:
-        from cvtsim.analysis.study import parse_sweep_ratios  # noqa: PLC0415
+        from cvtsim.analysis.ratios import parse_sweep_ratios  # noqa: PLC0415
 
         try:
             sweep_ratios = parse_sweep_ratios(sweep_ratios)
@@ -956,7 +957,7 @@ def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
       cvtsim compare reference my_car.toml
       cvtsim compare old.toml new.toml --ratio 8 --json
     """
-    from cvtsim.analysis import study  # noqa: PLC0415
+    from cvtsim.analysis.compare import compare  # noqa: PLC0415
 
     solver = check_solver(solver)
     entries = []
@@ -973,7 +974,7 @@ def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
             label = path  # two files with the same name = ...: tell them apart by path
         entries.append((label, loaded.vehicle, loaded.settings))
     check_csv(csv_path, force, as_json)
-    result = study.compare(entries, gearbox_ratio=ratio, solver=solver)
+    result = compare(entries, gearbox_ratio=ratio, solver=solver)
     emit(result, as_json, result.table, csv_path, "comparison")
 
 

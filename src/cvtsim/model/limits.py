@@ -338,7 +338,7 @@ def scan_at(model, bounds, v_from, acc, samples, check=False):
 
 # -- one run ------------------------------------------------------------------------
 
-def _batch_of_one(model):
+def batch_of_one(model):
     """A model of floats as a batch of one design."""
     if model.n is not None:
         return model
@@ -359,7 +359,7 @@ def top_speed(model, acc: Accuracy = DEFAULT_ACCURACY):
     when eq 15 is not positive even at rest); ``finite`` says whether the
     speed is reached in finite time (not where eq 15 falls smoothly to zero).
     """
-    top, kind, _ = scan(_batch_of_one(model), np.zeros(1), acc)
+    top, kind, _ = scan(batch_of_one(model), np.zeros(1), acc)
     stop = Stop(int(kind[0]))
     return float(top[0]), LIMIT_NAMES[stop], stop in (GOVERNOR, HOLD)
 
@@ -367,7 +367,7 @@ def top_speed(model, acc: Accuracy = DEFAULT_ACCURACY):
 def slip_onset(model, acc: Accuracy = DEFAULT_ACCURACY):
     """The vehicle speed at which a gripping run of one design first slips,
     or ``None``."""
-    onset = scan(_batch_of_one(model), np.zeros(1), acc)[2][0]
+    onset = scan(batch_of_one(model), np.zeros(1), acc)[2][0]
     return None if np.isnan(onset) else float(onset)
 
 

@@ -10,7 +10,7 @@ Files (in ``out_dir``):
   (eq 15 against eq 28 over speed: why the ratio is limited) - each as
   ``.png`` and ``.svg``;
 * ``sweep.csv`` - the sweep behind the traversal-time figure
-  (:func:`cvtsim.analysis.study.sweep_ratios`: the least-time search's range, or the
+  (:func:`cvtsim.analysis.ratios.sweep_ratios`: the least-time search's range, or the
   user's, spaced geometrically, and ratios close either side of the slip
   onset and the least-time ratio);
 * ``optimum.json`` - what ``cvtsim optimize --json`` prints;
@@ -43,7 +43,9 @@ from cvtsim import __version__
 from cvtsim.viz import plots
 from cvtsim.results.run import RunResult, json_ready
 from cvtsim.simulate import default_solver, simulate
-from cvtsim.analysis.study import OptimumResult, as_ratios, optimize, parse_sweep_ratios, sweep, sweep_ratios
+from cvtsim.analysis.optimum import OptimumResult, optimize
+from cvtsim.analysis.ratios import as_ratios, parse_sweep_ratios, sweep_ratios
+from cvtsim.analysis.sweep import sweep
 from cvtsim.analysis.traction_curves import traction_curves
 from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
 
@@ -144,7 +146,7 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
     """Write the report for ``vehicle`` into ``out_dir`` (created if missing).
 
     ``ratios`` are gearbox ratios to show beside the analytical and
-    traction-limited ones (text as for :func:`cvtsim.analysis.study.parse_ratios`, or
+    traction-limited ones (text as for :func:`cvtsim.analysis.ratios.parse_ratios`, or
     numbers). Raises :class:`FileExistsError` naming the first file that
     already exists unless ``overwrite`` is true, before anything is computed.
     ``out_dir`` may not be empty or the root folder.
@@ -155,10 +157,10 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
     is replaced whole (its other files are left alone). ``source`` names the vehicle file on the page;
     ``progress``, if given, is called with ``(done, total)`` steps as the
     report is made. ``sweep_ratios`` sets the traversal-time sweep's ratios
-    (text as :func:`cvtsim.analysis.study.parse_sweep_ratios`: ``"START:STOP"``,
+    (text as :func:`cvtsim.analysis.ratios.parse_sweep_ratios`: ``"START:STOP"``,
     ``"START:STOP:STEP"`` or a list; or numbers); ratios close to the slip
     onset and the least-time ratio are added within their range
-    (:func:`cvtsim.analysis.study.sweep_ratios`).
+    (:func:`cvtsim.analysis.ratios.sweep_ratios`).
 
     ``logs`` (:class:`cvtsim.io.logs.Log` objects or paths) adds the logged runs
     against the model (:mod:`cvtsim.report.logs`); ``fit_free`` (vehicle
@@ -282,7 +284,7 @@ SWEEP_STEPS = 10
 
 
 def _report_sweep(vehicle, settings, solver, optimum, ratios, step):
-    """The traversal-time sweep of the report (:func:`cvtsim.analysis.study.sweep_ratios`),
+    """The traversal-time sweep of the report (:func:`cvtsim.analysis.ratios.sweep_ratios`),
     run with the report's settings; ``step()`` called :data:`SWEEP_STEPS`
     times as its runs finish."""
     grid = sweep_ratios(optimum, ratios)

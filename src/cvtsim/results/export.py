@@ -5,7 +5,7 @@ written here, from that description, and nowhere else.
 
 A CSV header cell is ``name [unit]`` (``name`` alone for a column without a
 unit); a cell is written by its column's formatter (:func:`number_cell`,
-:func:`flag_cell`, :func:`text_cell`)."""
+:func:`flag_cell`, :func:`text_cell`, :func:`value_cell`)."""
 
 from __future__ import annotations
 
@@ -55,6 +55,23 @@ def text_cell(value) -> str:
     return "" if value is None else str(value)
 
 
+def value_cell(value) -> str:
+    """A value of any kind, for a column that mixes them: a flag as
+    :func:`flag_cell`, a float as :func:`number_cell`, anything else (an
+    integer, a word, a list) as :func:`text_cell`.
+
+    >>> [value_cell(v) for v in (None, True, 226.8, 1600, "paper", [1.5, 2])]
+    ['', 'true', '226.8', '1600', 'paper', '[1.5, 2]']
+    """
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, bool):
+        return flag_cell(value)
+    if isinstance(value, float):
+        return number_cell(value)
+    return text_cell(value)
+
+
 class Column(NamedTuple):
     """One column of a result's table: its name, unit (None for none), one
     value a row, and how a value is written in a CSV cell."""
@@ -90,6 +107,26 @@ def csv_text(columns) -> str:
     return buffer.getvalue()
 
 
+def json_text(data: dict, indent: int | None = 2, rows: str | None = None) -> str:
+    """``data`` (JSON-ready) as one JSON object. With ``indent`` and ``rows``,
+    the list ``data[rows]`` is written one item a line, each item compactly
+    (one encoder call for the whole list: a long list is fast to write). The
+    items must be flat objects of numbers, flags, null and fixed words, so
+    that ``}, {`` only ever separates two of them."""
+    if indent is None or rows is None or not data:
+        return json.dumps(data, indent=indent)
+    pad = " " * indent
+    lines = []
+    for key, value in data.items():
+        if key == rows:
+            items = json.dumps(value)[1:-1].replace("}, {", "},\n" + pad * 2 + "{")
+            text = f"[\n{pad * 2}{items}\n{pad}]" if value else "[]"
+        else:
+            text = json.dumps(value, indent=indent).replace("\n", "\n" + pad)
+        lines.append(f"{pad}{json.dumps(key)}: {text}")
+    return "{\n" + ",\n".join(lines) + "\n}"
+
+
 def _values(values):
     return values.tolist() if isinstance(values, np.ndarray) else values
 
@@ -98,8 +135,14 @@ class Exportable:
     """What every result exports, from one description of its fields.
 
     A subclass gives :meth:`json_data` (a dict; NaN and numpy scalars are
-    made JSON-ready here) and, where it has rows, :meth:`table` (a list of
-    :class:`Column`)."""
+    made JSON-ready here) and, where it has rows, :meth:`export_table` (a
+    list of :class:`Column`; by default :meth:`table`'s, for a result whose
+    ``table()`` is not already its text for the terminal). ``json_rows``
+    names a key of :meth:`json_data` whose list of flat objects
+    :meth:`to_json` writes as given (JSON-ready already: it is long), one a
+    line (see :func:`json_text`)."""
+
+    json_rows: str | None = None
 
     def json_data(self) -> dict:
         raise NotImplementedError
@@ -107,22 +150,29 @@ class Exportable:
     def table(self) -> list[Column]:
         raise NotImplementedError(f"{type(self).__name__} has no table to export")
 
+    def export_table(self) -> list[Column]:
+        """The columns :meth:`to_csv` and :meth:`to_pandas` write."""
+        return self.table()
+
     def to_json(self, indent: int | None = 2) -> str:
         """The result as one JSON object (NaN and infinities as null)."""
-        return json.dumps(json_ready(self.json_data()), indent=indent)
+        rows = self.json_rows
+        data = {key: value if key == rows else json_ready(value)
+                for key, value in self.json_data().items()}
+        return json_text(data, indent, rows)
 
     def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
         """The result's table as CSV, header ``name [unit]``. Returns the text
         when ``path`` is None, else writes the file (whole or not at all; an
         existing file only with ``overwrite=True``)."""
-        return write_or_return(csv_text(self.table()), path, overwrite)
+        return write_or_return(csv_text(self.export_table()), path, overwrite)
 
     def to_pandas(self):
         """The result's table as a :class:`pandas.DataFrame`, the columns
         named as in the CSV without their units (those are in
         ``frame.attrs["units"]``). Needs pandas (optional)."""
         pandas = require_pandas(f"{type(self).__name__}.to_pandas")
-        columns = self.table()
+        columns = self.export_table()
         frame = pandas.DataFrame({c.name: _frame_values(c) for c in columns})
         frame.attrs["units"] = {c.name: c.unit for c in columns}
         return frame

@@ -231,7 +231,7 @@ def plot_figures(runs, labels=None) -> dict:
 def plot_sweep(sweep, optimum=None, ax=None):
     """Traversal time [s] against gearbox ratio [-] over a sweep, the ratios
     whose runs slip shaded; with ``optimum`` (an
-    :class:`cvtsim.analysis.study.OptimumResult`) the analytical, traction-limited and
+    :class:`cvtsim.analysis.optimum.OptimumResult`) the analytical, traction-limited and
     least-time ratios are marked by vertical lines and points. Returns the Axes.
     """
     ax = new_axes() if ax is None else ax
@@ -325,7 +325,7 @@ def _true_runs(mask) -> list[tuple[int, int]]:
 
 
 def plot_compare(compare, kind: str = "velocity", ax=None):
-    """One curve per vehicle of a :class:`cvtsim.analysis.study.CompareResult`: solid at
+    """One curve per vehicle of a :class:`cvtsim.analysis.compare.CompareResult`: solid at
     its traction-limited ratio, dashed at the named ratio. Returns the Axes."""
     ax = new_axes() if ax is None else ax
     solid = [(e.label, e.at_traction_limit) for e in compare.entries
