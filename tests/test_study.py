@@ -398,7 +398,7 @@ def test_optimize_gives_the_three_ratios_and_the_improvement():
     t_a, t_t = result.analytic_traversal_time, result.traction_limited_traversal_time
     assert result.improvement_percent == pytest.approx((t_a - t_t) / t_a * 100, rel=1e-12)
     assert result.min_time_traversal_time <= t_t
-    text = result.table()
+    text = result.text_table()
     assert "traction-limited" in text and "%" in text
 
 
@@ -418,7 +418,7 @@ def test_compare_shows_what_differs_and_each_result():
     assert [v["label"] for v in data["vehicles"]] == ["base", "heavier"]
     assert data["vehicles"][1]["at_named_ratio"]["traversal_time"] == pytest.approx(
         result.entries[1].at_named_ratio.traversal_time)
-    table = result.table()
+    table = result.text_table()
     assert "mass [kg]" in table and "heavier" in table
     assert "at the traction-limited ratio" in table and "at the least-time ratio" in table
 

@@ -76,7 +76,7 @@ class CompareResult(Exportable):
     def json_data(self) -> dict:
         return self.summary()
 
-    def export_table(self) -> list[Column]:
+    def table(self) -> list[Column]:
         """One row a vehicle and ratio (its traction-limited one, then the
         named one) with the figures of :data:`COMPARE_FIGURES` and the inputs
         that differ."""
@@ -91,7 +91,7 @@ class CompareResult(Exportable):
                 + [Column(name, field_unit(name), [values[e.label] for e, _, _, _ in rows],
                           value_cell) for name, values in self.differences.items()])
 
-    def table(self) -> str:
+    def text_table(self) -> str:
         """The inputs that differ (with their units) and the results, one
         column a vehicle; a long label is shown as a letter, with a key."""
         labels = self.labels
@@ -158,9 +158,9 @@ class CompareResult(Exportable):
         return plots.figure_of(plots.plot_compare(self, **kwargs))
 
 
-#: A label longer than this is shown as a letter in :meth:`CompareResult.table`.
+#: A label longer than this is shown as a letter in :meth:`CompareResult.text_table`.
 COMPARE_LABEL_WIDTH = 14
-#: Decimals of each figure in :meth:`CompareResult.table` (a column's digits line up).
+#: Decimals of each figure in :meth:`CompareResult.text_table` (a column's digits line up).
 COMPARE_DECIMALS = {"traversal_time": 4, "speed_at_distance": 3, "top_speed": 3,
                     "time_to_top_speed": 3, "distance_to_top_speed": 2, "wheel_slip": 0,
                     "slip_time": 3}

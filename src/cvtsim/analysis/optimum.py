@@ -71,7 +71,7 @@ class OptimumResult(Exportable):
     def json_data(self) -> dict:
         return self.summary()
 
-    def export_table(self) -> list[Column]:
+    def table(self) -> list[Column]:
         """One row an optimum (analytic, traction_limited, min_time): its
         gearbox ratio and traversal time; empty CSV cells where there is none."""
         names = ("analytic", "traction_limited", "min_time")
@@ -80,7 +80,7 @@ class OptimumResult(Exportable):
                 Column("traversal_time", "s",
                        [getattr(self, f"{n}_traversal_time") for n in names])]
 
-    def table(self) -> str:
+    def text_table(self) -> str:
         """The optimum as text for the terminal."""
         def f(x, spec):
             return "-" if x is None else format(x, spec)

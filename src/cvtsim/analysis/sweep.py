@@ -102,7 +102,7 @@ class SweepResult(BatchSummary, Exportable):
             "runs": self.rows(),
         }
 
-    def export_table(self) -> list[Column]:
+    def table(self) -> list[Column]:
         """One row a ratio, the columns of :meth:`headings`; empty CSV cells
         (NaN in the DataFrame) where a figure does not exist."""
         cells = {"wheel_slip": flag_cell, "status": text_cell}

@@ -774,7 +774,7 @@ def sweep_command(vehicle, sets, ratios, vary, scheduler, distance, time_step, s
 
 def format_optimum(result, name: str) -> str:
     lines = [name, f"{result.solver} solver, distance {result.settings.distance:.5g} m", "",
-             result.table()]
+             result.text_table()]
     t = result.traction
     if not t.found:
         lines += ["", f"traction-limited ratio: {t.message}"]
@@ -975,7 +975,7 @@ def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
         entries.append((label, loaded.vehicle, loaded.settings))
     check_csv(csv_path, force, as_json)
     result = compare(entries, gearbox_ratio=ratio, solver=solver)
-    emit(result, as_json, result.table, csv_path, "comparison")
+    emit(result, as_json, result.text_table, csv_path, "comparison")
 
 
 # The built-in vehicles' commands (vehicles, init) live in their own module.

@@ -135,12 +135,10 @@ class Exportable:
     """What every result exports, from one description of its fields.
 
     A subclass gives :meth:`json_data` (a dict; NaN and numpy scalars are
-    made JSON-ready here) and, where it has rows, :meth:`export_table` (a
-    list of :class:`Column`; by default :meth:`table`'s, for a result whose
-    ``table()`` is not already its text for the terminal). ``json_rows``
-    names a key of :meth:`json_data` whose list of flat objects
-    :meth:`to_json` writes as given (JSON-ready already: it is long), one a
-    line (see :func:`json_text`)."""
+    made JSON-ready here) and, where it has rows, :meth:`table` (a list of
+    :class:`Column`). ``json_rows`` names a key of :meth:`json_data` whose
+    list of flat objects :meth:`to_json` writes as given (JSON-ready
+    already: it is long), one a line (see :func:`json_text`)."""
 
     json_rows: str | None = None
 
@@ -149,10 +147,6 @@ class Exportable:
 
     def table(self) -> list[Column]:
         raise NotImplementedError(f"{type(self).__name__} has no table to export")
-
-    def export_table(self) -> list[Column]:
-        """The columns :meth:`to_csv` and :meth:`to_pandas` write."""
-        return self.table()
 
     def to_json(self, indent: int | None = 2) -> str:
         """The result as one JSON object (NaN and infinities as null)."""
@@ -165,14 +159,14 @@ class Exportable:
         """The result's table as CSV, header ``name [unit]``. Returns the text
         when ``path`` is None, else writes the file (whole or not at all; an
         existing file only with ``overwrite=True``)."""
-        return write_or_return(csv_text(self.export_table()), path, overwrite)
+        return write_or_return(csv_text(self.table()), path, overwrite)
 
     def to_pandas(self):
         """The result's table as a :class:`pandas.DataFrame`, the columns
         named as in the CSV without their units (those are in
         ``frame.attrs["units"]``). Needs pandas (optional)."""
         pandas = require_pandas(f"{type(self).__name__}.to_pandas")
-        columns = self.export_table()
+        columns = self.table()
         frame = pandas.DataFrame({c.name: _frame_values(c) for c in columns})
         frame.attrs["units"] = {c.name: c.unit for c in columns}
         return frame
