@@ -15,8 +15,9 @@ from cvtsim.analysis.sweep import SWEEP_COLUMNS
 from cvtsim.analysis.traction_limit import (CANNOT_START_AT_ANY_RATIO, NEVER_SLIPS,
                                             SLIPS_AT_EVERY_RATIO, TractionLimit,
                                             traction_limited_ratio)
+from cvtsim.errors import ParameterError
 from cvtsim.io.vehiclefile import field_unit
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.results.export import Column, Exportable, json_ready, text_cell, value_cell
 from cvtsim.results.run import RunResult
 from cvtsim.simulate import default_solver, simulate

@@ -10,7 +10,7 @@ import re
 
 import numpy as np
 
-from cvtsim.params.vehicle import ParameterError
+from cvtsim.errors import ParameterError
 
 #: Most ratios one sweep may hold. A run takes milliseconds to tens of
 #: milliseconds, so 1e5 runs are already minutes to an hour; more is a typo.

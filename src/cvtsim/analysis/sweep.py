@@ -10,7 +10,8 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from cvtsim.analysis.ratios import as_ratios
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.errors import ParameterError
+from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.results.export import Column, Exportable, flag_cell, number_cell, text_cell
 from cvtsim.results.run import BatchSummary
 from cvtsim.simulate import default_solver, simulate_batch

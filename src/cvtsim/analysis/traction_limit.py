@@ -11,12 +11,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from cvtsim.analysis.estimate import analytic_ratio
+from cvtsim.errors import ParameterError
 from cvtsim.model import phases
 from cvtsim.model.limits import (GOVERNOR, HOLD, ONSET, batch_of_one, cannot_start_message,
                                  slip_onset, top_speed)
 from cvtsim.model.limits import onset_phase as limits_onset_phase
 from cvtsim.model.model import Model
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.results.export import Exportable, json_ready
 from cvtsim.results.run import RunResult
 from cvtsim.simulate import default_solver, simulate, simulate_batch
