@@ -25,7 +25,12 @@ import re
 from dataclasses import dataclass
 
 from cvtsim.constants import (  # noqa: F401 - STANDARD_GRAVITY re-exported: defined there
-    FOOT, INCH, POUND, RAD_PER_REV, RAD_S_PER_RPM, STANDARD_GRAVITY,
+    FOOT,
+    INCH,
+    POUND,
+    RAD_PER_REV,
+    RAD_S_PER_RPM,
+    STANDARD_GRAVITY,
 )
 from cvtsim.errors import ParameterError, UnitError  # noqa: F401 - re-exported: defined there
 

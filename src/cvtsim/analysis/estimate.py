@@ -19,10 +19,10 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-from cvtsim.physics.engine import engine_torque
 from cvtsim.model.model import Model
-from cvtsim.physics.traction import available_tractive_force, traction_limited_rear_axle_load
 from cvtsim.params.vehicle import Vehicle
+from cvtsim.physics.engine import engine_torque
+from cvtsim.physics.traction import available_tractive_force, traction_limited_rear_axle_load
 
 
 @dataclass(frozen=True)

@@ -26,12 +26,12 @@ import numpy as np
 
 from cvtsim.model import phases
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
-from cvtsim.physics.cvt import GOVERNED, OVERDRIVE
 from cvtsim.model.model import INPUTS, Model
-from cvtsim.solvers.dop853 import dense
+from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.physics.cvt import GOVERNED, OVERDRIVE
 from cvtsim.results.run import RunResult, json_ready
 from cvtsim.simulate import simulate
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.solvers.dop853 import dense
 
 #: Below this speed [m/s] a sled pull has stalled (the car's speed back to zero:
 #: as the pull grows the car creeps to a stop only asymptotically).
@@ -563,9 +563,9 @@ def _pull_batch(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, di
     """:func:`sled_pull_batch`, and whether each design covered ``distance``
     (a run to it: each design ends there, if it gets there before it stalls)."""
     from cvtsim.model.limits import illinois  # noqa: PLC0415
+    from cvtsim.params.checks import check_settings, check_vehicle  # noqa: PLC0415
     from cvtsim.simulate import designs_of  # noqa: PLC0415
     from cvtsim.solvers import dop853 as dop  # noqa: PLC0415
-    from cvtsim.params.checks import check_settings, check_vehicle  # noqa: PLC0415
 
     vehicle = check_vehicle(vehicle)
     settings = RunSettings() if settings is None else check_settings(settings)

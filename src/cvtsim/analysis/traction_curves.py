@@ -9,8 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cvtsim.model import limits
-from cvtsim.model import phases
+from cvtsim.model import limits, phases
 from cvtsim.model.model import Model
 from cvtsim.params.vehicle import Vehicle
 

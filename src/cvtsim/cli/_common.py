@@ -276,11 +276,11 @@ def fixed(value, decimals: int) -> str:
 
 
 def parse_ratios_option(text: str, option: str = "--ratios"):
-    from cvtsim.analysis import study  # noqa: PLC0415
+    from cvtsim.analysis.ratios import parse_ratios  # noqa: PLC0415
     from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
 
     try:
-        return study.parse_ratios(text)
+        return parse_ratios(text)
     except ParameterError as error:
         raise CliError(f"{option} = {text}: {error.allowed}") from None
 

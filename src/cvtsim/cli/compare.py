@@ -40,7 +40,7 @@ def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
       cvtsim compare reference my_car.toml
       cvtsim compare old.toml new.toml --ratio 8 --json
     """
-    from cvtsim.analysis import study  # noqa: PLC0415
+    from cvtsim.analysis.compare import compare  # noqa: PLC0415
 
     solver = check_solver(solver)
     entries = []
@@ -57,8 +57,8 @@ def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
             label = path  # two files with the same name = ...: tell them apart by path
         entries.append((label, loaded.vehicle, loaded.settings))
     check_csv(csv_path, force, as_json)
-    result = study.compare(entries, gearbox_ratio=ratio, solver=solver)
-    emit(result, as_json, result.table, csv_path, "comparison")
+    result = compare(entries, gearbox_ratio=ratio, solver=solver)
+    emit(result, as_json, result.text_table, csv_path, "comparison")
 
 
 def register(group: click.Group) -> None:

@@ -73,7 +73,7 @@ def format_sweep(result, name: str, every_row: bool = True) -> str:
 def parse_vary(texts) -> dict:
     """``--vary KEY=START:STOP:STEP`` (or ``KEY=V1,V2,...``), repeatable, as
     ``{field: values}`` (each value read as the vehicle file reads it)."""
-    from cvtsim.analysis import study  # noqa: PLC0415
+    from cvtsim.analysis.ratios import parse_ratios  # noqa: PLC0415
     from cvtsim.io.vehiclefile import parse_input  # noqa: PLC0415
     from cvtsim.params.fields import field_info  # noqa: PLC0415
     from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
@@ -92,7 +92,7 @@ def parse_vary(texts) -> dict:
                 if len(parts) != 3:
                     raise ParameterError(key, spec, "must be START:STOP:STEP")
                 start, stop, step = (parse_input(key, x) for x in parts)
-                values = study.parse_ratios(f"{start!r}:{stop!r}:{step!r}")
+                values = parse_ratios(f"{start!r}:{stop!r}:{step!r}")
             else:
                 values = [parse_input(key, x) for x in spec.split(",") if x.strip()]
         except ParameterError as error:
@@ -134,7 +134,7 @@ def sweep_command(vehicle, sets, ratios, vary, scheduler, distance, time_step, s
     """
     import numpy as np  # noqa: PLC0415
 
-    from cvtsim.analysis import study  # noqa: PLC0415
+    from cvtsim.analysis.sweep import sweep  # noqa: PLC0415
 
     solver = check_solver(solver)
     grid = parse_vary(vary)
@@ -154,10 +154,10 @@ def sweep_command(vehicle, sets, ratios, vary, scheduler, distance, time_step, s
     bar, update = _progress(count, enabled=not as_json)
     run = dict(designs=designs, settings=settings, solver=solver, scheduler=scheduler)
     if bar is None:
-        result = study.sweep(loaded.vehicle, **run)
+        result = sweep(loaded.vehicle, **run)
     else:
         with bar:
-            result = study.sweep(loaded.vehicle, progress=update, **run)
+            result = sweep(loaded.vehicle, progress=update, **run)
     every_row = csv_path is None  # the rows went to a file: show the best only
     emit(result, as_json, lambda: format_sweep(result, loaded.name, every_row), csv_path,
          f"{len(result)} rows")
@@ -165,7 +165,7 @@ def sweep_command(vehicle, sets, ratios, vary, scheduler, distance, time_step, s
 
 def format_optimum(result, name: str) -> str:
     lines = [name, f"{result.solver} solver, distance {result.settings.distance:.5g} m", "",
-             result.table()]
+             result.text_table()]
     t = result.traction
     if not t.found:
         lines += ["", f"traction-limited ratio: {t.message}"]
@@ -198,7 +198,8 @@ def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force
       cvtsim optimize my_car.toml --json
       cvtsim optimize --solver stepping --dt "1 ms"
     """
-    from cvtsim.analysis import study  # noqa: PLC0415
+    from cvtsim.analysis.min_time import COARSE_POINTS, ZOOM_POINTS  # noqa: PLC0415
+    from cvtsim.analysis.optimum import optimize  # noqa: PLC0415
 
     solver = check_solver(solver)
     loaded = load(vehicle, sets=sets)
@@ -206,7 +207,7 @@ def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force
     check_csv(csv_path, force, as_json)
     # The stepping solver takes seconds: show the search move (its length is
     # not known in advance; about one coarse sweep and six levels of zoom).
-    bar = progress_bar(1 + study.COARSE_POINTS + 6 * study.ZOOM_POINTS, "searching",
+    bar = progress_bar(1 + COARSE_POINTS + 6 * ZOOM_POINTS, "searching",
                enabled=solver == "stepping" and not as_json)
 
     def progress(count):
@@ -214,7 +215,7 @@ def optimize_command(vehicle, sets, distance, time_step, solver, csv_path, force
         bar.update(count - bar.pos)
 
     with bar:
-        result = study.optimize(loaded.vehicle, settings, solver,
+        result = optimize(loaded.vehicle, settings, solver,
                                 progress=progress if bar.is_shown else None)
         bar.finish()
     emit(result, as_json, lambda: format_optimum(result, loaded.name), csv_path, "optima")

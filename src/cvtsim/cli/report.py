@@ -66,7 +66,7 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
     solver = check_solver(solver)
     extra = None if ratios is None else parse_ratios_option(ratios)
     if sweep_ratios is not None:
-        from cvtsim.analysis.study import parse_sweep_ratios  # noqa: PLC0415
+        from cvtsim.analysis.ratios import parse_sweep_ratios  # noqa: PLC0415
 
         try:
             sweep_ratios = parse_sweep_ratios(sweep_ratios)

@@ -15,7 +15,6 @@ from pathlib import Path
 from cvtsim.errors import VehicleFileError
 from cvtsim.units import split_quantity
 
-
 #: The largest vehicle file read [bytes]: a complete file is a few kB, and a
 #: torque table of ten thousand points fits in a fraction of this.
 MAX_FILE_SIZE = 1 << 20

@@ -51,8 +51,7 @@ import warnings
 from pathlib import Path
 from typing import NamedTuple
 
-from cvtsim.errors import NOTHING, CvtsimWarning, ParameterError, UnitError
-from cvtsim.errors import VehicleFileError, show_value  # noqa: F401 - re-exported: defined there
+from cvtsim.errors import NOTHING, CvtsimWarning, ParameterError, UnitError, VehicleFileError, show_value  # noqa: F401 - re-exported: defined there
 from cvtsim.io import builtins
 from cvtsim.io.tomlfile import decode_text, parse_toml, read_file_bytes
 from cvtsim.params.fields import FIELDS, field_info, unknown_input

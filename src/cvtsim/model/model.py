@@ -24,14 +24,10 @@ import dataclasses
 
 import numpy as np
 
-from cvtsim.physics import cvt
-from cvtsim.physics import dynamics
-from cvtsim.physics import engine
 from cvtsim.model import phases
-from cvtsim.physics import resistance
-from cvtsim.physics import traction
-from cvtsim.physics.cvt import CLUTCHING, LOW, SHIFTING
 from cvtsim.params.vehicle import Vehicle
+from cvtsim.physics import cvt, dynamics, engine, resistance, traction
+from cvtsim.physics.cvt import CLUTCHING, LOW, SHIFTING
 
 #: Every input of a design: the fields of :class:`Vehicle` (the choices of
 #: reading, ``traction_check`` and ``inertia_model``, are one for a batch).

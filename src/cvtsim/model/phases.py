@@ -32,11 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from cvtsim.physics import cvt
-from cvtsim.physics import dynamics
-from cvtsim.physics import engine
-from cvtsim.physics import resistance
-from cvtsim.physics import traction
+from cvtsim.physics import cvt, dynamics, engine, resistance, traction
 from cvtsim.physics.cvt import CLUTCHING, GOVERNED, LOW, OVERDRIVE, SHIFTING
 
 

@@ -10,7 +10,6 @@ import warnings
 
 from cvtsim.errors import CvtsimWarning
 
-
 #: Above this the tyre "radius" is likely a diameter: a 23 in Baja tyre has a
 #: rolling radius of about 0.29 m, and a 30 in ATV tyre 0.38 m [m].
 PLAUSIBLE_TYRE_RADIUS = 0.4

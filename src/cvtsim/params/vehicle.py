@@ -14,7 +14,11 @@ from dataclasses import dataclass
 from cvtsim.constants import BAJA_DISTANCE, GRAVITY  # noqa: F401 - re-exported: defined there
 from cvtsim.errors import CvtsimWarning, ParameterError  # noqa: F401 - re-exported: defined there
 from cvtsim.params.metadata import (
-    CHOICES, COEFFICIENTS, ENGINE_SPEED_FIELDS, choice_field, input_field,
+    CHOICES,
+    COEFFICIENTS,
+    ENGINE_SPEED_FIELDS,
+    choice_field,
+    input_field,
 )
 from cvtsim.params.plausibility import warn_implausible
 from cvtsim.params.reading import check_choice, read_coefficients, read_scalars

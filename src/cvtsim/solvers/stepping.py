@@ -25,8 +25,7 @@ from cvtsim.model.limits import cannot_start_message, top_speed
 from cvtsim.model.model import Model
 from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.physics.cvt import GOVERNED, PHASES
-from cvtsim.results.run import (CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, PhaseSpan,
-                                RunResult, SlipSpan)
+from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, PhaseSpan, RunResult, SlipSpan
 
 
 def _time_to_cover(gap, speed, accel):

@@ -34,10 +34,16 @@ import math
 
 import numpy as np
 
-from cvtsim.io.studyfile import Study
 from cvtsim.analysis.tuning.result import TuneResult
-from cvtsim.analysis.tuning.scoring import (Evaluation, current_inputs, evaluate, grid_inputs,
-                                            references, score)
+from cvtsim.analysis.tuning.scoring import (
+    Evaluation,
+    current_inputs,
+    evaluate,
+    grid_inputs,
+    references,
+    score,
+)
+from cvtsim.io.studyfile import Study
 
 #: The most steps of the compass search from one cell.
 MAX_REFINE_STEPS = 200

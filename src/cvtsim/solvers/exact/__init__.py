@@ -23,13 +23,19 @@ import math
 
 import numpy as np
 
+from cvtsim.model import phases
 from cvtsim.model.accuracy import DEFAULT_ACCURACY, Accuracy
 from cvtsim.model.limits import LIMIT_NAMES, Stop, cannot_start_message
 from cvtsim.model.model import Model
-from cvtsim.results.run import (CANNOT_START, DISTANCE_NOT_COVERED, BatchSummary, PhaseSpan,
-                        RunResult, SlipSpan)
 from cvtsim.params.vehicle import RunSettings, Vehicle
-from cvtsim.model import phases
+from cvtsim.results.run import (
+    CANNOT_START,
+    DISTANCE_NOT_COVERED,
+    BatchSummary,
+    PhaseSpan,
+    RunResult,
+    SlipSpan,
+)
 from cvtsim.solvers.exact.batch import solve, solve_summary
 from cvtsim.solvers.exact.series import build_series
 

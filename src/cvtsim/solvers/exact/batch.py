@@ -10,7 +10,7 @@ from functools import partial
 
 import numpy as np
 
-from cvtsim.model.limits import GOVERNOR, HOLD, NONE, ONSET, DECEL, is_one_of
+from cvtsim.model.limits import DECEL, GOVERNOR, HOLD, NONE, ONSET, is_one_of
 from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
 from cvtsim.solvers.exact.decel import decel
 from cvtsim.solvers.exact.quadrature import Segment, grip, grip_blocks

@@ -38,8 +38,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.polynomial.legendre import leggauss, legvander
 
-from cvtsim.model.limits import (GOVERNOR, HOLD, ONSET, RESISTANCE, accel, in_phases, is_one_of,
-                       scan)
+from cvtsim.model.limits import GOVERNOR, HOLD, ONSET, RESISTANCE, accel, in_phases, is_one_of, scan
 from cvtsim.model.model import Model
 
 

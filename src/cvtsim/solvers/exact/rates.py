@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from cvtsim.model import phases
-from cvtsim.physics.cvt import GOVERNED
 from cvtsim.model.limits import grip_at
+from cvtsim.physics.cvt import GOVERNED
 
 
 def sliding_rates(model, q, held=None, locked=None, parked=None):

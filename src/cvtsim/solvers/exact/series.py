@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 
 from cvtsim.model import phases
-from cvtsim.physics.cvt import PHASES
 from cvtsim.model.limits import GOVERNOR, HOLD, NONE, RESISTANCE
+from cvtsim.physics.cvt import PHASES
 from cvtsim.results.run import SlipSpan
 from cvtsim.solvers.dop853 import dense
 from cvtsim.solvers.exact.quadrature import gauss_legendre

@@ -27,8 +27,8 @@ from functools import partial
 import numpy as np
 
 from cvtsim.model import phases
-from cvtsim.physics.cvt import GOVERNED
 from cvtsim.model.limits import illinois
+from cvtsim.physics.cvt import GOVERNED
 from cvtsim.solvers import dop853 as dop
 from cvtsim.solvers.dop853 import dense
 from cvtsim.solvers.exact.rates import grip_margin, rates_at, sliding_rates, spin, surface_rate_at
