@@ -25,6 +25,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - docs/doctest_fences.py:DoctestFences
             docstring_style: sphinx
             show_submodules: true
             show_source: false
@@ -59,3 +61,5 @@ nav:
       - cvtsim.analysis: reference/analysis.md
       - cvtsim.report: reference/report.md
       - cvtsim.cli: reference/cli.md
+exclude_docs: |
+  doctest_fences.py
