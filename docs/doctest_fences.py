@@ -9,17 +9,10 @@ import griffe
 
 
 def fence_doctests(text: str) -> str:
-    """``text`` with each doctest block inside a ```` ```pycon ```` fence.
+    r"""``text`` with each doctest block inside a ```` ```pycon ```` fence.
 
-    >>> print(fence_doctests("Square:\\n\\n>>> 2 * 2\\n4\\n\\nDone."))
-    Square:
-    <BLANKLINE>
-    ```pycon
-    >>> 2 * 2
-    4
-    ```
-    <BLANKLINE>
-    Done.
+    >>> fence_doctests("Four:\n>>> 2 * 2\n4\n\nDone.").splitlines()
+    ['Four:', '```pycon', '>>> 2 * 2', '4', '```', '', 'Done.']
     """
     out: list[str] = []
     inside = False
