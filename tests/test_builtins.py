@@ -272,9 +272,9 @@ def test_init_names_a_vehicle_with_quotes_safely(capsys, tmp_path):
     assert load_vehicle(path).name == 'my "fast" car'
 
 
-# -- the README's account of the car ----------------------------------------------
+# -- the guide's account of the car -----------------------------------------------
 
-README = Path(__file__).resolve().parent.parent / "README.md"
+README = Path(__file__).resolve().parent.parent / "docs" / "vehicles.md"
 
 
 @pytest.mark.skipif(not README.is_file(), reason="the README is beside the tests in a checkout")
@@ -291,7 +291,7 @@ def test_readme_shows_what_optimize_baja2025_prints(capsys, baja):
     from cvtsim.simulate import simulate
 
     paragraph = section[section.index("The file charges each rotating part"):
-                        section.index("## Solvers")]
+                        section.index("## The files")]
     paragraph = " ".join(paragraph.split())
     car = baja.vehicle
     best = study.optimize(car)

@@ -209,7 +209,7 @@ def public_names_missing() -> bool:
     # Until the package's small public face lands, the examples written
     # against it cannot run; once any name beyond the first three is there,
     # all must be.
-    return not any(hasattr(cvtsim, name) for name in PUBLIC_NAMES[3:-1])
+    return not set(PUBLIC_NAMES[3:-1]) & set(getattr(cvtsim, "__all__", ()))
 
 
 def page_params():

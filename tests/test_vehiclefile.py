@@ -361,7 +361,7 @@ def test_road_sign_conventions_are_written_where_users_read(tmp_path):
 
     from cvtsim.io import vehiclefile as module
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[1] / "docs" / "vehicle-file.md").read_text()
     for text in (readme, REFERENCE_TEXT, module.__doc__):
         flat = " ".join(text.replace("#", " ").split())  # comments across lines
         assert "grade > 0 uphill" in flat or "theta: > 0 uphill" in flat
