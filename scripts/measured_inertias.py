@@ -1,7 +1,7 @@
 """The reference car with a measured Baja primary pulley (0.0116 kg m^2) and
 secondary (0.00485 kg m^2) in place of the file's, under each inertia model
 and each traction check: the traction-limited ratio and the least-time ratio
-with their 150 ft times (the README's table). Prints the Markdown table."""
+with their 150 ft times (the table in docs/vehicles.md). Prints the Markdown table."""
 
 from cvtsim.analysis.optimum import optimize
 from cvtsim.io.vehiclefile import reference_vehicle

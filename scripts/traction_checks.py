@@ -1,6 +1,6 @@
 """The reference car's traction-limited ratio and 150 ft time under each
 traction check and each inertia model: level ground, a 15 deg grade and
-behind a 300 lbf sled (the README's table). Prints the Markdown table."""
+behind a 300 lbf sled (the table in docs/model.md). Prints the Markdown table."""
 
 import math
 

@@ -272,9 +272,9 @@ def test_init_names_a_vehicle_with_quotes_safely(capsys, tmp_path):
     assert load_vehicle(path).name == 'my "fast" car'
 
 
-# -- the README's account of the car ----------------------------------------------
+# -- the guide's account of the car -----------------------------------------------
 
-README = ROOT / "README.md"
+README = ROOT / "docs" / "vehicles.md"
 
 
 @pytest.mark.slow
@@ -292,7 +292,7 @@ def test_readme_shows_what_optimize_baja2025_prints(capsys, baja):
     from cvtsim.simulate import simulate
 
     paragraph = section[section.index("The file charges each rotating part"):
-                        section.index("## Solvers")]
+                        section.index("## The files")]
     paragraph = " ".join(paragraph.split())
     car = baja.vehicle
     best = optimize(car)

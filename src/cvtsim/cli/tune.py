@@ -33,7 +33,7 @@ def tune_command(study_path, csv_path, force, workers, as_json, vehicle, sets):
     study's design inputs in every event, refine the best designs to each
     input's resolution, and print the best design beside the vehicle's
     current one, event by event, and the Pareto front between the events.
-    The study file format is in the README ("Tuning for the events").
+    The study file format is in the user guide (docs/tuning.md).
 
     \b
     Examples:

@@ -1,1 +1,0 @@
-"""The README's examples and figures, checked against what the tool prints."""
