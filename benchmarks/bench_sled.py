@@ -1,4 +1,4 @@
-"""The batch sled pull (cvtsim.analysis.events.sled_pull_batch): 10,000 random designs
+"""The batch sled pull (cvtsim.analysis.events.sled_batch.sled_pull_batch): 10,000 random designs
 (gearbox ratio, starting pull and its growth per row) on the reference car
 with the force check, and one design at a time by sled_pull for comparison
 (not a test; the figure beside its target, met / NOT met).
@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from cvtsim.analysis import events
+from cvtsim.analysis.events import sled, sled_batch
 from cvtsim.io.vehiclefile import reference_vehicle
 
 TARGET = 5.0  # s for 10,000 designs ("a few seconds")
@@ -34,7 +34,7 @@ def main():
     times = []
     for _ in range(args.repeats):
         t0 = time.perf_counter()
-        batch = events.sled_pull_batch(car, designs)
+        batch = sled_batch.sled_pull_batch(car, designs)
         times.append(time.perf_counter() - t0)
     took = statistics.median(times)
     print(f"{n} designs: {took:.2f} s ({1e6 * took / n:.0f} us a design); "
@@ -42,7 +42,7 @@ def main():
     t0 = time.perf_counter()
     for i in range(5):
         row = {k: float(v[i]) for k, v in designs.items() if k != "gearbox_ratio"}
-        events.sled_pull(car.replace(**row), float(designs["gearbox_ratio"][i]))
+        sled.sled_pull(car.replace(**row), float(designs["gearbox_ratio"][i]))
     one = (time.perf_counter() - t0) / 5
     print(f"sled_pull, one design at a time: {one:.3f} s a design")
     scaled = took * 10_000 / n

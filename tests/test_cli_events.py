@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from cvtsim.analysis import events
+from cvtsim.analysis.events import sled_batch
 from test_cli import invoke, user_error
 
 SLED = ("--set", "hitch_force_longitudinal=300 N", "--set", "hitch_force_growth=40",
@@ -16,7 +16,7 @@ def test_sled_prints_the_pull(capsys, reference):
     assert code == 0, err
     car = reference.replace(traction_check="force", hitch_force_longitudinal=300.0,
                             hitch_force_growth=40.0)
-    pull = events.sled_pull_batch(car, [8.03])
+    pull = sled_batch.sled_pull_batch(car, [8.03])
     assert f"distance pulled     {pull.distance_pulled[0]:.3f} m" in out
     assert "wheel slip          yes" in out and "stalled after" in out
 

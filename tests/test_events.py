@@ -4,7 +4,8 @@ import math
 
 import pytest
 
-from cvtsim.analysis import events
+from cvtsim.analysis.events import hill, sled
+from cvtsim.analysis.events.sled_batch import STALL_SPEED
 from cvtsim.simulate import simulate
 from cvtsim.params.vehicle import ParameterError, RunSettings
 
@@ -18,23 +19,23 @@ def car(reference):
 
 def test_steepest_grade_is_a_transition(car):
     tol = math.radians(0.1)
-    climb = events.steepest_grade(car, 8.03, SHORT, tolerance=tol, samples=13)
+    climb = hill.steepest_grade(car, 8.03, SHORT, tolerance=tol, samples=13)
     assert climb.grade is not None and 0 < climb.grade < math.radians(60)
     assert climb.run.completed
     # Just steeper (by the tolerance, twice) it does not make the distance.
-    steeper = events.hill_run(car, climb.grade + 2 * tol, 8.03, SHORT)
+    steeper = hill.hill_run(car, climb.grade + 2 * tol, 8.03, SHORT)
     assert not steeper.completed
     assert '"grade_deg"' in climb.to_json()
 
 
 def test_sled_pull_stalls_sooner_the_faster_the_pull_grows(car):
-    pulls = [events.sled_pull(car.replace(hitch_force_longitudinal=300.0, hitch_force_growth=k),
+    pulls = [sled.sled_pull(car.replace(hitch_force_longitudinal=300.0, hitch_force_growth=k),
                               8.03) for k in (10.0, 40.0)]
     assert all(p.stalled for p in pulls)
     assert pulls[0].distance_pulled > pulls[1].distance_pulled > 0
     for p, k in zip(pulls, (10.0, 40.0)):
         assert p.final_hitch_force == pytest.approx(300.0 + k * p.distance_pulled)
-        assert p.series["speed"][-1] == pytest.approx(events.STALL_SPEED, abs=1e-6)
+        assert p.series["speed"][-1] == pytest.approx(STALL_SPEED, abs=1e-6)
     assert '"distance_pulled"' in pulls[0].to_json()
 
 
@@ -45,7 +46,7 @@ def test_sled_pull_with_a_constant_pull_agrees_with_the_exact_solver(car):
     # kinks: 1 mm).
     hitched = car.replace(hitch_force_longitudinal=200.0)
     run = simulate(hitched, 7.0, RunSettings(max_time=run_time(hitched)))
-    pull = events.sled_pull(hitched, 7.0, RunSettings(max_time=run.traversal_time))
+    pull = sled.sled_pull(hitched, 7.0, RunSettings(max_time=run.traversal_time))
     assert not pull.stalled
     assert pull.distance_pulled == pytest.approx(run.settings.distance, abs=1e-3)
 
@@ -55,7 +56,7 @@ def run_time(vehicle):
 
 
 def test_a_pull_it_cannot_start_against(car):
-    pull = events.sled_pull(car.replace(hitch_force_longitudinal=1500.0), 8.03)
+    pull = sled.sled_pull(car.replace(hitch_force_longitudinal=1500.0), 8.03)
     assert pull.stalled and pull.distance_pulled == 0.0
     assert "cannot start" in pull.message
 

@@ -1,4 +1,4 @@
-"""The vectorised sled pull (events.sled_pull_batch) against the one-design
+"""The vectorised sled pull (sled_batch.sled_pull_batch) against the one-design
 sled_pull, which integrates the same model with scipy's solve_ivp."""
 
 import json
@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from cvtsim.analysis import events
+from cvtsim.analysis.events import sled, sled_batch
 from cvtsim.params.vehicle import ParameterError, RunSettings
 
 #: Random designs: any input may vary per row, as in simulate_batch.
@@ -32,11 +32,11 @@ def test_the_batch_agrees_with_one_design_at_a_time(reference):
     car = reference.replace(traction_check="force")
     rng = np.random.default_rng(3)
     designs = random_designs(rng, 8)
-    batch = events.sled_pull_batch(car, designs)
+    batch = sled_batch.sled_pull_batch(car, designs)
     assert len(batch) == 8
     for i in range(8):
         row = {k: float(v[i]) for k, v in designs.items() if k != "gearbox_ratio"}
-        one = events.sled_pull(car.replace(**row), float(designs["gearbox_ratio"][i]))
+        one = sled.sled_pull(car.replace(**row), float(designs["gearbox_ratio"][i]))
         assert batch.stalled[i] == one.stalled and batch.wheel_slip[i] == one.wheel_slip, i
         assert batch.distance_pulled[i] == pytest.approx(one.distance_pulled, rel=1e-6), i
         assert batch.time[i] == pytest.approx(one.time, rel=1e-6), i
@@ -51,9 +51,9 @@ def test_the_papers_traction_check_too(reference):
     # The reference file's "paper" check (eq 28) behind a growing sled: one
     # ratio grips throughout, the other slides (tolerance as above).
     car = reference.replace(hitch_force_longitudinal=300.0, hitch_force_growth=40.0)
-    batch = events.sled_pull_batch(car, [7.0, 10.0])
+    batch = sled_batch.sled_pull_batch(car, [7.0, 10.0])
     for i, ratio in enumerate((7.0, 10.0)):
-        one = events.sled_pull(car, ratio)
+        one = sled.sled_pull(car, ratio)
         assert batch.wheel_slip[i] == one.wheel_slip == (ratio == 10.0)
         assert batch.distance_pulled[i] == pytest.approx(one.distance_pulled, rel=1e-6)
         assert batch.time[i] == pytest.approx(one.time, rel=1e-6)
@@ -66,8 +66,8 @@ def test_a_speed_held_on_a_phase_boundary(reference):
     # thousands of steps), then the growing pull brings it down.
     car = reference.replace(traction_check="force", hitch_force_longitudinal=42.47,
                             hitch_force_growth=13.16)
-    one = events.sled_pull(car, 12.15)
-    batch = events.sled_pull_batch(car, [12.15])
+    one = sled.sled_pull(car, 12.15)
+    batch = sled_batch.sled_pull_batch(car, [12.15])
     assert batch.stalled[0] and one.stalled
     assert batch.distance_pulled[0] == pytest.approx(one.distance_pulled, rel=1e-6)
     assert batch.time[0] == pytest.approx(one.time, rel=1e-6)
@@ -75,25 +75,25 @@ def test_a_speed_held_on_a_phase_boundary(reference):
 
 def test_a_pull_the_car_cannot_start_against(reference):
     car = reference.replace(traction_check="force")
-    batch = events.sled_pull_batch(car, {"gearbox_ratio": [8.0, 8.0],
+    batch = sled_batch.sled_pull_batch(car, {"gearbox_ratio": [8.0, 8.0],
                                          "hitch_force_longitudinal": [1500.0, 100.0],
                                          "hitch_force_growth": [20.0, 20.0]})
     assert batch.cannot_start.tolist() == [True, False]
     assert batch.distance_pulled[0] == 0.0 and batch.time[0] == 0.0
     assert batch.stalled.tolist() == [True, True] and batch.distance_pulled[1] > 0
-    one = events.sled_pull(car.replace(hitch_force_longitudinal=1500.0), 8.0)
+    one = sled.sled_pull(car.replace(hitch_force_longitudinal=1500.0), 8.0)
     assert "cannot start" in one.message
 
 
 def test_max_time_ends_a_pull_that_has_not_stalled(reference):
-    batch = events.sled_pull_batch(reference, [8.0, 9.0], RunSettings(max_time=2.0))
+    batch = sled_batch.sled_pull_batch(reference, [8.0, 9.0], RunSettings(max_time=2.0))
     assert not batch.stalled.any() and np.all(batch.time == 2.0)
-    one = events.sled_pull(reference, 9.0, RunSettings(max_time=2.0))
+    one = sled.sled_pull(reference, 9.0, RunSettings(max_time=2.0))
     assert batch.distance_pulled[1] == pytest.approx(one.distance_pulled, rel=1e-6)
 
 
 def test_exports(reference, tmp_path):
-    batch = events.sled_pull_batch(reference.replace(hitch_force_growth=30.0),
+    batch = sled_batch.sled_pull_batch(reference.replace(hitch_force_growth=30.0),
                                    {"gearbox_ratio": [7.0, 9.0], "shift_speed": [3400, 3600]})
     text = batch.to_csv()
     head, first, second = text.splitlines()
@@ -111,6 +111,6 @@ def test_exports(reference, tmp_path):
 
 def test_bad_designs_are_refused(reference):
     with pytest.raises(ParameterError, match="hitch_force_growth"):
-        events.sled_pull_batch(reference, {"gearbox_ratio": [8.0], "hitch_force_growth": [-1.0]})
+        sled_batch.sled_pull_batch(reference, {"gearbox_ratio": [8.0], "hitch_force_growth": [-1.0]})
     with pytest.raises(ParameterError, match="not_an_input"):
-        events.sled_pull_batch(reference, {"not_an_input": [1.0]})
+        sled_batch.sled_pull_batch(reference, {"not_an_input": [1.0]})

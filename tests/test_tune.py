@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cvtsim.analysis import events
+from cvtsim.analysis.events import sled
 
 from cvtsim.analysis.tuning import scoring, tune
 from cvtsim.cli.main import main
@@ -61,7 +61,7 @@ def single_metrics(study, design):
         car = study.vehicle.replace(**design, **e.road)
         settings = scoring.event_settings(study, e)
         if e.kind == "sled_pull":
-            pull = events.sled_pull(car, ratio, settings)
+            pull = sled.sled_pull(car, ratio, settings)
             out[e.kind] = (pull.distance_pulled, pull.wheel_slip)
             continue
         run = simulate(car, ratio, settings)
@@ -221,7 +221,7 @@ def test_more_sled_weight_a_larger_reduction():
     assert heavy.design(heavy.best)["gearbox_ratio"] > alone
     # each sled metric is the single pull's
     k = heavy.best
-    single = events.sled_pull(study.vehicle.replace(**study.event("sled_pull").road),
+    single = sled.sled_pull(study.vehicle.replace(**study.event("sled_pull").road),
                               result.inputs["gearbox_ratio"][k], study.settings)
     assert pulled[k] == pytest.approx(single.distance_pulled, rel=SAME_PULL)
 

@@ -28,16 +28,16 @@ def default_solver() -> str:
     return "exact"
 
 
-def _check_constant_hitch(vehicle, designs=None):
+def check_constant_hitch(vehicle, designs=None):
     """The solvers take a constant hitch: a pull growing with distance is a
-    sled pull (:func:`cvtsim.analysis.events.sled_pull`)."""
+    sled pull (:func:`cvtsim.analysis.events.sled.sled_pull`)."""
     growth = vehicle.hitch_force_growth
     if isinstance(designs, dict) and "hitch_force_growth" in designs:
         growth = np.max(np.abs(np.asarray(designs["hitch_force_growth"], dtype=float)))
     if growth != 0.0:
         raise ParameterError("hitch_force_growth", float(growth),
                              "a pull growing with distance is run by the sled pull "
-                             "(cvtsim.analysis.events.sled_pull); a run takes 0 here")
+                             "(cvtsim.analysis.events.sled.sled_pull); a run takes 0 here")
 
 
 def _check_solver(solver):
@@ -54,7 +54,7 @@ def simulate(vehicle: Vehicle, gearbox_ratio: float | None = None,
     naming the argument, as the vehicle file's checks do."""
     solver = _check_solver(solver)
     vehicle = check_vehicle(vehicle)
-    _check_constant_hitch(vehicle)
+    check_constant_hitch(vehicle)
     settings = RunSettings() if settings is None else check_settings(settings)
     if gearbox_ratio is not None:
         gearbox_ratio = check_gearbox_ratio(gearbox_ratio, vehicle)
@@ -135,7 +135,7 @@ def simulate_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None 
     """
     solver = _check_solver(solver)
     vehicle = check_vehicle(vehicle)
-    _check_constant_hitch(vehicle, designs)
+    check_constant_hitch(vehicle, designs)
     settings = RunSettings() if settings is None else check_settings(settings)
     columns = designs_of(vehicle, designs, check=not checked)
     n = len(next(iter(columns.values())))

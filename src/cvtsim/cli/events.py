@@ -15,7 +15,7 @@ from cvtsim.cli.main import (QuantityParam, apply_run_options, json_option, load
 
 
 def format_sled(pull, name: str, vehicle) -> str:
-    """The readable summary of a one-design :class:`cvtsim.analysis.events.SledPullBatch`
+    """The readable summary of a one-design :class:`cvtsim.analysis.events.sled_batch.SledPullBatch`
     of ``vehicle``."""
     ratio = float(pull.gearbox_ratio[0])
     lines = [name, f"sled pull at gearbox ratio {ratio:.4f}: "
@@ -52,7 +52,7 @@ def sled_command(vehicle, sets, ratio, max_time, as_json):
       cvtsim sled --set "hitch_force_longitudinal=300 N" --set hitch_force_growth=40
       cvtsim sled my_car.toml --ratio 9 --json
     """
-    from cvtsim.analysis import events  # noqa: PLC0415
+    from cvtsim.analysis.events import sled_batch  # noqa: PLC0415
 
     loaded = load(vehicle, ratio, sets)
     settings = loaded.settings
@@ -67,7 +67,7 @@ def sled_command(vehicle, sets, ratio, max_time, as_json):
         except ParameterError as error:
             raise CliError(f"--max-time = {max_time:g} s: {error.allowed}") from None
     car = loaded.vehicle
-    pull = events.sled_pull_batch(car, [car.gearbox_ratio], settings)
+    pull = sled_batch.sled_pull_batch(car, [car.gearbox_ratio], settings)
     if as_json:
         row = pull.rows()[0]
         row.update(hitch_force_longitudinal=float(car.hitch_force_longitudinal),
@@ -95,14 +95,14 @@ def hill_command(vehicle, sets, ratio, distance, max_grade, as_json):
       cvtsim hill --ratio 9
       cvtsim hill baja2025 --distance "100 ft" --json
     """
-    from cvtsim.analysis import events  # noqa: PLC0415
+    from cvtsim.analysis.events import hill  # noqa: PLC0415
     from cvtsim.cli.main import CliError  # noqa: PLC0415
 
     if max_grade >= math.pi / 2:
         raise CliError(f"--max-grade = {math.degrees(max_grade):g} deg: must be less than 90 deg")
     loaded = load(vehicle, ratio, sets)
     settings = apply_run_options(loaded.settings, distance=distance)
-    climb = events.steepest_grade(loaded.vehicle, None, settings, max_grade=max_grade,
+    climb = hill.steepest_grade(loaded.vehicle, None, settings, max_grade=max_grade,
                                   with_run=False)
     if as_json:
         click.echo(json.dumps({"vehicle": loaded.name, **climb.summary()}, indent=2))

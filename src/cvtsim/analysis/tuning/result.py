@@ -99,7 +99,7 @@ class TuneResult:
         return TuneResult.of(study, ev, self.origin, self.current)
 
     def steepest_grades_for(self, hill: Event) -> dict:
-        from cvtsim.analysis.events import steepest_grade  # noqa: PLC0415
+        from cvtsim.analysis.events.hill import steepest_grade  # noqa: PLC0415
 
         out = {}
         for label, row in (("best", self.best), ("current", self.current)):
@@ -224,7 +224,7 @@ class TuneResult:
     def event_runs(self) -> dict:
         """For each event, the best and the current design's runs: ``{event:
         [(label, RunResult or SledPull), ...]}``."""
-        from cvtsim.analysis.events import sled_pull  # noqa: PLC0415
+        from cvtsim.analysis.events.sled import sled_pull  # noqa: PLC0415
         from cvtsim.simulate import simulate  # noqa: PLC0415
 
         out = {}

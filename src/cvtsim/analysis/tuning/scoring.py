@@ -160,7 +160,7 @@ def evaluate(study: Study, inputs: dict, progress=None, workers=None,
     no event: its metrics are NaN, and its slip flags False but in the event
     that ruled it out. ``screen=False`` runs every valid design in every event.
     """
-    from cvtsim.analysis import events as events_module  # noqa: PLC0415
+    from cvtsim.analysis.events import sled_batch  # noqa: PLC0415
     from cvtsim.simulate import simulate_batch  # noqa: PLC0415
 
     columns = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in inputs.items()}
@@ -203,7 +203,7 @@ def evaluate(study: Study, inputs: dict, progress=None, workers=None,
             designs = dict(rows)
             designs.update({name: np.full(ok.size, value) for name, value in event.road.items()
                             if name != "grade"})
-            pull = events_module.sled_pull_batch(car, designs, settings)
+            pull = sled_batch.sled_pull_batch(car, designs, settings)
             metric[ok] = pull.distance_pulled
             slip[ok] = pull.wheel_slip
             finished[ok] = True

@@ -1,7 +1,7 @@
 """Tuning the drivetrain for the events a Baja car is scored on: a study
 (:mod:`cvtsim.io.studyfile`) evaluated over the grid of all its design inputs'
 combinations, one batch an event (:func:`cvtsim.simulate.simulate_batch`,
-:func:`cvtsim.analysis.events.sled_pull_batch`), its best cells refined, and scored.
+:func:`cvtsim.analysis.events.sled_batch.sled_pull_batch`), its best cells refined, and scored.
 
 * Each event's metric: the acceleration's traversal time, the hill climb's
   time up the grade (a design that does not reach the distance scores no
