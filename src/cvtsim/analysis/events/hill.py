@@ -5,7 +5,6 @@ grade)."""
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
@@ -13,7 +12,8 @@ import numpy as np
 
 from cvtsim.analysis.events.sled_batch import pull_batch
 from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
-from cvtsim.results.run import RunResult, json_ready
+from cvtsim.results.export import Exportable, json_ready
+from cvtsim.results.run import RunResult
 from cvtsim.simulate import check_constant_hitch, simulate
 
 #: Grade resolution of :func:`steepest_grade` [rad] (0.01 deg).
@@ -27,7 +27,7 @@ def hill_run(vehicle: Vehicle, grade: float, gearbox_ratio: float | None = None,
 
 
 @dataclass(frozen=True)
-class HillClimb:
+class HillClimb(Exportable):
     """The steepest grade [rad] a car climbs at ``gearbox_ratio``: it starts
     and covers ``distance`` within ``max_time``; ``grade`` is None when it
     cannot climb even level ground (``message`` says why)."""
@@ -48,8 +48,8 @@ class HillClimb:
             "traversal_time": self.traversal_time,
         })
 
-    def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps(self.summary(), indent=indent)
+    def json_data(self) -> dict:
+        return self.summary()
 
 
 def _climbs(vehicle, ratio, grades, settings):

@@ -9,7 +9,6 @@ distance."""
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,11 +18,11 @@ from cvtsim.model import phases
 from cvtsim.model.model import INPUTS, Model
 from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.physics.cvt import GOVERNED, OVERDRIVE
-from cvtsim.results.run import json_ready
+from cvtsim.results.export import Exportable, json_ready
 
 
 @dataclass(frozen=True)
-class SledPull:
+class SledPull(Exportable):
     """A pull against ``R_hx + k s`` until the car stalls: ``distance_pulled``
     [m] (where the speed fell to :data:`STALL_SPEED`, or 0 if it cannot
     start), the time it took, the highest speed, whether the tyres slid and
@@ -47,8 +46,8 @@ class SledPull:
             "message": self.message,
         })
 
-    def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps(self.summary(), indent=indent)
+    def json_data(self) -> dict:
+        return self.summary()
 
 
 def _with_hitch(base: Model, pull: float) -> Model:

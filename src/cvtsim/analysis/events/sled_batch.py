@@ -4,8 +4,6 @@ events located on the method's continuous extension."""
 
 from __future__ import annotations
 
-import json
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +14,7 @@ from cvtsim.model import phases
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
 from cvtsim.model.model import Model
 from cvtsim.params.vehicle import RunSettings, Vehicle
-from cvtsim.results.run import json_ready
+from cvtsim.results.export import Column, Exportable, flag_cell, json_ready, number_cell
 from cvtsim.solvers.dop853 import dense
 
 #: Below this speed [m/s] a sled pull has stalled (the car's speed back to zero:
@@ -47,10 +45,12 @@ SLED_COLUMNS = (
     ("final_hitch_force", "N"),
     ("cannot_start", "-"),
 )
+#: The columns of :data:`SLED_COLUMNS` that hold yes or no.
+FLAG_COLUMNS = ("stalled", "wheel_slip", "cannot_start")
 
 
 @dataclass(frozen=True)
-class SledPullBatch:
+class SledPullBatch(Exportable):
     """:func:`sled_pull` for every design of a batch, one array entry a
     design: ``distance_pulled`` [m], ``time`` [s] (to the stall, or
     ``max_time``), ``top_speed`` [m/s], ``stalled``, ``wheel_slip``,
@@ -96,37 +96,15 @@ class SledPullBatch:
         lists = [np.asarray(cols[k]).tolist() for k, _ in self.headings()]
         return [json_ready(dict(zip(keys, row))) for row in zip(*lists)]
 
-    def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps({"max_time": self.settings.max_time,
-                           "pulls": self.rows()}, indent=indent)
+    def json_data(self) -> dict:
+        return {"max_time": self.settings.max_time, "pulls": self.rows()}
 
-    def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
-        """One row a design, header ``name [unit]``. Returns the text when
-        ``path`` is None; else writes the file whole (refusing an existing
-        one unless ``overwrite``)."""
-        import csv  # noqa: PLC0415
-        import io  # noqa: PLC0415
-
-        from cvtsim.results.run import write_or_return  # noqa: PLC0415
-
-        buffer = io.StringIO()
-        writer = csv.writer(buffer, lineterminator="\n")
-        heads = self.headings()
-        writer.writerow([f"{k} [{u}]" for k, u in heads])
+    def table(self) -> list[Column]:
+        """One column a varied input, then one a figure (:data:`SLED_COLUMNS`);
+        one row a design."""
         cols = self.columns()
-        lists = [np.asarray(cols[k]).tolist() for k, _ in heads]
-        for row in zip(*lists):
-            writer.writerow([_cell(x) for x in row])
-        return write_or_return(buffer.getvalue(), path, overwrite)
-
-
-def _cell(x) -> str:
-    if isinstance(x, bool):
-        return "true" if x else "false"
-    if isinstance(x, float):
-        return f"{x:.10g}" if math.isfinite(x) else ""
-    return str(x)
-
+        return [Column(k, u, cols[k], flag_cell if k in FLAG_COLUMNS else number_cell)
+                for k, u in self.headings()]
 
 
 def _crossed(g0, g1, sense):
