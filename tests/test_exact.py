@@ -657,7 +657,7 @@ def test_phases_at_once_or_one_by_one(reference):
     """Rows in different phases are evaluated phase by phase, as slices
     (rows sorted by phase) or as subsets: the same floats either way, and
     the same as each row evaluated alone."""
-    from cvtsim.model import limits
+    from cvtsim.model import limits, phases
 
     rng = np.random.default_rng(7)
     ratios = rng.uniform(3.0, 16.0, 60)
@@ -669,7 +669,7 @@ def test_phases_at_once_or_one_by_one(reference):
     results = []
     for order in (None, np.argsort(phase, kind="stable")):
         k = np.arange(60) if order is None else order
-        a, margin = limits.in_phases(limits.accel_margin, model.take(k), x[k], phase[k])
+        a, margin = limits.in_phases(phases.grip, model.take(k), x[k], phase[k])
         back = np.empty_like(a), np.empty_like(margin)
         back[0][k], back[1][k] = a, margin
         results.append(back)
@@ -677,7 +677,7 @@ def test_phases_at_once_or_one_by_one(reference):
         np.testing.assert_array_equal(other[0], results[0][0])
         np.testing.assert_array_equal(other[1], results[0][1])
     for i in (0, 17, 59):
-        alone = limits.in_phases(limits.accel_margin, model.take(slice(i, i + 1)),
+        alone = limits.in_phases(phases.grip, model.take(slice(i, i + 1)),
                                  x[i:i + 1], phase[i:i + 1])
         np.testing.assert_array_equal(alone[0][0], results[0][0][i])
 

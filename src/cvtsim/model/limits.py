@@ -70,12 +70,12 @@ def illinois(g, ga, gb, acc: Accuracy = DEFAULT_ACCURACY):
 
 
 def in_phases(fn, model, x, phase):
-    """``fn(sub, x, p)`` (a tuple of arrays shaped like ``x``) for the rows of
+    """``fn(sub, p, x)`` (a tuple of arrays shaped like ``x``) for the rows of
     ``x`` (shape (k, m)), each with its own design (``model`` has k rows)
     and its own ``phase`` (shape (k,)); ``sub`` is the rows' model shaped to
     broadcast against their speeds."""
     if phase.size and (phase == phase[0]).all():
-        return fn(model.take(slice(None), column=True), x, int(phase[0]))
+        return fn(model.take(slice(None), column=True), int(phase[0]), x)
     if np.all(phase[1:] >= phase[:-1]):  # sorted by phase: each phase a slice
         ends = np.searchsorted(phase, np.arange(GOVERNED + 2))
         groups = [(slice(ends[p], ends[p + 1]), p) for p in range(GOVERNED + 1)
@@ -84,7 +84,7 @@ def in_phases(fn, model, x, phase):
         groups = [(np.nonzero(phase == p)[0], p) for p in np.unique(phase)]
     out = None
     for k, p in groups:
-        res = fn(model.take(k, column=True), x[k], int(p))
+        res = fn(model.take(k, column=True), int(p), x[k])
         if out is None:
             out = tuple(np.empty(x.shape) for _ in res)
         for whole, part in zip(out, res):
@@ -92,24 +92,32 @@ def in_phases(fn, model, x, phase):
     return out
 
 
-def accel(model, speed, phase):
-    """Eq 15 with the phase (an int) held, as a tuple (for :func:`in_phases`)."""
+def accel(model, phase, speed):
+    """Eq 15 with the phase (an int) held, as a tuple (for :func:`in_phases`;
+    :func:`cvtsim.model.phases.grip` gives eq 15 with the slip margin)."""
     return (phases.grip(model, phase, speed, margin=False),)
 
 
-def accel_margin(model, speed, phase):
-    """Eq 15 and eq 15 - eq 28 with the phase (an int) held."""
-    return phases.grip(model, phase, speed)
-
-
 def grip_at(model, v, phase, which):
-    """Eq 15 (``which`` = 0) or eq 15 - eq 28 (1) at vehicle speeds ``v`` (one
-    a design of ``model``) with gripping tyres, each in its own ``phase``."""
+    """Eq 15 (``which`` = 0) or the slip margin (1) at vehicle speeds ``v``
+    (one a design of ``model``) with gripping tyres, each in its own
+    ``phase`` (:func:`cvtsim.model.phases.grip`)."""
+    phase = np.asarray(phase)
+    if phase.size and (phase == phase.flat[0]).all():
+        out = phases.grip(model, int(phase.flat[0]), v)[which]
+        return np.broadcast_to(np.asarray(out, dtype=float), (len(v),)).copy()
     out = np.empty(len(v))
     for p in np.unique(phase):
         k = np.nonzero(phase == p)[0]
         out[k] = phases.grip(model.take(k), int(p), v[k])[which]
     return out
+
+
+def slip_margin(model, v, phase):
+    """The slip margin, eq 15 - eq 28 (the tyres slip where it is positive),
+    at vehicle speeds ``v`` (one a design of ``model``) with gripping tyres,
+    each in its own ``phase`` [m/s^2]."""
+    return grip_at(model, v, phase, 1)
 
 
 def polish(model, phase, which, xl, xr, shift=0.0, acc: Accuracy = DEFAULT_ACCURACY):
@@ -184,7 +192,7 @@ def _refine_peaks(pairs, x, a, margin, phase, threshold, iterations: int = 40):
     golden = 0.5 * (math.sqrt(5.0) - 1.0)
 
     def f(z):
-        return in_phases(accel_margin, sub, z[:, None], ph)[1][:, 0]
+        return in_phases(phases.grip, sub, z[:, None], ph)[1][:, 0]
 
     c, d = hi - golden * (hi - lo), lo + golden * (hi - lo)
     fc, fd = f(c), f(d)
@@ -209,7 +217,7 @@ def _refine_peaks(pairs, x, a, margin, phase, threshold, iterations: int = 40):
         new = f(np.where(left, c, d))
         fc, fd = np.where(left, new, fd), np.where(left, fc, new)
     xv = np.where(fc > fd, c, d)
-    av, mv = in_phases(accel_margin, sub, xv[:, None], ph)
+    av, mv = in_phases(phases.grip, sub, xv[:, None], ph)
     better = mv[:, 0] > margin[j, k]
     j, k = j[better], k[better]
     x[j, k], a[j, k], margin[j, k] = xv[better], av[better, 0], mv[better, 0]
@@ -259,7 +267,7 @@ def scan_at(model, bounds, v_from, acc, samples, check=False):
     lo, hi = lo[row, phase], hi[row, phase]
     x = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, samples)
     pairs = model.take(row)
-    a, margin = in_phases(accel_margin, pairs, x, phase)
+    a, margin = in_phases(phases.grip, pairs, x, phase)
     threshold = np.where(v_from[row] > 0.0, acc.regrip_margin, 0.0)
     if check:
         hides_top = may_hide_a_root(a)

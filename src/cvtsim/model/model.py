@@ -259,10 +259,6 @@ class Model:
         """Eq 15 at a vehicle speed with gripping tyres [m/s^2]; zero once governed."""
         return phases.power_limited_acceleration(self, speed, drive, road)
 
-    def slip_margin(self, speed):
-        """Eq 15 - eq 28 [m/s^2]; the tyres slip where it is positive."""
-        return self.power_limited_acceleration(speed) - self.road(speed).traction_limit
-
     def rear_axle_load(self, road, acceleration):
         """Dynamic rear axle load W_r, eq 1 (eq 27 on level ground) [N]."""
         return traction.rear_axle_load_at(road.moment, self.mass, acceleration,

@@ -162,16 +162,16 @@ def checked_resistance(model, drag):
 
 
 def grip(model, phase: int, speed, margin: bool = True):
-    """Eq 15 with gripping tyres in ``phase`` (an int; zero once governed)
-    at vehicle speed ``speed``, and with ``margin`` also eq 15 less the
-    traction limit (the tyres slip where it is positive) [m/s^2]."""
+    """Eq 15 with gripping tyres in ``phase`` (an int; once governed, held by
+    :func:`governor_hold`) at vehicle speed ``speed``, and with ``margin``
+    also the slip margin, eq 15 less the traction limit (the tyres slip where
+    it is positive) [m/s^2]: the one place either is worked out."""
     m = model
     d = drive(m, phase, speed)
     drag, moment = drag_and_moment(m, speed)
     a = dynamics.acceleration(d.tractive_force, drag, m.rolling_force, d.effective_mass,
                               m.other_force)
-    if phase == GOVERNED:
-        a = 0.0 * a
+    a = governor_hold(phase, a)
     if not margin:
         return a
     limit = traction.traction_limit(m.static_friction, moment, m.wheelbase, m.cg_height,
@@ -211,14 +211,17 @@ def slide(model, phase: int, speed, road_speed):
     return a, surface
 
 
-def governor_hold(phase: int, surface_rate):
-    """The governor holds sliding wheels at the governed speed while eq 29
-    would speed them up."""
+def governor_hold(phase: int, rate):
+    """The governor's rule: at the governed speed it holds the speed while
+    the drive would push beyond it, and lets it fall where the drive cannot
+    hold it (``rate`` at most zero in the governed phase). The same rule for
+    the car with gripping tyres (``rate`` eq 15, :func:`grip`) and for the
+    wheels' surface while they slide (``rate`` r times eq 29, :func:`slide`)."""
     if phase != GOVERNED:
-        return surface_rate
-    if isinstance(surface_rate, float):
-        return min(surface_rate, 0.0)
-    return np.minimum(surface_rate, 0.0)
+        return rate
+    if isinstance(rate, float):
+        return min(rate, 0.0)
+    return np.minimum(rate, 0.0)
 
 
 # -- phases per entry -------------------------------------------------------------

@@ -9,9 +9,10 @@ from __future__ import annotations
 import numpy as np
 
 from cvtsim.model import phases
+from cvtsim.model.limits import slip_margin
 from cvtsim.model.model import Model
 from cvtsim.params.vehicle import Vehicle
-from cvtsim.physics.cvt import GOVERNED, OVERDRIVE
+from cvtsim.physics.cvt import OVERDRIVE
 
 #: The tyres of a design in the batch sled pull: gripping, sliding (the surface
 #: speed by eq 29), sliding with no sliding speed (the wheels follow the car),
@@ -45,7 +46,7 @@ class Pull:
         return base.with_hitch_force(self.pull(s, rows))
 
 
-def groups(key):
+def _groups(key):
     """(index, key value) of each group of equal ``key``."""
     first = int(key[0]) if key.size else 0
     if key.size == 0 or (key == first).all():
@@ -58,20 +59,18 @@ def rates(m: Model, mode, y, out=None, q=None):
     at states ``y`` (shape (3, k)), each design gripping, sliding, sliding
     with no sliding speed, or sliding with its surface speed held at a phase
     boundary (``mode``; ``q``, the phase below the boundary, for those):
-    :func:`phases.grip` (the governor holding the speed) and
-    :func:`phases.slide` with the governor's hold, as :func:`sled_pull` has them."""
+    :func:`phases.grip` and :func:`phases.slide`, both with the governor's
+    hold (:func:`phases.governor_hold`)."""
     out = np.empty_like(y) if out is None else out
     v, u = y[0], y[1]
     x = np.maximum(v, 0.0)
     key = np.where(mode == GRIP, phases.phase_at(m, x), 10 * mode + phases.phase_at(m, u))
     if q is not None:  # gripping and sliding: the (surface) speed's phase is the step's
         key = np.where(mode == GRIP, q, np.where(mode == LOCKED, key, 10 * mode + q))
-    for k, p in groups(np.asarray(key, dtype=int)):
+    for k, p in _groups(np.asarray(key, dtype=int)):
         sub = m if isinstance(k, slice) else m.take(k)
         if p < 10:
-            a = phases.grip(sub, OVERDRIVE if p == GOVERNED else p, x[k], margin=False)
-            if p == GOVERNED:
-                a = np.minimum(a, 0.0)
+            a = phases.grip(sub, p, x[k], margin=False)
             out[0, k] = a
             out[1, k] = a
         elif p // 10 == GRIP_HELD:
@@ -97,13 +96,9 @@ def side_rate(m: Model, v, u, p, gripping):
     return np.where(gripping, out[0], out[1])
 
 
-def margins(m: Model, v):
-    """Eq 15 less the traction limit with gripping tyres at vehicle speeds
-    ``v`` (the overdrive's at the governed speed), as :func:`sled_pull`'s onset."""
+def onset_margin(m: Model, v):
+    """The slip margin (:func:`cvtsim.model.limits.slip_margin`) that starts a
+    slide in the pull: with gripping tyres at vehicle speeds ``v``, at the
+    governed speed that of overdrive (the drive unheld)."""
     x = np.maximum(v, 0.0)
-    out = np.empty_like(x)
-    key = np.minimum(np.asarray(phases.phase_at(m, x), dtype=int), OVERDRIVE)
-    for k, p in groups(key):
-        sub = m if isinstance(k, slice) else m.take(k)
-        out[k] = phases.grip(sub, p, x[k])[1]
-    return out
+    return slip_margin(m, x, np.minimum(np.asarray(phases.phase_at(m, x), dtype=int), OVERDRIVE))

@@ -17,7 +17,7 @@ from cvtsim.analysis.events.sled_batch import DEFAULT_REGRIP, STALL_SPEED
 from cvtsim.model import phases
 from cvtsim.model.model import INPUTS, Model
 from cvtsim.params.vehicle import RunSettings, Vehicle
-from cvtsim.physics.cvt import GOVERNED, OVERDRIVE
+from cvtsim.physics.cvt import OVERDRIVE
 from cvtsim.results.export import Exportable, json_ready
 
 
@@ -59,11 +59,8 @@ def _with_hitch(base: Model, pull: float) -> Model:
 
 
 def _grip_accel(m, v):
-    """Eq 15 with gripping tyres; in the governed phase the governor holds the
-    speed only while eq 15 of overdrive would push beyond it."""
+    """Eq 15 with gripping tyres (the governor's hold in the governed phase)."""
     p = int(phases.phase_at(m, v))
-    if p == GOVERNED:
-        return min(0.0, float(phases.grip(m, OVERDRIVE, v, margin=False))), p
     return float(phases.grip(m, p, v, margin=False)), p
 
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cvtsim.analysis.events.pull_rates import (GRIP, GRIP_HELD, HELD, LOCKED, SLIDE, Pull,
-                                               margins, rates, side_rate)
+                                               onset_margin, rates, side_rate)
 from cvtsim.model import phases
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
 from cvtsim.model.model import Model
@@ -172,7 +172,7 @@ def pull_batch(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, dis
     y = np.zeros((3, n))
     m0 = pull.model(y[2])
     a0 = rates(m0, np.full(n, GRIP), y)[0]
-    marg = margins(m0, y[0])
+    marg = onset_margin(m0, y[0])
     mode = np.where(marg > 0.0, SLIDE, GRIP)
     f = rates(m0, mode, y)
     no_start = (a0 <= 0.0) | ((mode == SLIDE) & (f[0] <= 0.0))
@@ -214,7 +214,7 @@ def pull_batch(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, dis
             if a.size == 0:
                 continue
             f1 = K[n_stages]
-            marg1 = margins(m1, y1[0])
+            marg1 = onset_margin(m1, y1[0])
             ya, y1a, ma, qa, ha = y[:, a], y1[:, a], mode[a], q[a], hs[a]
             held_a = np.nonzero((ma == HELD) | (ma == GRIP_HELD))[0]
             lo1, hi1 = raw_lo[a].copy(), raw_hi[a].copy()
@@ -290,7 +290,7 @@ def pull_batch(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, dis
                         return z[2] - goal
                     mz = pull.model(z[2], ae[r])
                     if ev in (1, 3):
-                        return margins(mz, z[0]) - (0.0 if ev == 1 else DEFAULT_REGRIP)
+                        return onset_margin(mz, z[0]) - (0.0 if ev == 1 else DEFAULT_REGRIP)
                     return side_rate(mz, z[0], z[1], qa[e_[r]] + (ev == 5),
                                       ma[e_[r]] == GRIP_HELD)
 
@@ -335,7 +335,7 @@ def pull_batch(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, dis
                     wc = which[change]
                     yc = y_next[:, change]
                     mc = pull.model(yc[2], a[change])
-                    mg = margins(mc, yc[0])
+                    mg = onset_margin(mc, yc[0])
                     new, qn = mode_next[change].copy(), qa[change].copy()
                     # Grip events: the wheels at the car's speed.
                     gripping = np.isin(wc, (1, 2, 3))

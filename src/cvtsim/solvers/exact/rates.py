@@ -2,8 +2,8 @@
 vehicle speed, r times eq 29 for the tyre surface speed, ds/dt = v), for
 rows of designs each in its own CVT phase, composed from
 :func:`cvtsim.model.phases.slide`; and the event functions that the integrator of
-:mod:`.sliding` locates on it (eq 29 at a boundary, eq 15 - eq 28, the
-wheels spinning up)."""
+:mod:`.sliding` locates on it (eq 29 at a boundary, the wheels spinning up;
+the slip margin is :func:`cvtsim.model.limits.slip_margin`)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,6 @@ import numpy as np
 
 from cvtsim.model import phases
 from cvtsim.physics.cvt import GOVERNED
-from cvtsim.model.limits import grip_at
 
 
 def sliding_rates(model, q, held=None, locked=None, parked=None):
@@ -79,11 +78,6 @@ def spin(model, y, phase):
     (shape (n, 3)): whether sliding wheels at the vehicle speed would spin up."""
     out, raw = rates_at(model, y.T, phase)
     return raw - out[0]
-
-
-def grip_margin(model, v, phase):
-    """Eq 15 - eq 28 at vehicle speed ``v`` with gripping tyres in ``phase``."""
-    return grip_at(model, v, phase, 1)
 
 
 def surface_rate_at(model, v, speed, phase):

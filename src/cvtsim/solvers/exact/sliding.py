@@ -28,10 +28,10 @@ import numpy as np
 
 from cvtsim.model import phases
 from cvtsim.physics.cvt import GOVERNED
-from cvtsim.model.limits import illinois
+from cvtsim.model.limits import illinois, slip_margin
 from cvtsim.solvers import dop853 as dop
 from cvtsim.solvers.dop853 import dense
-from cvtsim.solvers.exact.rates import grip_margin, rates_at, sliding_rates, spin, surface_rate_at
+from cvtsim.solvers.exact.rates import rates_at, sliding_rates, spin, surface_rate_at
 
 A = dop.A[:dop.N_STAGES, :dop.N_STAGES]
 B = dop.B
@@ -234,8 +234,8 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
         if la_.any():
             lr = np.nonzero(la_)[0]
             margin0, margin1 = np.zeros(len(a)), np.zeros(len(a))
-            margin0[lr] = grip_margin(model.take(a[lr]), ya[lr, 0], qa[lr])
-            margin1[lr] = grip_margin(model.take(a[lr]), y1a[lr, 0], qa[lr])
+            margin0[lr] = slip_margin(model.take(a[lr]), ya[lr, 0], qa[lr])
+            margin1[lr] = slip_margin(model.take(a[lr]), y1a[lr, 0], qa[lr])
             spin0, spin1 = raw[a] - f[a, 0], raw1[a] - f1[a, 0]
             cross[lr, 6] = (margin0[lr] > 0.0) & (margin1[lr] <= 0.0)
             cross[lr, 7] = (spin0[lr] <= 0.0) & (spin1[lr] > 0.0)
@@ -275,7 +275,7 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
                  below0, below1),
                 (5, lambda z, r: surface_rate_at(model.take(a[r]), z[:, 0], hi_b[r], qa[r] + 1),
                  above0, above1),
-                (6, lambda z, r: grip_margin(model.take(a[r]), z[:, 0], qa[r]),
+                (6, lambda z, r: slip_margin(model.take(a[r]), z[:, 0], qa[r]),
                  margin0, margin1),
                 (7, lambda z, r: spin(model.take(a[r]), z, qa[r]), spin0, spin1),
                 (8, None, ya[:, 0], y1a[:, 0]),
@@ -364,7 +364,7 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
             if moved.any():
                 r = np.nonzero(moved)[0]
                 gr = model.take(a[r])
-                at = grip_margin(gr, y_next[r, 0], q_next[r]) <= 0.0
+                at = slip_margin(gr, y_next[r, 0], q_next[r]) <= 0.0
                 which[r[at]] = 6
                 spins = ~at & (spin(gr, y_next[r], q_next[r]) > 0.0)
                 locked_next[r[spins]] = False
@@ -376,7 +376,7 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
                 vg = y_next[r, 0]
                 gr = model.take(a[r])
                 qv = np.asarray(phases.phase_at(gr, vg), dtype=int)
-                on = np.nonzero(grip_margin(gr, vg, qv) > acc.regrip_margin)[0]
+                on = np.nonzero(slip_margin(gr, vg, qv) > acc.regrip_margin)[0]
                 if on.size:
                     r = r[on]
                     which[r] = -1
