@@ -29,13 +29,9 @@ import numpy as np
 from cvtsim.model import phases
 from cvtsim.physics.cvt import GOVERNED
 from cvtsim.model.limits import illinois, slip_margin
-from cvtsim.solvers import dop853 as dop
 from cvtsim.solvers.dop853 import dense
+from cvtsim.solvers.events_driver import Event, integrate
 from cvtsim.solvers.exact.rates import rates_at, sliding_rates, spin, surface_rate_at
-
-A = dop.A[:dop.N_STAGES, :dop.N_STAGES]
-B = dop.B
-
 
 def _step_cap(model, y, f, raw, q, bounds, held, locked, parked, acc):
     """The longest step each row may take so that no event can come and go
@@ -80,12 +76,6 @@ def _step_cap(model, y, f, raw, q, bounds, held, locked, parked, acc):
     return cap
 
 
-def _on_dense(gfun, y_old, F, rows):
-    """``x -> gfun(z(x), rows)`` with ``z`` the continuous extension of the
-    steps of ``rows`` (their states and coefficients taken once)."""
-    return lambda x: gfun(dense(y_old, F, x), rows)
-
-
 @dataclass
 class SlipBatch:
     t_end: np.ndarray
@@ -112,7 +102,8 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
 
     An explicit Runge-Kutta method of order 8 (DOP853: scipy's coefficients,
     error estimate and step-size control, per ratio) with events located on
-    its 7th-order continuous extension: the surface speed back down to the
+    its 7th-order continuous extension (:func:`cvtsim.solvers.events_driver.integrate`):
+    the surface speed back down to the
     vehicle speed (grip), the surface speed crossing a phase boundary (the
     right-hand side then changes formula, so a step never straddles one), the
     governor releasing the wheels, and the distance (recorded, not terminal).
@@ -123,89 +114,82 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
     part of the run (a slide to ``max_time`` at the longest step would cost
     thousands of steps).
     """
-    m = len(full)
-    bounds_all = full.bounds()
-    # Results, by row of the batch.
-    t_out = np.array(t0, dtype=float)
-    y_out = np.stack([v0, np.minimum(v0, bounds_all[:, 4]), s0], axis=1).astype(float)
-    traversal = np.full(m, np.nan)
-    v_dist = np.full(m, np.nan)
-    timed = np.zeros(m, dtype=bool)
-    steps = [[] for _ in range(m)] if record else None
-    # The state of the rows still sliding (compacted as rows finish).
-    rows = np.arange(m)
-    bounds = bounds_all
-    t = t_out.copy()
-    y = y_out.copy()
-    q = np.asarray(full.phase(y[:, 1]), dtype=int).reshape(m)
-    model = full
-    held = np.zeros(m, dtype=bool)  # surface speed held at the boundary above phase q
-    # The car standing, its tyres spinning: sliding friction that cannot move
-    # it (eq 28 with mu_k <= 0 at rest) holds it at rest rather than driving
-    # it backwards (the stepping solver's speed stops at zero too). At rest
-    # eq 28 depends on nothing that changes, so the car stands for good.
-    f, raw = rates_at(model, y.T, q)
-    f = f.T  # (rows, 3), as y
-    parked = (y[:, 0] <= 0.0) & (f[:, 0] <= 0.0)
-    f[parked, 0] = f[parked, 2] = 0.0
-    # Where eq 29 would slow the wheels below the vehicle at the onset (the
-    # sliding drive is weaker than the gripping one: in the clutching phase the
-    # clutch locks, eq 24 gives way to eq 16 at the fixed-ratio efficiency),
-    # the tyres grip and slip again at once: they slide with no sliding speed,
-    # the car at eq 28 with mu_k (the limit of the stepping solver's
-    # alternation), until eq 15 is back within eq 28 or eq 29 spins the wheels
-    # up after all.
-    locked = (f[:, 1] < f[:, 0]) & (q != GOVERNED)
-    if locked.any():
-        f[locked, 1] = f[locked, 0]
-    h = np.full(m, acc.first_step)
-    rejected = np.zeros(m, dtype=bool)
-    reached = s0 >= distance
-    ends = np.zeros(m, dtype=bool) if ends_at_distance is None else np.array(ends_at_distance,
-                                                                                dtype=bool)
-    rtol, atol = acc.rtol, acc.atol
-    n_stages, n_all = dop.N_STAGES, dop.N_STAGES_EXTENDED
-    # The stages, components first (stage, component, row) so that each
-    # component is contiguous, in one buffer reused by every step.
-    buffer = np.empty(n_all * 3 * m)
-    while rows.size:
-        k = rows.size
-        hs = np.minimum(np.minimum(h, _step_cap(model, y, f, raw, q, bounds, held, locked,
-                                                  parked, acc)),
-                        max_time - t)
-        K = buffer[:n_all * 3 * k].reshape(n_all, 3, k)
-        flat = K.reshape(n_all, 3 * k)
-        Y = np.ascontiguousarray(y.T)
-        K[0] = f.T
+    slide = _Slide(full, t0, s0, v0, distance, max_time, acc, record, ends_at_distance)
+    integrate(slide, slide.t_out.copy(), slide.y_out.copy(), slide.f0, max_time, acc.first_step,
+              acc.rtol, acc.atol)
+    return SlipBatch(slide.t_out, slide.y_out[:, 2].copy(), slide.y_out[:, 0].copy(),
+                     slide.traversal, slide.v_dist, slide.timed, slide.steps)
 
-        def state(coefficients, stages):
-            """Y + h (coefficients . K[:stages])."""
-            z = (coefficients @ flat[:stages]).reshape(3, k)
-            z *= hs
-            z += Y
-            return z
 
-        rates = sliding_rates(model, q, held, locked, parked)
-        for s in range(1, n_stages):
-            rates(state(A[s, :s], s), out=K[s])
-        Y1 = state(B, n_stages)
-        raw1 = rates(Y1, out=K[n_stages])[1]
-        y1, f1 = Y1.T, K[n_stages].T  # (rows, 3) views
-        # (A step that overflows, a phase's formula taken far beyond the
-        # phase, has no error estimate: it is rejected.)
-        # -- accepted steps (a: their positions among the active rows)
-        a, grow = dop.accept(flat, Y, Y1, hs, h, rejected, rtol, atol)
-        if a.size == 0:
-            continue
-        # (every row accepted, as on most steps: views, not copies)
-        taken = slice(None) if a.size == k else a
-        ya, y1a, qa, ha, ra = y[taken], y1[taken], q[taken], hs[taken], rows[taken]
-        lo_b = bounds[a, np.maximum(qa, 0)]
-        hi_b = bounds[a, np.minimum(qa + 1, 4)]
+class _Slide:
+    """The sliding tyres as a problem of :mod:`cvtsim.solvers.events_driver`:
+    the results by row of the batch, and the state of the rows still sliding
+    (compacted as rows finish) beside the driver's times, states and rates."""
+
+    def __init__(self, full, t0, s0, v0, distance, max_time, acc, record, ends_at_distance):
+        m = len(full)
+        bounds_all = full.bounds()
+        # Results, by row of the batch.
+        self.t_out = np.array(t0, dtype=float)
+        self.y_out = np.stack([v0, np.minimum(v0, bounds_all[:, 4]), s0], axis=1).astype(float)
+        self.traversal = np.full(m, np.nan)
+        self.v_dist = np.full(m, np.nan)
+        self.timed = np.zeros(m, dtype=bool)
+        self.steps = [[] for _ in range(m)] if record else None
+        self.record, self.distance, self.max_time, self.acc = record, distance, max_time, acc
+        # The state of the rows still sliding.
+        self.bounds = bounds_all
+        y = self.y_out
+        self.q = q = np.asarray(full.phase(y[:, 1]), dtype=int).reshape(m)
+        self.model = model = full
+        self.held = np.zeros(m, dtype=bool)  # surface speed held at the boundary above phase q
+        # The car standing, its tyres spinning: sliding friction that cannot move
+        # it (eq 28 with mu_k <= 0 at rest) holds it at rest rather than driving
+        # it backwards (the stepping solver's speed stops at zero too). At rest
+        # eq 28 depends on nothing that changes, so the car stands for good.
+        f, self.raw = rates_at(model, y.T, q)
+        f = f.T  # (rows, 3), as y
+        self.parked = parked = (y[:, 0] <= 0.0) & (f[:, 0] <= 0.0)
+        f[parked, 0] = f[parked, 2] = 0.0
+        # Where eq 29 would slow the wheels below the vehicle at the onset (the
+        # sliding drive is weaker than the gripping one: in the clutching phase the
+        # clutch locks, eq 24 gives way to eq 16 at the fixed-ratio efficiency),
+        # the tyres grip and slip again at once: they slide with no sliding speed,
+        # the car at eq 28 with mu_k (the limit of the stepping solver's
+        # alternation), until eq 15 is back within eq 28 or eq 29 spins the wheels
+        # up after all.
+        self.locked = locked = (f[:, 1] < f[:, 0]) & (q != GOVERNED)
+        if locked.any():
+            f[locked, 1] = f[locked, 0]
+        self.f0 = f
+        self.reached = s0 >= distance
+        self.ends = (np.zeros(m, dtype=bool) if ends_at_distance is None
+                     else np.array(ends_at_distance, dtype=bool))
+        self.gripped = None
+
+    # -- the driver's hooks -----------------------------------------------------------
+    def step_cap(self, t, y, f):
+        return _step_cap(self.model, y, f, self.raw, self.q, self.bounds, self.held,
+                         self.locked, self.parked, self.acc)
+
+    def stage_rates(self):
+        rates = sliding_rates(self.model, self.q, self.held, self.locked, self.parked)
+        return lambda z, out: rates(z, out=out)[1]
+
+    def extension_rates(self, rows):
+        me = self.model if rows.size == len(self.q) else self.model.take(rows)
+        return sliding_rates(me, self.q[rows], self.held[rows], self.locked[rows],
+                             self.parked[rows])
+
+    def events(self, step):
+        a, taken = step.a, step.taken
+        model, q, raw, raw1 = self.model, self.q, self.raw, step.end
+        ya, y1a, f, f1 = step.ya, step.y1a, step.f, step.f1
+        qa = q[taken]
+        self.lo_b = lo_b = self.bounds[a, np.maximum(qa, 0)]
+        self.hi_b = hi_b = self.bounds[a, np.minimum(qa + 1, 4)]
         gap0, gap1 = ya[:, 1] - ya[:, 0], y1a[:, 1] - y1a[:, 0]
-        ha_ = held[a]
-        la_ = locked[a]
-        pa_ = parked[a]
+        ha_, la_, pa_ = self.held[a], self.locked[a], self.parked[a]
         cross = np.zeros((len(a), 9), dtype=bool)
         # Grip: the surface speed back down to the vehicle speed (from a gap
         # of zero too: wheels that stop spinning up as soon as they start).
@@ -242,167 +226,147 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
         # The car comes to rest (eq 28 with mu_k braking it: too little grip
         # against the resistances).
         cross[:, 8] = ~pa_ & (ya[:, 0] > 0.0) & (y1a[:, 0] <= 0.0)
-        hit = ~reached[taken] & (ya[:, 2] < distance) & (y1a[:, 2] >= distance)
-        need = cross.any(axis=1) | hit
-        if record:
-            need[:] = True
-        if need.any():
-            x_end = np.ones(len(a))
-            which = np.full(len(a), -1)
-            e = np.nonzero(need)[0]
-            # The extra stages of the continuous extension, components first
-            # as the step's own.
-            Kc = K[:, :, a[e]]  # (stage, component, row)
-            me = model if e.size == k else model.take(a[e])
-            rates_e = sliding_rates(me, qa[e], held[a[e]], locked[a[e]], parked[a[e]])
-            dop.extra_stages(Kc, np.ascontiguousarray(ya[e].T), ha[e], rates_e)
-            F = np.zeros((dop.INTERPOLATOR_POWER, len(a), 3))
-            F[:, e] = dop.extension(Kc, ya[e], y1a[e], ha[e])
-            # Events linear in the state are located on their own polynomial.
-            linear = {
-                0: lambda r: (gap0[r], F[:, r, 1] - F[:, r, 0]),
-                1: lambda r: (ya[r, 1] - hi_b[r], F[:, r, 1]),
-                2: lambda r: (ya[r, 1] - lo_b[r], F[:, r, 1]),
-                8: lambda r: (ya[r, 0], F[:, r, 0]),
-            }
-            targets = [
-                (0, None, gap0, gap1),
-                (1, None, ya[:, 1] - hi_b, y1a[:, 1] - hi_b),
-                (2, None, ya[:, 1] - lo_b, y1a[:, 1] - lo_b),
-                (3, lambda z, r: rates_at(model.take(a[r]), z.T, qa[r])[1],
-                 raw[a], raw1[a]),
-                (4, lambda z, r: surface_rate_at(model.take(a[r]), z[:, 0], hi_b[r], qa[r]),
-                 below0, below1),
-                (5, lambda z, r: surface_rate_at(model.take(a[r]), z[:, 0], hi_b[r], qa[r] + 1),
-                 above0, above1),
-                (6, lambda z, r: slip_margin(model.take(a[r]), z[:, 0], qa[r]),
-                 margin0, margin1),
-                (7, lambda z, r: spin(model.take(a[r]), z, qa[r]), spin0, spin1),
-                (8, None, ya[:, 0], y1a[:, 0]),
-            ]
-            for col, gfun, g0, g1 in targets:
-                r = np.nonzero(cross[:, col])[0]
-                if r.size == 0:
-                    continue
-                if gfun is None:
-                    x = illinois(partial(dense, *linear[col](r)), g0[r], g1[r])
-                else:
-                    x = illinois(_on_dense(gfun, ya[r], F[:, r], r), g0[r], g1[r])
-                first = x < x_end[r]
-                x_end[r[first]] = x[first]
-                which[r[first]] = col
-            r = np.nonzero(hit)[0]
-            if r.size:
-                x = illinois(partial(dense, ya[r, 2] - distance, F[:, r, 2]),
-                              ya[r, 2] - distance, y1a[r, 2] - distance)
-                now = x <= x_end[r]
-                rr = r[now]
-                traversal[ra[rr]] = t[a[rr]] + x[now] * ha[rr]
-                v_dist[ra[rr]] = dense(ya[rr], F[:, rr], x[now])[:, 0]
-                reached[a[rr]] = True
-            ev = which >= 0
-            y_next = y1a.copy()
-            if ev.any():
-                r = np.nonzero(ev)[0]
-                y_next[r] = dense(ya[r], F[:, r], x_end[r])
-                # Gripping again: the vehicle speed is the surface speed (to the
-                # bit: wheels held at a boundary grip exactly on it).
-                r = np.nonzero(which == 0)[0]
-                y_next[r, 0] = y_next[r, 1]
-            if record:
-                for j in range(len(a)):
-                    steps[ra[j]].append((int(qa[j]) + int(ha_[j]), float(t[a[j]]), float(ha[j]),
-                                         float(x_end[j]), ya[j].copy(), F[:, j].copy()))
-            t[a] = t[a] + x_end * ha
-            q_next = qa.copy()
-            held_next = ha_.copy()
-            up, down, release = which == 1, which == 2, which == 3
-            q_next[up] += 1
-            q_next[down] -= 1
-            q_next[release] = GOVERNED - 1
-            y_next[up, 1] = bounds[a[up], q_next[up]]
-            y_next[down, 1] = bounds[a[down], q_next[down] + 1]
-            y_next[release, 1] = bounds[a[release], 4]
-            # A phase of no width (shift speed = governed speed: no overdrive) is
-            # passed through at once.
-            empty = up & (q_next < GOVERNED)
-            while empty.any():
-                r = np.nonzero(empty)[0]
-                through = bounds[a[r], q_next[r] + 1] <= y_next[r, 1]
-                q_next[r[through]] += 1
-                empty[r[~through]] = False
-                empty &= q_next < GOVERNED
-            # A boundary the surface speed cannot cross (eq 29 jumps from positive
-            # below it to negative above it, e.g. where the CVT efficiency drops):
-            # the wheels are held there, as the governor holds them (the stepping
-            # solver chatters across it).
-            for moving, lower in ((up & (q_next < GOVERNED) & ~la_, q_next - 1),
-                                  (down & ~la_, q_next)):
-                r = np.nonzero(moving)[0]
-                if r.size == 0:
-                    continue
-                gr, vr, br = model.take(a[r]), y_next[r, 0], y_next[r, 1]
-                stuck = ((surface_rate_at(gr, vr, br, lower[r]) > 0.0)
-                         & (surface_rate_at(gr, vr, br, lower[r] + 1) <= 0.0))
-                q_next[r[stuck]] = lower[r[stuck]]
-                held_next[r[stuck]] = True
-            off_down, off_up = which == 4, which == 5
-            held_next[off_down | off_up] = False
-            q_next[off_up] += 1
-            locked_next = la_ & (which != 7)
-            parked_next = pa_.copy()
-            stop = which == 8
-            if stop.any():
-                r = np.nonzero(stop)[0]
-                y_next[r, 0] = 0.0
-                at_rest = phases.slide(model.take(a[r]), 0, np.zeros(r.size), np.zeros(r.size))[0]
-                parked_next[r] = at_rest <= 0.0
-                locked_next[r] &= ~parked_next[r]
-            # A phase change of a locked row changes eq 15, eq 28 and eq 29's
-            # formulas: it may grip there (eq 15 within eq 28) or spin up at once.
-            moved = locked_next & ((which == 1) | (which == 2))
-            if moved.any():
-                r = np.nonzero(moved)[0]
-                gr = model.take(a[r])
-                at = slip_margin(gr, y_next[r, 0], q_next[r]) <= 0.0
-                which[r[at]] = 6
-                spins = ~at & (spin(gr, y_next[r], q_next[r]) > 0.0)
-                locked_next[r[spins]] = False
-            # Back to no sliding speed while eq 15 still exceeds eq 28: the tyres
-            # go on sliding (section IV.D), with no sliding speed, rather than
-            # grip and slip again at once.
-            r = np.nonzero(which == 0)[0]
-            if r.size:
-                vg = y_next[r, 0]
-                gr = model.take(a[r])
-                qv = np.asarray(phases.phase_at(gr, vg), dtype=int)
-                on = np.nonzero(slip_margin(gr, vg, qv) > acc.regrip_margin)[0]
-                if on.size:
-                    r = r[on]
-                    which[r] = -1
-                    y_next[r, 1] = y_next[r, 0]
-                    q_next[r] = qv[on]
-                    held_next[r] = False
-                    locked_next[r] = True
-            y[a] = y_next
-            q[a] = q_next
-            held[a] = held_next
-            locked[a] = locked_next
-            parked[a] = parked_next
-            f[a], raw[a] = f1[a], raw1[a]
-            if ev.any():
-                r = np.nonzero(ev)[0]
-                mr = model if r.size == k else model.take(a[r])
-                out, raw[a[r]] = sliding_rates(mr, q_next[r], held_next[r],
-                                               locked_next[r], parked_next[r])(y_next[r].T)
-                f[a[r]] = out.T
-        else:
-            # A quiet step (most of them): no event within it, the distance
-            # not reached; the step's end is the new state.
-            which = None
-            y[taken], f[taken], raw[taken] = y1a, f1[taken], raw1[taken]
-            t[taken] = t[taken] + ha
-        h[taken] = ha * grow
+        distance = self.distance
+        self.hit = ~self.reached[taken] & (ya[:, 2] < distance) & (y1a[:, 2] >= distance)
+        need = self.hit | self.record
+        # Events linear in the state are located on their own polynomial.
+        events = [
+            Event(cross[:, 0], gap0, gap1, linear=(1, 0)),
+            Event(cross[:, 1], ya[:, 1] - hi_b, y1a[:, 1] - hi_b, linear=(1, None)),
+            Event(cross[:, 2], ya[:, 1] - lo_b, y1a[:, 1] - lo_b, linear=(1, None)),
+            Event(cross[:, 3], raw[a], raw1[a],
+                  lambda z, r: rates_at(model.take(a[r]), z.T, qa[r])[1]),
+            Event(cross[:, 4], below0, below1,
+                  lambda z, r: surface_rate_at(model.take(a[r]), z[:, 0], hi_b[r], qa[r])),
+            Event(cross[:, 5], above0, above1,
+                  lambda z, r: surface_rate_at(model.take(a[r]), z[:, 0], hi_b[r], qa[r] + 1)),
+            Event(cross[:, 6], margin0, margin1,
+                  lambda z, r: slip_margin(model.take(a[r]), z[:, 0], qa[r])),
+            Event(cross[:, 7], spin0, spin1, lambda z, r: spin(model.take(a[r]), z, qa[r])),
+            Event(cross[:, 8], ya[:, 0], y1a[:, 0], linear=(0, None)),
+        ]
+        return events, need
+
+    def located(self, step, x_end):
+        """The distance, where a step covers it (recorded, not an event)."""
+        r = np.nonzero(self.hit)[0]
+        if r.size == 0:
+            return
+        ya, F, ha, a, distance = step.ya, step.F, step.ha, step.a, self.distance
+        x = illinois(partial(dense, ya[r, 2] - distance, F[:, r, 2]),
+                     ya[r, 2] - distance, step.y1a[r, 2] - distance)
+        now = x <= x_end[r]
+        rr = r[now]
+        ra = step.rows[step.taken]
+        self.traversal[ra[rr]] = step.t[a[rr]] + x[now] * ha[rr]
+        self.v_dist[ra[rr]] = dense(ya[rr], F[:, rr], x[now])[:, 0]
+        self.reached[a[rr]] = True
+
+    def advance(self, step, x_end, which, y_next):
+        a, taken = step.a, step.taken
+        if which is None:
+            self.raw[taken] = step.end[taken]
+            return step.f1[taken]
+        model, bounds, acc = self.model, self.bounds, self.acc
+        ev = which >= 0  # (the rows whose rates change: their events, as located)
+        qa, ha_, la_, pa_ = self.q[a], self.held[a], self.locked[a], self.parked[a]
+        # Gripping again: the vehicle speed is the surface speed (to the
+        # bit: wheels held at a boundary grip exactly on it).
+        r = np.nonzero(which == 0)[0]
+        y_next[r, 0] = y_next[r, 1]
+        if self.record:
+            ya, ra, F = step.ya, step.rows[taken], step.F
+            for j in range(len(a)):
+                self.steps[ra[j]].append((int(qa[j]) + int(ha_[j]), float(step.t[a[j]]),
+                                          float(step.ha[j]), float(x_end[j]), ya[j].copy(),
+                                          F[:, j].copy()))
+        q_next = qa.copy()
+        held_next = ha_.copy()
+        up, down, release = which == 1, which == 2, which == 3
+        q_next[up] += 1
+        q_next[down] -= 1
+        q_next[release] = GOVERNED - 1
+        y_next[up, 1] = bounds[a[up], q_next[up]]
+        y_next[down, 1] = bounds[a[down], q_next[down] + 1]
+        y_next[release, 1] = bounds[a[release], 4]
+        # A phase of no width (shift speed = governed speed: no overdrive) is
+        # passed through at once.
+        empty = up & (q_next < GOVERNED)
+        while empty.any():
+            r = np.nonzero(empty)[0]
+            through = bounds[a[r], q_next[r] + 1] <= y_next[r, 1]
+            q_next[r[through]] += 1
+            empty[r[~through]] = False
+            empty &= q_next < GOVERNED
+        # A boundary the surface speed cannot cross (eq 29 jumps from positive
+        # below it to negative above it, e.g. where the CVT efficiency drops):
+        # the wheels are held there, as the governor holds them (the stepping
+        # solver chatters across it).
+        for moving, lower in ((up & (q_next < GOVERNED) & ~la_, q_next - 1),
+                              (down & ~la_, q_next)):
+            r = np.nonzero(moving)[0]
+            if r.size == 0:
+                continue
+            gr, vr, br = model.take(a[r]), y_next[r, 0], y_next[r, 1]
+            stuck = ((surface_rate_at(gr, vr, br, lower[r]) > 0.0)
+                     & (surface_rate_at(gr, vr, br, lower[r] + 1) <= 0.0))
+            q_next[r[stuck]] = lower[r[stuck]]
+            held_next[r[stuck]] = True
+        off_down, off_up = which == 4, which == 5
+        held_next[off_down | off_up] = False
+        q_next[off_up] += 1
+        locked_next = la_ & (which != 7)
+        parked_next = pa_.copy()
+        stop = which == 8
+        if stop.any():
+            r = np.nonzero(stop)[0]
+            y_next[r, 0] = 0.0
+            at_rest = phases.slide(model.take(a[r]), 0, np.zeros(r.size), np.zeros(r.size))[0]
+            parked_next[r] = at_rest <= 0.0
+            locked_next[r] &= ~parked_next[r]
+        # A phase change of a locked row changes eq 15, eq 28 and eq 29's
+        # formulas: it may grip there (eq 15 within eq 28) or spin up at once.
+        moved = locked_next & ((which == 1) | (which == 2))
+        if moved.any():
+            r = np.nonzero(moved)[0]
+            gr = model.take(a[r])
+            at = slip_margin(gr, y_next[r, 0], q_next[r]) <= 0.0
+            which[r[at]] = 6
+            spins = ~at & (spin(gr, y_next[r], q_next[r]) > 0.0)
+            locked_next[r[spins]] = False
+        # Back to no sliding speed while eq 15 still exceeds eq 28: the tyres
+        # go on sliding (section IV.D), with no sliding speed, rather than
+        # grip and slip again at once.
+        r = np.nonzero(which == 0)[0]
+        if r.size:
+            vg = y_next[r, 0]
+            gr = model.take(a[r])
+            qv = np.asarray(phases.phase_at(gr, vg), dtype=int)
+            on = np.nonzero(slip_margin(gr, vg, qv) > acc.regrip_margin)[0]
+            if on.size:
+                r = r[on]
+                which[r] = -1
+                y_next[r, 1] = y_next[r, 0]
+                q_next[r] = qv[on]
+                held_next[r] = False
+                locked_next[r] = True
+        self.q[a] = q_next
+        self.held[a] = held_next
+        self.locked[a] = locked_next
+        self.parked[a] = parked_next
+        f_next = step.f1[a].copy()
+        self.raw[a] = step.end[a]
+        r = np.nonzero(ev)[0]
+        if r.size:
+            mr = model if r.size == len(self.q) else model.take(a[r])
+            out, self.raw[a[r]] = sliding_rates(mr, q_next[r], held_next[r],
+                                                locked_next[r], parked_next[r])(y_next[r].T)
+            f_next[r] = out.T
+        return f_next
+
+    def done(self, step, which):
+        a, taken, t = step.a, step.taken, step.t
+        k = len(self.q)
         gripped = np.zeros(k, dtype=bool)
         if which is not None:
             gripped[a] = (which == 0) | (which == 6)
@@ -412,23 +376,22 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
         # zero to within regrip_margin) or speed up (eq 29 of the surface
         # speed alone, at rest: they never come back down to grip) stands so
         # until max_time.
-        if parked.any():
-            still = parked[a] & ((q[a] == GOVERNED) | held[a] | locked[a]
-                                 | (raw[a] > -acc.regrip_margin))
-            t[a[still]] = max_time
-        gone[taken] |= (t[taken] >= max_time) | (ends[taken] & reached[taken])
-        if gone.any():
-            done = np.nonzero(gone)[0]
-            t_out[rows[done]] = t[done]
-            y_out[rows[done]] = y[done]
-            timed[rows[done]] = ~gripped[done]
-            keep = ~gone
-            rows, bounds = rows[keep], bounds[keep]
-            t, y, q, f, raw = t[keep], y[keep], q[keep], f[keep], raw[keep]
-            h, rejected, reached, ends = h[keep], rejected[keep], reached[keep], ends[keep]
-            held, locked, parked = held[keep], locked[keep], parked[keep]
-            if rows.size:
-                model = model.take(keep)
-    return SlipBatch(t_out, y_out[:, 2].copy(), y_out[:, 0].copy(), traversal, v_dist,
-                      timed, steps)
+        if self.parked.any():
+            still = self.parked[a] & ((self.q[a] == GOVERNED) | self.held[a] | self.locked[a]
+                                      | (self.raw[a] > -self.acc.regrip_margin))
+            t[a[still]] = self.max_time
+        gone[taken] |= (t[taken] >= self.max_time) | (self.ends[taken] & self.reached[taken])
+        self.gripped = gripped
+        return gone
 
+    def finish(self, positions, rows, t, y):
+        self.t_out[rows] = t
+        self.y_out[rows] = y
+        self.timed[rows] = ~self.gripped[positions]
+
+    def keep(self, keep):
+        self.bounds, self.q, self.raw = self.bounds[keep], self.q[keep], self.raw[keep]
+        self.reached, self.ends = self.reached[keep], self.ends[keep]
+        self.held, self.locked, self.parked = self.held[keep], self.locked[keep], self.parked[keep]
+        if keep.any():
+            self.model = self.model.take(keep)
