@@ -5,7 +5,7 @@ import math
 import pytest
 
 from cvtsim.analysis.events import hill, sled
-from cvtsim.analysis.events.sled_batch import STALL_SPEED
+from cvtsim.analysis.events.pulling import STALL_SPEED
 from cvtsim.simulate import simulate
 from cvtsim.params.vehicle import ParameterError, RunSettings
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cvtsim.analysis.events.sled_batch import pull_batch
+from cvtsim.analysis.events.pulling import pull
 from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
 from cvtsim.results.export import Exportable, json_ready
 from cvtsim.results.run import RunResult
@@ -56,7 +56,7 @@ def _climbs(vehicle, ratio, grades, settings):
     """Whether the car covers the distance on each of ``grades``, and the
     grades that the vehicle's checks accept.
 
-    Integrated as a pull (:func:`pull_batch`, the hitch's own constant
+    Integrated as a pull (:func:`cvtsim.analysis.events.pulling.pull`, the hitch's own constant
     pull) to the distance: a car that stalls on the grade ends there, where
     a run (:func:`simulate`) would stand still until ``max_time``."""
     ok = []
@@ -69,10 +69,9 @@ def _climbs(vehicle, ratio, grades, settings):
     if not ok:
         return np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0)
     grades = np.asarray(ok)
-    pulls, reached = pull_batch(vehicle, {"gearbox_ratio": np.full(grades.size, ratio),
-                                           "grade": grades}, settings,
-                                 distance=settings.distance)
-    return reached, grades, pulls.time
+    pulled = pull(vehicle, {"gearbox_ratio": np.full(grades.size, ratio), "grade": grades},
+                  settings, distance=settings.distance)
+    return pulled.reached, grades, pulled.time
 
 
 def steepest_grade(vehicle: Vehicle, gearbox_ratio: float | None = None,

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cvtsim.analysis.events.sled_batch import DEFAULT_REGRIP, STALL_SPEED
+from cvtsim.analysis.events.pulling import DEFAULT_REGRIP, STALL_SPEED
 from cvtsim.model import phases
 from cvtsim.model.model import INPUTS, Model
 from cvtsim.params.vehicle import RunSettings, Vehicle
