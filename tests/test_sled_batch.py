@@ -6,6 +6,8 @@ import json
 import numpy as np
 import pytest
 
+import sled_reference
+
 from cvtsim.analysis.events import sled, sled_batch
 from cvtsim.params.vehicle import ParameterError, RunSettings
 
@@ -36,7 +38,7 @@ def test_the_batch_agrees_with_one_design_at_a_time(reference):
     assert len(batch) == 8
     for i in range(8):
         row = {k: float(v[i]) for k, v in designs.items() if k != "gearbox_ratio"}
-        one = sled.sled_pull(car.replace(**row), float(designs["gearbox_ratio"][i]))
+        one = sled_reference.sled_pull(car.replace(**row), float(designs["gearbox_ratio"][i]))
         assert batch.stalled[i] == one.stalled and batch.wheel_slip[i] == one.wheel_slip, i
         assert batch.distance_pulled[i] == pytest.approx(one.distance_pulled, rel=1e-6), i
         assert batch.time[i] == pytest.approx(one.time, rel=1e-6), i
@@ -53,7 +55,7 @@ def test_the_papers_traction_check_too(reference):
     car = reference.replace(hitch_force_longitudinal=300.0, hitch_force_growth=40.0)
     batch = sled_batch.sled_pull_batch(car, [7.0, 10.0])
     for i, ratio in enumerate((7.0, 10.0)):
-        one = sled.sled_pull(car, ratio)
+        one = sled_reference.sled_pull(car, ratio)
         assert batch.wheel_slip[i] == one.wheel_slip == (ratio == 10.0)
         assert batch.distance_pulled[i] == pytest.approx(one.distance_pulled, rel=1e-6)
         assert batch.time[i] == pytest.approx(one.time, rel=1e-6)
@@ -62,11 +64,11 @@ def test_the_papers_traction_check_too(reference):
 def test_a_speed_held_on_a_phase_boundary(reference):
     # Gripping, the car falls back through the end of shifting, where eq 15
     # of the shifting phase is positive and overdrive's negative: the speed
-    # stays on the boundary (sled_pull's step control chatters across it in
+    # stays on the boundary (the reference's step control chatters across it in
     # thousands of steps), then the growing pull brings it down.
     car = reference.replace(traction_check="force", hitch_force_longitudinal=42.47,
                             hitch_force_growth=13.16)
-    one = sled.sled_pull(car, 12.15)
+    one = sled_reference.sled_pull(car, 12.15)
     batch = sled_batch.sled_pull_batch(car, [12.15])
     assert batch.stalled[0] and one.stalled
     assert batch.distance_pulled[0] == pytest.approx(one.distance_pulled, rel=1e-6)
@@ -81,14 +83,14 @@ def test_a_pull_the_car_cannot_start_against(reference):
     assert batch.cannot_start.tolist() == [True, False]
     assert batch.distance_pulled[0] == 0.0 and batch.time[0] == 0.0
     assert batch.stalled.tolist() == [True, True] and batch.distance_pulled[1] > 0
-    one = sled.sled_pull(car.replace(hitch_force_longitudinal=1500.0), 8.0)
+    one = sled_reference.sled_pull(car.replace(hitch_force_longitudinal=1500.0), 8.0)
     assert "cannot start" in one.message
 
 
 def test_max_time_ends_a_pull_that_has_not_stalled(reference):
     batch = sled_batch.sled_pull_batch(reference, [8.0, 9.0], RunSettings(max_time=2.0))
     assert not batch.stalled.any() and np.all(batch.time == 2.0)
-    one = sled.sled_pull(reference, 9.0, RunSettings(max_time=2.0))
+    one = sled_reference.sled_pull(reference, 9.0, RunSettings(max_time=2.0))
     assert batch.distance_pulled[1] == pytest.approx(one.distance_pulled, rel=1e-6)
 
 
@@ -114,3 +116,18 @@ def test_bad_designs_are_refused(reference):
         sled_batch.sled_pull_batch(reference, {"gearbox_ratio": [8.0], "hitch_force_growth": [-1.0]})
     with pytest.raises(ParameterError, match="not_an_input"):
         sled_batch.sled_pull_batch(reference, {"not_an_input": [1.0]})
+
+
+def test_the_one_design_pull_is_the_batch_of_one(reference):
+    car = reference.replace(traction_check="force", hitch_force_longitudinal=300.0,
+                            hitch_force_growth=40.0)
+    one = sled.sled_pull(car, 8.03)
+    batch = sled_batch.sled_pull_batch(car, [8.03])
+    assert (one.distance_pulled, one.time, one.top_speed, one.stalled, one.wheel_slip,
+            one.final_hitch_force) == (batch.distance_pulled[0], batch.time[0],
+                                       batch.top_speed[0], batch.stalled[0],
+                                       batch.wheel_slip[0], batch.final_hitch_force[0])
+    series = one.series
+    assert series["time"][-1] == one.time and series["distance"][-1] == one.distance_pulled
+    assert np.all(np.diff(series["time"]) >= 0.0) and series["wheel_slip"].any()
+    assert series["speed"].max() <= one.top_speed

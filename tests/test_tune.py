@@ -24,9 +24,10 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 # value is a thousand times that, and far below any difference a design makes
 # (one resolution step of the ratio moves the time by about 1e-4 s).
 SAME_RUN = 1e-9
-# The tuning study's sled pulls are the batch pull (DOP853 at rtol 1e-9); the
-# single sled_pull integrates the same model by solve_ivp at rtol 1e-8, and the
-# two agree to about 3e-7 (tests/test_sled_batch.py holds them to 1e-6).
+# The tuning study's sled pulls are the batch pull (DOP853 at rtol 1e-9), and
+# the single sled_pull is the batch pull of one design: the same steps but for
+# the rounding of the batch's products; 1e-6 is the tolerance to which
+# tests/test_sled_batch.py holds the batch against solve_ivp's reference.
 SAME_PULL = 1e-6
 
 

@@ -96,9 +96,14 @@ def side_rate(m: Model, v, u, p, gripping):
     return np.where(gripping, out[0], out[1])
 
 
-def onset_margin(m: Model, v):
+def onset_margin(m: Model, v, mode=None, q=None):
     """The slip margin (:func:`cvtsim.model.limits.slip_margin`) that starts a
-    slide in the pull: with gripping tyres at vehicle speeds ``v``, at the
+    slide in the pull: with gripping tyres at vehicle speeds ``v``, in the
+    step's phase ``q`` for the designs whose ``mode`` is :data:`GRIP` (as
+    their rates, :func:`rates`, take it), else in each speed's own; at the
     governed speed that of overdrive (the drive unheld)."""
     x = np.maximum(v, 0.0)
-    return slip_margin(m, x, np.minimum(np.asarray(phases.phase_at(m, x), dtype=int), OVERDRIVE))
+    phase = np.asarray(phases.phase_at(m, x), dtype=int)
+    if q is not None:
+        phase = np.where(mode == GRIP, q, phase)
+    return slip_margin(m, x, np.minimum(phase, OVERDRIVE))

@@ -165,7 +165,7 @@ class _Pulling:
         a, designs = step.a, self.designs
         y, y1, f, f1 = step.y.T, step.y1.T, step.f.T, step.f1.T  # (3, k) views
         m1 = step.end
-        self.marg1 = marg1 = onset_margin(m1, y1[0])
+        self.marg1 = marg1 = onset_margin(m1, y1[0], self.mode, self.q)
         ya, y1a, ma, qa = y[:, a], y1[:, a], self.mode[a], self.q[a]
         marg = self.marg
         held_a = np.nonzero((ma == HELD) | (ma == GRIP_HELD))[0]
@@ -190,7 +190,7 @@ class _Pulling:
         goal = self.goal
 
         def margin_at(z, r):
-            return onset_margin(designs.model(z[:, 2], a[r]), z[:, 0])
+            return onset_margin(designs.model(z[:, 2], a[r]), z[:, 0], ma[r], qa[r])
 
         def side_at(up):
             return lambda z, r: side_rate(designs.model(z[:, 2], a[r]), z[:, 0], z[:, 1],
@@ -319,8 +319,16 @@ class _Pulling:
         qn[wc == RELEASE_UP] = qa[wc == RELEASE_UP] + 1
         # Sliding anew: with no sliding speed where eq 29 would slow the
         # wheels below the car.
-        fresh = gripping & (new == SLIDE)
         qn[gripping] = np.asarray(phases.phase_at(mc, yc[1]), dtype=int)[gripping]
+        # Gripping on into a phase where eq 15 is beyond the traction limit
+        # at once (it jumps there): the tyres slip on the boundary.
+        mg = onset_margin(mc, yc[0], new, qn)
+        jump = ~gripping & (new == GRIP) & (mg > 0.0)
+        if jump.any():
+            new[jump] = SLIDE
+            qn[jump] = np.asarray(phases.phase_at(mc, yc[1]), dtype=int)[jump]
+            mg[jump] = onset_margin(mc, yc[0])[jump]
+        fresh = (gripping | jump) & (new == SLIDE)
         fs = rates(mc, new, yc, q=qn)
         lock = fresh & (fs[1] < fs[0])
         if lock.any():
