@@ -1,6 +1,7 @@
 """The Dormand-Prince 8(5,3) Runge-Kutta method (DOP853): its tableau, its
 7th-order continuous extension and its step-size control, vendored here so
-that the exact solver's vectorised integrator depends on no private module.
+that the vectorised integrator (:mod:`cvtsim.solvers.events_driver`) depends
+on no private module.
 
 The coefficients are those of Hairer, Norsett and Wanner, *Solving Ordinary
 Differential Equations I: Nonstiff Problems*, 2nd ed., Springer 1993,

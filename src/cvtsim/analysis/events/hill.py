@@ -71,7 +71,7 @@ def _climbs(vehicle, ratio, grades, settings):
     grades = np.asarray(ok)
     pulled = pull(vehicle, {"gearbox_ratio": np.full(grades.size, ratio), "grade": grades},
                   settings, distance=settings.distance)
-    return pulled.reached, grades, pulled.time
+    return pulled.reached, grades, pulled.figures["time"]
 
 
 def steepest_grade(vehicle: Vehicle, gearbox_ratio: float | None = None,

@@ -51,21 +51,14 @@ STALL, ONSET, REGRIP, SETTLE, RELEASE_DOWN, RELEASE_UP, UP, DOWN, GOAL = range(9
 
 
 class Pulled(NamedTuple):
-    """What :func:`pull` finds, one entry a design (see
-    :class:`cvtsim.analysis.events.sled_batch.SledPullBatch`), whether each
-    covered the distance (``reached``), and with ``record`` each design's
-    samples ``(time, distance, speed, surface speed, sliding)``."""
+    """What :func:`pull` finds: ``figures``, the fields of a
+    :class:`cvtsim.analysis.events.sled_batch.SledPullBatch` by name (one
+    entry a design), whether each design covered the distance
+    (``reached``), and with ``record`` each design's samples ``(time,
+    distance, speed, surface speed, sliding)``."""
 
-    distance_pulled: np.ndarray
-    time: np.ndarray
-    top_speed: np.ndarray
-    stalled: np.ndarray
-    wheel_slip: np.ndarray
-    final_hitch_force: np.ndarray
-    cannot_start: np.ndarray
+    figures: dict
     reached: np.ndarray
-    inputs: dict
-    settings: RunSettings
     samples: list | None
 
 
@@ -120,9 +113,11 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
         integrate(problem, np.zeros(rows.size), y.T, f.T, float(settings.max_time),
                   BATCH_FIRST_STEP, rtol, atol, rows=rows, max_steps=BATCH_MAX_ITERATIONS)
     s_out = problem.s_out
-    return Pulled(s_out, problem.t_out, problem.top, problem.stalled, problem.slid,
-                  final0 + growth * s_out, no_start, problem.reached, inputs, settings,
-                  problem.samples)
+    figures = {"distance_pulled": s_out, "time": problem.t_out, "top_speed": problem.top,
+               "stalled": problem.stalled, "wheel_slip": problem.slid,
+               "final_hitch_force": final0 + growth * s_out, "cannot_start": no_start,
+               "inputs": inputs, "settings": settings}
+    return Pulled(figures, problem.reached, problem.samples)
 
 
 class _Pulling:

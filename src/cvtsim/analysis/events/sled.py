@@ -55,13 +55,14 @@ def sled_pull(vehicle: Vehicle, gearbox_ratio: float | None = None,
     hitch force, sampled within every step of the integrator)."""
     settings = settings or RunSettings()
     ratio = float(vehicle.gearbox_ratio if gearbox_ratio is None else gearbox_ratio)
-    p = pull(vehicle, [ratio], settings, record=True)
+    pulled = pull(vehicle, [ratio], settings, record=True)
+    p = {k: v[0] for k, v in pulled.figures.items() if k not in ("inputs", "settings")}
     f0, k = float(vehicle.hitch_force_longitudinal), float(vehicle.hitch_force_growth)
-    s_final, t_final = float(p.distance_pulled[0]), float(p.time[0])
-    stalled, slid = bool(p.stalled[0]), bool(p.wheel_slip[0])
-    samples = p.samples[0] or [(0.0, 0.0, 0.0, 0.0, False)]
+    s_final, t_final = float(p["distance_pulled"]), float(p["time"])
+    stalled, slid = bool(p["stalled"]), bool(p["wheel_slip"])
+    samples = pulled.samples[0] or [(0.0, 0.0, 0.0, 0.0, False)]
     ts, ss, vs, ws, slipping = (np.asarray(c) for c in zip(*samples))
-    if p.cannot_start[0]:
+    if p["cannot_start"]:
         message = _cannot_start(vehicle, ratio)
     elif stalled:
         message = f"stalled after {s_final:.4g} m against {f0 + k * s_final:.1f} N"
@@ -70,8 +71,8 @@ def sled_pull(vehicle: Vehicle, gearbox_ratio: float | None = None,
     series = {"time": ts.astype(float), "distance": ss.astype(float),
               "speed": vs.astype(float), "wheel_speed": ws.astype(float),
               "wheel_slip": slipping.astype(bool), "hitch_force": f0 + k * ss.astype(float)}
-    return SledPull(ratio, s_final, t_final, float(p.top_speed[0]), stalled, slid,
-                    float(p.final_hitch_force[0]), message, series)
+    return SledPull(ratio, s_final, t_final, float(p["top_speed"]), stalled, slid,
+                    float(p["final_hitch_force"]), message, series)
 
 
 def _cannot_start(vehicle, ratio) -> str:

@@ -28,7 +28,8 @@ FLAG_COLUMNS = ("stalled", "wheel_slip", "cannot_start")
 
 @dataclass(frozen=True)
 class SledPullBatch(Exportable):
-    """:func:`sled_pull` for every design of a batch, one array entry a
+    """The sled pull (:func:`cvtsim.analysis.events.sled.sled_pull`) for every
+    design of a batch, one array entry a
     design: ``distance_pulled`` [m], ``time`` [s] (to the stall, or
     ``max_time``), ``top_speed`` [m/s], ``stalled``, ``wheel_slip``,
     ``final_hitch_force`` [N] and ``cannot_start`` (the car does not move
@@ -86,31 +87,29 @@ class SledPullBatch(Exportable):
 
 def sled_pull_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None = None, *,
                     rtol: float = BATCH_RTOL, atol: float = BATCH_ATOL) -> SledPullBatch:
-    """:func:`sled_pull` for a batch of designs at once (``designs`` as in
+    """The sled pull for a batch of designs at once (``designs`` as in
     :func:`cvtsim.simulate.simulate_batch`: an array of gearbox ratios, or a
     mapping of any inputs, ``hitch_force_longitudinal`` and
     ``hitch_force_growth`` among them, to arrays).
 
-    The same model and the same events as :func:`sled_pull` (gripping,
-    sliding and sliding with no sliding speed in turn; the slip onset, the
-    grip again, the stall), integrated for every design at once by DOP853
-    (:mod:`cvtsim.solvers.dop853`: its tableau, error estimate, step
-    control and continuous extension), each design with its own step size,
-    the model refolded at every stage with each design's hitch force at its
-    own distance. Events are located on the continuous extension, and so is
-    each design's top speed (where its acceleration turns negative).
+    Gripping, sliding and sliding with no sliding speed in turn (the slip
+    onset, the grip again, the stall as events), integrated for every design
+    at once by DOP853 (:func:`cvtsim.analysis.events.pulling.pull` on the
+    event driver of :mod:`cvtsim.solvers.events_driver`), each design with
+    its own step size, the model refolded at every stage with each design's
+    hitch force at its own distance. Events are located on the continuous
+    extension, and so is each design's top speed (where its acceleration
+    turns negative).
 
     While the tyres slide, each step keeps the surface speed's CVT phase
     (so that the rates are smooth within it) and a phase boundary ends it.
     Sliding wheels that reach a boundary eq 29 cannot cross (positive below
     it, not above: the CVT's efficiency drops there, or the governor) are
     held on it, as the exact solver holds them, until eq 29 lets them go
-    (:func:`sled_pull`'s step control chatters across it instead, to the
-    same motion, in many small steps).
+    (an integrator that steps across it, as scipy's solve_ivp does, chatters
+    there instead, to the same motion, in many small steps).
     """
-    p = pull(vehicle, designs, settings, rtol, atol)
-    return SledPullBatch(p.distance_pulled, p.time, p.top_speed, p.stalled, p.wheel_slip,
-                         p.final_hitch_force, p.cannot_start, p.inputs, p.settings)
+    return SledPullBatch(**pull(vehicle, designs, settings, rtol, atol).figures)
 
 
 __all__ = ["SledPullBatch", "sled_pull_batch", "SLED_COLUMNS"]

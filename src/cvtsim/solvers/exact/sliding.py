@@ -2,8 +2,9 @@
 vehicle speed (eq 28 with mu_k) and tyre surface speed (r times eq 29),
 distance alongside, integrated for many designs at once.
 
-An explicit Runge-Kutta method of order 8 (:mod:`.dop853`), each design with
-its own step size, in pieces inside which the tyre surface speed keeps its
+An explicit Runge-Kutta method of order 8 (DOP853, the vectorised event
+driver of :mod:`cvtsim.solvers.events_driver`), each design with its own step
+size, in pieces inside which the tyre surface speed keeps its
 CVT phase (so the right-hand side is smooth in each): events located on the
 method's continuous extension end a piece where the surface speed is back
 down to the vehicle speed (grip), where it crosses a phase boundary, where
