@@ -1,5 +1,7 @@
-"""The vectorised sled pull (sled_batch.sled_pull_batch) against the one-design
-sled_pull, which integrates the same model with scipy's solve_ivp."""
+"""The vectorised sled pull (sled_batch.sled_pull_batch) against the
+reference pull of tests/sled_reference.py, which integrates the same model one
+design at a time with scipy's solve_ivp; and the one-design sled_pull, the
+batch pull of one design."""
 
 import json
 
