@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from cvtsim.analysis import events
+from cvtsim.analysis.events import sled
 from cvtsim.analysis.tuning import scoring, tune
 from cvtsim.cli.main import main
 from cvtsim.io.studyfile import load_study, parse_study
@@ -23,9 +23,10 @@ EXAMPLES = ROOT / "examples"
 # value is a thousand times that, and far below any difference a design makes
 # (one resolution step of the ratio moves the time by about 1e-4 s).
 SAME_RUN = 1e-9
-# The tuning study's sled pulls are the batch pull (DOP853 at rtol 1e-9); the
-# single sled_pull integrates the same model by solve_ivp at rtol 1e-8, and the
-# two agree to about 3e-7 (tests/analysis/test_sled_batch.py holds them to 1e-6).
+# The tuning study's sled pulls are the batch pull (DOP853 at rtol 1e-9), and
+# the single sled_pull is the batch pull of one design: the same steps but for
+# the rounding of the batch's products; 1e-6 is the tolerance to which
+# tests/analysis/test_sled_batch.py holds the batch against solve_ivp's reference.
 SAME_PULL = 1e-6
 
 
@@ -60,7 +61,7 @@ def single_metrics(study, design):
         car = study.vehicle.replace(**design, **e.road)
         settings = scoring.event_settings(study, e)
         if e.kind == "sled_pull":
-            pull = events.sled_pull(car, ratio, settings)
+            pull = sled.sled_pull(car, ratio, settings)
             out[e.kind] = (pull.distance_pulled, pull.wheel_slip)
             continue
         run = simulate(car, ratio, settings)
@@ -223,7 +224,7 @@ def test_more_sled_weight_a_larger_reduction():
     assert heavy.design(heavy.best)["gearbox_ratio"] > alone
     # each sled metric is the single pull's
     k = heavy.best
-    single = events.sled_pull(study.vehicle.replace(**study.event("sled_pull").road),
+    single = sled.sled_pull(study.vehicle.replace(**study.event("sled_pull").road),
                               result.inputs["gearbox_ratio"][k], study.settings)
     assert pulled[k] == pytest.approx(single.distance_pulled, rel=SAME_PULL)
 
