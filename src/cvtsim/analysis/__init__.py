@@ -1,1 +1,2 @@
-"""Analyses built on runs: the analytical estimate, sweeps, the ratio search, events, tuning and calibration."""
+"""Analyses built on runs: the analytical estimate, sweeps, the ratio search,
+events, tuning and calibration."""

@@ -1,1 +1,2 @@
-"""The physics: leaf functions by concern (engine and clutch, CVT, resistances, traction, dynamics), pure, numpy-vectorised, SI, each citing its equation."""
+"""The physics: leaf functions by concern (engine and clutch, CVT, resistances,
+traction, dynamics), pure, numpy-vectorised, SI, each citing its equation."""
