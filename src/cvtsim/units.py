@@ -75,6 +75,8 @@ KINDS: dict[str, Kind] = {
         Kind("force", "N", "N", "a force, e.g. '100 N' or '22.5 lbf'"),
         Kind("force_per_length", "N/m", "N/m",
              "a force per distance, e.g. '50 N/m' or '3 lbf/ft'"),
+        Kind("torque_per_angle", "N*m/rad", "N m/rad",
+             "a torque per angle, e.g. '3 N*m/rad' or '0.4644 lbf*in/deg'", radian_power=-1),
         Kind("time", "s", "s", "a time, e.g. '1 ms' or 0.001 (s)"),
         Kind("engine_speed", "rpm", "rpm",
              "an engine speed, e.g. '1800 rpm' or '188.5 rad/s' (not Hz, which is "
@@ -239,7 +241,7 @@ _KIND_SI = {
     "mass": (1.0, _M), "length": (1.0, _L), "area": (1.0, (2, 0, 0, 0)),
     "density": (1.0, (-3, 1, 0, 0)), "inertia": (1.0, (2, 1, 0, 0)),
     "torque": (1.0, (2, 1, -2, 0)), "force": (1.0, _FORCE), "time": (1.0, _T),
-    "force_per_length": (1.0, (0, 1, -2, 0)),
+    "force_per_length": (1.0, (0, 1, -2, 0)), "torque_per_angle": (1.0, (2, 1, -2, -1)),
     "engine_speed": COMMON_UNITS["rpm"], "angle": (1.0, _A),
     "fraction": (1.0, _NONE), "ratio": (1.0, _NONE),
 }

@@ -12,7 +12,7 @@ import difflib
 from typing import NamedTuple
 
 from cvtsim.errors import ParameterError
-from cvtsim.params.metadata import ENGINE_SPEED_FIELDS
+from cvtsim.params.metadata import ENGINE_SPEED_FIELDS, PARTS
 from cvtsim.params.vehicle import RunSettings, Vehicle
 
 
@@ -45,9 +45,11 @@ def _info(f, owner) -> FieldInfo:
                      default, owner)
 
 
-#: Every input, by name, in the order of the vehicle file.
+#: Every input, by name, in the order of the vehicle file (the vehicle's
+#: ``cvt_parts`` is not one: its fields are the parts').
 FIELDS: dict[str, FieldInfo] = {
     f.name: _info(f, cls) for cls in (Vehicle, RunSettings) for f in dataclasses.fields(cls)
+    if f.metadata["kind"] != PARTS
 }
 
 

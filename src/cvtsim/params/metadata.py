@@ -24,6 +24,13 @@ def input_field(kind: str, unit: str, symbol: str, section: str, source: str,
 #: The kind of ``torque_polynomial``: a list of plain numbers.
 COEFFICIENTS = "coefficients"
 
+#: The kind of a table of quantities (a tuple of floats), as the ramp's.
+PROFILE = "profile"
+
+#: The kind of the vehicle's ``cvt_parts``: a :class:`~cvtsim.params.parts.CvtParts`
+#: or None, not an input by name (its fields are).
+PARTS = "parts"
+
 #: The kind of an input that names one of a few readings of the model.
 CHOICE = "choice"
 

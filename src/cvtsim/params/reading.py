@@ -14,7 +14,7 @@ import numbers
 import numpy as np
 
 from cvtsim.errors import ParameterError
-from cvtsim.params.metadata import CHOICE, CHOICES, COEFFICIENTS
+from cvtsim.params.metadata import CHOICE, CHOICES, COEFFICIENTS, PARTS, PROFILE
 from cvtsim.units import parse_quantity
 
 
@@ -58,7 +58,7 @@ def read_scalar(name: str, value, kind: str) -> float:
 def _scalar_kinds(cls) -> tuple[tuple[str, str], ...]:
     """``(name, kind)`` of each field of the dataclass ``cls`` that holds a quantity."""
     return tuple((f.name, f.metadata["kind"]) for f in dataclasses.fields(cls)
-                 if f.metadata["kind"] not in (COEFFICIENTS, CHOICE))
+                 if f.metadata["kind"] not in (COEFFICIENTS, CHOICE, PROFILE, PARTS))
 
 
 def read_scalars(obj) -> None:

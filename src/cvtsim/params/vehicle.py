@@ -14,8 +14,9 @@ from dataclasses import dataclass
 from cvtsim.constants import BAJA_DISTANCE, GRAVITY  # noqa: F401 - re-exported: defined there
 from cvtsim.errors import CvtsimWarning, ParameterError  # noqa: F401 - re-exported: defined there
 from cvtsim.params.metadata import (
-    CHOICES, COEFFICIENTS, ENGINE_SPEED_FIELDS, choice_field, input_field,
+    CHOICES, COEFFICIENTS, ENGINE_SPEED_FIELDS, PARTS, choice_field, input_field,
 )
+from cvtsim.params.parts import CvtParts
 from cvtsim.params.plausibility import warn_implausible
 from cvtsim.params.reading import check_choice, read_coefficients, read_scalars
 from cvtsim.params.validation import check_positive, validate_vehicle
@@ -83,6 +84,10 @@ class Vehicle:
     cvt_efficiency_shifting: float = input_field(
         "fraction", "-", "eta_CVT,s", "cvt",
         "default: the paper's 90 % while shifting (section IV.C)", 0.90)
+    cvt_parts: CvtParts | None = dataclasses.field(default=None, metadata={
+        "kind": PARTS, "unit": "-", "symbol": "", "section": "cvt.parts",
+        "source": "docs/cvt-parts.md; the CVT's parts ([cvt.parts]), described but not yet "
+                  "used by the run; default None"})
     # driveline
     gearbox_ratio: float = input_field("ratio", "-", "N_gearbox", "driveline",
                                        "eqs 6-8; the ratio being chosen")
@@ -126,6 +131,8 @@ class Vehicle:
         read_scalars(self)
         for name in CHOICES:
             check_choice(name, getattr(self, name))
+        if self.cvt_parts is not None and not isinstance(self.cvt_parts, CvtParts):
+            raise ParameterError("cvt_parts", self.cvt_parts, "must be a CvtParts or None")
         peak_torque = validate_vehicle(self)
         warn_implausible(self, peak_torque)
 
@@ -149,9 +156,12 @@ class Vehicle:
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:
-        """Every input by its nomenclature name, SI; engine speeds keyed ``_rpm``."""
+        """Every input by its nomenclature name, SI; engine speeds keyed ``_rpm``
+        (the CVT's parts are not among them: ``cvt_parts.to_dict()`` has theirs)."""
         out = {}
         for f in dataclasses.fields(self):
+            if f.metadata["kind"] == PARTS:
+                continue
             value = getattr(self, f.name)
             key = f.name + "_rpm" if f.name in ENGINE_SPEED_FIELDS else f.name
             out[key] = list(value) if isinstance(value, tuple) else value
