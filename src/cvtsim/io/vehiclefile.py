@@ -20,6 +20,7 @@ example)::
                 degree = 2                     (optional; 2 as in the paper)
     [cvt]       cvt_low_ratio, cvt_high_ratio, engagement_speed, shift_speed,
                 idle_clutch_torque, cvt_efficiency_fixed, cvt_efficiency_shifting
+                [cvt.parts]  optional: the CVT's parts (:mod:`cvtsim.io.partsfile`)
     [driveline] gearbox_ratio, final_drive_ratio, gearbox_efficiency,
                 cv_joint_efficiency, primary_inertia, transmission_inertia,
                 driveshaft_inertia, wheel_inertia
@@ -54,6 +55,7 @@ from typing import NamedTuple
 from cvtsim.errors import NOTHING, CvtsimWarning, ParameterError, UnitError
 from cvtsim.errors import VehicleFileError, show_value  # noqa: F401 - re-exported: defined there
 from cvtsim.io import builtins
+from cvtsim.io.partsfile import parse_parts
 from cvtsim.io.tomlfile import decode_text, parse_toml, read_file_bytes
 from cvtsim.params.fields import FIELDS, field_info, unknown_input
 from cvtsim.params.metadata import CHOICE, COEFFICIENTS
@@ -81,6 +83,8 @@ def _schema() -> dict[str, dict[str, str]]:
 #: :class:`RunSettings` fields (see :func:`cvtsim.params.fields.field_info`).
 SCHEMA: dict[str, dict[str, str]] = _schema()
 
+#: The table of the CVT's parts, [cvt.parts]: section and key.
+PARTS_TABLE = ("cvt", "parts")
 #: Keys of [engine.torque_table].
 TORQUE_TABLE_KEYS = ("speed", "torque", "degree")
 #: The paper fitted a quadratic (eq 16).
@@ -180,6 +184,9 @@ def parse_vehicle(data: dict, source: str = "<vehicle data>", *,
     for section, table in sections.items():
         for key, value in table.items():
             location = f"{section}.{key}"
+            if (section, key) == PARTS_TABLE:
+                values["cvt_parts"] = parse_parts(value, source, location)
+                continue
             if key not in SCHEMA[section]:
                 raise VehicleFileError(source, location, value, _unknown_key(section, key))
             kind = SCHEMA[section][key]
