@@ -40,8 +40,8 @@ def profile_field(kind: str, unit: str, symbol: str, source: str):
 def read_profile(name: str, value, kind: str) -> tuple[float, ...]:
     """A table field's value as a tuple of floats: one quantity or a list of them.
 
-    >>> read_profile("ramp_angle", ["10 deg", 0.2], "angle")
-    (0.17453292519943295, 0.2)
+    >>> read_profile("ramp_travel", ["5 mm", 0.01], "length")
+    (0.005, 0.01)
     """
     items = list(value) if isinstance(value, (list, tuple)) else [value]
     if not items:

@@ -23,8 +23,8 @@ def ramp_slope(travel, ramp_travel, ramp_angle):
     the sheave's axial travel [-]: tan(ramp_angle) at each ``ramp_travel``,
     linear between them and constant beyond.
 
-    >>> float(ramp_slope(0.003, (0.0,), (np.pi / 4,)))
-    1.0
+    >>> round(float(ramp_slope(0.003, (0.0, 0.01), (np.pi / 4, np.pi / 3))), 6)
+    1.219615
     """
     slopes = np.tan(np.asarray(ramp_angle, dtype=float))
     return np.interp(travel, np.asarray(ramp_travel, dtype=float), slopes)
@@ -101,7 +101,7 @@ def engagement_omega(count, mass, rest_radius, ramp_travel, ramp_angle, preload,
     belt load before it clamps). With no travel to the belt (``x_g = 0``) it
     is ``sqrt(F_p0 / (n m r_f0 kappa_0))``.
 
-    >>> round(float(engagement_omega(4, 0.1, 0.05, (0.0,), (np.pi / 4,), 100.0, 0.0, 0.0)), 9)
+    >>> round(engagement_omega(4, 0.1, 0.05, (0.0,), (np.pi / 4,), 200.0, 0.0, 0.0), 9)
     100.0
     """
     x = np.linspace(0.0, engagement_travel, ENGAGEMENT_POINTS)
