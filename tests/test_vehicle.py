@@ -48,6 +48,8 @@ def test_every_field_carries_unit_symbol_section_and_source():
             kind = f.metadata["kind"]
             if kind == metadata.CHOICE:  # a reading of the model, named by a word
                 assert f.default in metadata.CHOICES[f.name], f.name
+            elif kind == metadata.PARTS:  # the CVT's parts, optional: their fields carry theirs
+                assert f.default is None and f.metadata["unit"] == "-", f.name
             elif kind != metadata.COEFFICIENTS:
                 # The unit CSV headers write is the kind's own unit ("-": a plain number).
                 assert f.metadata["unit"] == (KINDS[kind].symbol or "-"), f.name

@@ -54,7 +54,9 @@ def test_schema_holds_every_dataclass_field_exactly_once():
     assert len(keys) == len(set(keys))
     fields = {f.name for f in dataclasses.fields(Vehicle)} | \
         {f.name for f in dataclasses.fields(RunSettings)}
-    assert set(keys) == fields
+    # The CVT's parts are the [cvt.parts] table (its own keys), not a key of a section.
+    assert "cvt_parts" in fields and "cvt_parts" not in keys
+    assert set(keys) == fields - {"cvt_parts"}
 
 
 def test_reference_loads_and_matches_its_raw_values():
