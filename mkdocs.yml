@@ -40,6 +40,7 @@ nav:
       - The built-in vehicles: vehicles.md
       - The commands: commands.md
       - The model: model.md
+      - CVT parts and the shift curve: cvt-parts.md
       - Events (hill, sled): events.md
       - Tuning for the events: tuning.md
       - Calibrating to a logged run: calibration.md
