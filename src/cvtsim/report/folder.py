@@ -2,7 +2,8 @@
 temporary folder (:func:`write_folder`), each written whole
 (:func:`cvtsim.io.files.write_new_file`), then moved into place: a new
 folder renamed whole, into an existing one file by file, each replaced whole
-and the folder's other files left alone."""
+(:func:`cvtsim.io.files.place_file`: a replaced file keeps its mode, a link
+is followed, a FIFO written through) and the folder's other files left alone."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from cvtsim.io.files import umask, write_new_file
+from cvtsim.io.files import place_file, umask, write_new_file
 
 
 def write_folder(out: Path, write, overwrite: bool) -> list[str]:
@@ -48,10 +49,10 @@ def move_into_place(staging: Path, out: Path, names, overwrite: bool) -> None:
     out.mkdir(parents=True, exist_ok=True)
     for name in names:
         target = out / name
-        if not overwrite and target.exists():
+        if not overwrite and os.path.lexists(target):
             raise FileExistsError(f"{target} appeared while the report was made; "
                                   "pass overwrite=True to replace it")
-        os.replace(staging / name, target)
+        place_file(staging / name, target, overwrite=True)
 
 
 def save_figure(fig, folder: Path, name: str, formats, dpi: int, done=None) -> str | None:

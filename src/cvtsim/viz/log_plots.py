@@ -12,13 +12,13 @@ returns the Figure); curves carry a ``gid``: ``"measured"``,
 
 from __future__ import annotations
 
-import os
-import tempfile
+import io
 from pathlib import Path
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from cvtsim.io.files import write_new_file
 from cvtsim.physics.cvt import PHASES
 
 #: Single-axes kinds: what is on each axis.
@@ -138,20 +138,12 @@ def plot_fit(result, kind: str = "overview", ax=None):
 
 
 def save_figure(figure, path) -> None:
-    """Save a Figure (or an Axes' figure) to ``path`` whole or not at all; the
+    """Save a Figure (or an Axes' figure) to ``path`` whole or not at all
+    (:func:`cvtsim.io.files.write_new_file`, replacing any file there); the
     format follows the extension (png, svg, pdf)."""
     figure = getattr(figure, "figure", figure)
     path = Path(path)
     suffix = path.suffix.lstrip(".").lower() or "png"
-    fd, temporary = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".",
-                                     prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        figure.savefig(temporary, format=suffix, dpi=100)
-        os.replace(temporary, path)
-    except BaseException:
-        try:
-            os.unlink(temporary)
-        except OSError:
-            pass
-        raise
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format=suffix, dpi=100)
+    write_new_file(path, buffer.getvalue(), overwrite=True)
