@@ -61,6 +61,8 @@ def init_command(path, builtin, as_json):
     if not builtins.is_builtin(builtin):
         raise CliError(f"--from = {builtin}: not a built-in vehicle; the built-ins are "
                        f"{', '.join(builtins.BUILTINS)} (cvtsim vehicles)")
+    if path == "":
+        raise CliError("NAME.toml = '': give a file name")
     if os.path.isdir(path):
         raise CliError(f"NAME.toml = {path}: is a folder; give a file name")
     if os.path.lexists(path):

@@ -57,6 +57,8 @@ def writable_target(path: str, overwrite: bool):
     """The file that writing ``path`` writes (``path`` with its symbolic links
     followed, absolute) and its :func:`os.stat` (None if it does not exist
     yet), or the error :func:`write_new_file` raises."""
+    if path == "":  # (as open("") does; realpath would make it the current folder)
+        raise FileNotFoundError(errno.ENOENT, os.strerror(errno.ENOENT), path)
     if os.path.isdir(path):
         raise IsADirectoryError(f"{path} is a folder; give a file name")
     if not overwrite and os.path.lexists(path):
