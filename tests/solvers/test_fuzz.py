@@ -16,6 +16,7 @@ from cvtsim.model.model import Model
 from cvtsim.params.vehicle import RunSettings
 from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
 from cvtsim.simulate import simulate
+from tests.support.alarm import with_guard
 from tests.support.strategies import vehicles
 
 #: max_time bounds the longest legitimate run (a slide that lasts to it); at
@@ -25,23 +26,6 @@ RUN = RunSettings(time_step=2e-3, max_time=60.0)
 HANG_GUARD = 10  # [s]
 
 
-class Hang(Exception):
-    pass
-
-
-def _with_guard(fn):
-    def alarm(signum, frame):
-        raise Hang(f"no result within {HANG_GUARD} s")
-
-    old = signal.signal(signal.SIGALRM, alarm)
-    signal.alarm(HANG_GUARD)
-    try:
-        return fn()
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
-
-
 @pytest.mark.slow
 @pytest.mark.skipif(not hasattr(signal, "SIGALRM"), reason="needs SIGALRM")
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -49,7 +33,7 @@ def _with_guard(fn):
 def test_every_random_vehicle_runs_cleanly(vehicle, solver):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # (the stepping solver's skipped-phase warning)
-        run = _with_guard(lambda: simulate(vehicle, None, RUN, solver))
+        run = with_guard(lambda: simulate(vehicle, None, RUN, solver), HANG_GUARD)
     assert run.status in (COMPLETED, CANNOT_START, DISTANCE_NOT_COVERED)
     text = run.to_json()
     assert "NaN" not in text and "Infinity" not in text

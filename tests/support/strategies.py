@@ -37,3 +37,27 @@ def vehicles(draw):
         )
     except ParameterError:
         assume(False)
+
+
+#: The inputs whose magnitude a run's figures scale with, for
+#: :func:`extreme_changes`.
+MAGNITUDE_FIELDS = (
+    "mass", "tyre_radius", "frontal_area", "air_density", "drag_coefficient", "wheel_inertia",
+    "primary_inertia", "transmission_inertia", "driveshaft_inertia", "idle_clutch_torque",
+    "final_drive_ratio", "gearbox_ratio", "rolling_resistance_coefficient",
+    "hitch_force_longitudinal",
+)
+
+
+@st.composite
+def extreme_changes(draw, reference, orders: float = 60.0):
+    """Changes to ``reference`` (a Vehicle): one to four of
+    :data:`MAGNITUDE_FIELDS` scaled by up to ``orders`` orders of magnitude
+    either way (an input at zero set to a power of ten instead)."""
+    names = draw(st.lists(st.sampled_from(MAGNITUDE_FIELDS), min_size=1, max_size=4,
+                          unique=True))
+    changes = {}
+    for name in names:
+        scale = 10.0 ** draw(st.floats(-orders, orders))
+        changes[name] = (getattr(reference, name) or 1.0) * scale
+    return changes

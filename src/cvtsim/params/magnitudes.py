@@ -2,11 +2,14 @@
 inputs (the overall ratios of eq 6, the speeds of eq 25, the inertia and mass
 of eqs 13 and 15, the tractive force, eq 11's drag, eq 1's rear axle load)
 must lie within :data:`MAGNITUDE_RANGE`, so that nothing overflows in a run;
-the input farthest from 1 in orders of magnitude is blamed.
+the input farthest from 1 in orders of magnitude is blamed. And the car must
+not be so light for its drag that a run's speeds fall below what the solvers
+resolve (:func:`check_drag_scale`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -125,3 +128,36 @@ def peak_engine_torque(v) -> float:
     as the validation samples it (513 points) [N m]."""
     speeds = np.linspace(v.idle_speed, v.governed_speed, 513)
     return float(np.max(engine_torque(speeds, v.torque_polynomial)))
+
+
+#: The least speed at which eq 11's drag may equal the car's weight [m/s].
+#: Below it drag's moment outweighs the weight's in eq 1 at speeds the
+#: solvers cannot resolve (their tolerance is 1e-11 m/s): a slide's rear load,
+#: and with it eq 28, then grows as the square of a speed of 1e-15 m/s, and
+#: the exact solver's slides of 1e-25 s never ended (a mass of 1e-31 kg, or
+#: 1e-40, in the reference car). A real car's is near 100 m/s, a feather's
+#: 1 m/s; at 1 mm/s the car would be a speck of dust.
+MIN_DRAG_SPEED = 1e-3
+
+
+def check_drag_scale(v) -> None:
+    """Refuse a vehicle ``v`` whose weight eq 11's drag would equal below
+    :data:`MIN_DRAG_SPEED`: ``m g = rho C_d A V^2 / 2`` at ``V`` under 1 mm/s,
+    blaming the mass when it is the input farthest from 1 in orders of
+    magnitude, else the drag input that is."""
+    drag_per_speed_squared = 0.5 * v.air_density * v.drag_coefficient * v.frontal_area
+    weight = v.mass * GRAVITY
+    if not drag_per_speed_squared > 0 or weight >= drag_per_speed_squared * MIN_DRAG_SPEED ** 2:
+        return
+    speed = math.sqrt(weight / drag_per_speed_squared)
+    field, value = _most_extreme(v, ("mass", "air_density", "drag_coefficient", "frontal_area"))
+    share = (speed / MIN_DRAG_SPEED) ** 2  # what the weight is of the least allowed
+    unit = {f.name: f.metadata["unit"] for f in dataclasses.fields(v)}[field]
+    unit = "" if unit == "-" else f" {unit}"
+    allowed = (f"at least {value / share:.3g}{unit} for this drag" if field == "mass" else
+               f"at most {value * share:.3g}{unit} for this mass")
+    raise ParameterError(
+        field, value,
+        f"makes drag (eq 11) equal the weight at {speed:.3g} m/s, below the "
+        f"{MIN_DRAG_SPEED:g} m/s a run needs; must be {allowed} (a mistyped value?)",
+    )

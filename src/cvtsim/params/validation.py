@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from cvtsim.errors import ParameterError
-from cvtsim.params.magnitudes import check_magnitudes, check_range
+from cvtsim.params.magnitudes import check_drag_scale, check_magnitudes, check_range
 from cvtsim.physics.cvt import clutch_torque, clutch_torque_coefficients
 from cvtsim.physics.engine import engine_torque
 from cvtsim.physics.traction import static_moment
@@ -174,6 +174,7 @@ def validate_vehicle(v) -> float:
     # downhill grade or under a hitch pulling up.
     check_rear_load(v)
     check_magnitudes(v, v.gearbox_ratio, peak_torque)
+    check_drag_scale(v)
     # ... and enough of it. Sliding wheels settle where eq 29's torque meets the
     # tyres' friction at a rate of about M r^2 / I_w times the car's own: far
     # lighter wheels than any car has make eq 29 stiff, and the exact solver's
