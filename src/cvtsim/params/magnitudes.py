@@ -22,7 +22,6 @@ from cvtsim.physics.engine import engine_torque
 from cvtsim.physics.resistance import aerodynamic_drag
 from cvtsim.physics.traction import static_moment
 
-
 #: Every figure the model derives from the inputs (ratios, speeds, forces,
 #: masses) must lie within this range, or be zero where zero is allowed:
 #: the model multiplies up to three of them (a force times a ratio over a
