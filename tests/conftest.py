@@ -16,3 +16,13 @@ def reference():
     from cvtsim.io.vehiclefile import reference_vehicle
 
     return reference_vehicle()
+
+
+@pytest.fixture
+def umask_027():
+    """Run under umask 027 (the group may read, others nothing), restored after."""
+    old = os.umask(0o027)
+    try:
+        yield 0o027
+    finally:
+        os.umask(old)

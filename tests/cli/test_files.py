@@ -7,37 +7,18 @@ spaces, non-ASCII letters or ``..`` work."""
 
 import os
 import stat
-import threading
 
 import pytest
 
 from tests.support.cli import invoke, user_error
-
-
-@pytest.fixture
-def umask_027():
-    old = os.umask(0o027)
-    try:
-        yield
-    finally:
-        os.umask(old)
-
-
-def mode(path) -> int:
-    return stat.S_IMODE(os.stat(path).st_mode)
+from tests.support.files import mode, read_fifo
 
 
 def test_run_csv_force_writes_through_a_fifo(capsys, tmp_path):
     fifo = tmp_path / "pipe.csv"
     os.mkfifo(fifo)
     got = []
-
-    def read():
-        with open(fifo, "rb") as handle:
-            got.append(handle.read())
-
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
+    reader = read_fifo(fifo, got)
     code, out, err = invoke(capsys, "run", "--csv", str(fifo), "--force")
     reader.join(timeout=30)
     assert code == 0, err

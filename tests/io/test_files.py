@@ -8,38 +8,13 @@ import errno
 import os
 import socket
 import stat
-import threading
 
 import pytest
 
 from cvtsim.io.files import place_file, write_new_file
+from tests.support.files import mode, read_fifo
 
 TEXT = "time [s],speed [m/s]\n0,0\n"
-
-
-@pytest.fixture
-def umask_027():
-    """Run under umask 027 (group may read, others nothing), restored after."""
-    old = os.umask(0o027)
-    try:
-        yield 0o027
-    finally:
-        os.umask(old)
-
-
-def mode(path) -> int:
-    return stat.S_IMODE(os.stat(path).st_mode)
-
-
-def read_fifo(path, into: list) -> threading.Thread:
-    """A reader of the FIFO ``path`` in a thread, its bytes appended to ``into``."""
-    def read():
-        with open(path, "rb") as handle:
-            into.append(handle.read())
-
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
-    return reader
 
 
 # -- non-regular files: written through, never replaced ----------------------------------

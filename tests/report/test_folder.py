@@ -5,25 +5,12 @@ folder and its files get the umask's permissions."""
 
 import os
 import stat
-import threading
 
 import pytest
 
 from cvtsim.io.files import write_new_file
 from cvtsim.report.folder import write_folder
-
-
-@pytest.fixture
-def umask_027():
-    old = os.umask(0o027)
-    try:
-        yield
-    finally:
-        os.umask(old)
-
-
-def mode(path) -> int:
-    return stat.S_IMODE(os.stat(path).st_mode)
+from tests.support.files import mode, read_fifo
 
 
 def writer(names):
@@ -50,13 +37,7 @@ def test_replaced_report_files_keep_their_mode_links_and_fifos(tmp_path, umask_0
     (out / "report.html").symlink_to(tmp_path / "shared.html")
     os.mkfifo(out / "sweep.csv")
     got = []
-
-    def read():
-        with open(out / "sweep.csv", "rb") as handle:
-            got.append(handle.read())
-
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
+    reader = read_fifo(out / "sweep.csv", got)
     write_folder(out, writer(["table1.csv", "report.html", "sweep.csv"]), overwrite=True)
     reader.join(timeout=10)
     assert (out / "table1.csv").read_text() == "new table1.csv\n"

@@ -3,25 +3,11 @@ is written as every other file, with the umask's permissions (not mkstemp's
 private 0600), a replaced one keeping its own, through a symbolic link."""
 
 import os
-import stat
 
-import pytest
 from matplotlib.figure import Figure
 
 from cvtsim.viz.log_plots import save_figure
-
-
-@pytest.fixture
-def umask_027():
-    old = os.umask(0o027)
-    try:
-        yield
-    finally:
-        os.umask(old)
-
-
-def mode(path) -> int:
-    return stat.S_IMODE(os.stat(path).st_mode)
+from tests.support.files import mode
 
 
 def test_a_saved_figure_honours_the_umask_and_keeps_a_replaced_files_mode(tmp_path, umask_027):
