@@ -10,6 +10,7 @@ import pytest
 
 from cvtsim.analysis.events import sled, sled_batch
 from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.simulate import simulate
 from tests.support import sled_reference
 
 
@@ -137,3 +138,20 @@ def test_the_one_design_pull_is_the_batch_of_one(reference):
     assert series["time"][-1] == one.time and series["distance"][-1] == one.distance_pulled
     assert np.all(np.diff(series["time"]) >= 0.0) and series["wheel_slip"].any()
     assert series["speed"].max() <= one.top_speed
+
+
+def test_gripping_tyres_held_by_the_governor_do_not_slip(reference):
+    # Issue 18, item 1: a pull that reached the governor was reported with
+    # wheel slip (the governor's hold on gripping tyres counted as a slide),
+    # with either traction check and against a light hitch; the run and the
+    # recorded series said no.
+    for check in ("paper", "force"):
+        car = reference.replace(traction_check=check, hitch_force_longitudinal=22.0)
+        settings = RunSettings(max_time=60.0)
+        batch = sled_batch.sled_pull_batch(car, [7.0, 6.5], settings)
+        run = simulate(car, 7.0)
+        assert run.top_speed_limit == "governor" and not run.wheel_slip
+        assert batch.top_speed[0] == pytest.approx(run.top_speed, rel=1e-6)
+        assert batch.wheel_slip.tolist() == [False, False]
+        one = sled.sled_pull(car, 7.0, settings)
+        assert not one.wheel_slip and not one.series["wheel_slip"].any()

@@ -21,6 +21,13 @@ from cvtsim.physics.cvt import OVERDRIVE
 GRIP, SLIDE, LOCKED, HELD, GRIP_HELD = 0, 1, 2, 3, 4
 
 
+def sliding(mode):
+    """Whether tyres in ``mode`` slide (held on a phase boundary or not): every
+    mode but :data:`GRIP` and :data:`GRIP_HELD` (gripping tyres whose speed the
+    governor, or a boundary, holds)."""
+    return (mode != GRIP) & (mode != GRIP_HELD)
+
+
 class Pull:
     """The designs still being pulled: their inputs (one entry a design where
     they vary), and their model at any distances, with the hitch's pull

@@ -21,6 +21,7 @@ from cvtsim.analysis.events.pull_rates import (
     onset_margin,
     rates,
     side_rate,
+    sliding,
 )
 from cvtsim.model import phases
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
@@ -114,7 +115,7 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
     q = np.asarray(phases.phase_at(designs.model(y[2]), y[1]), dtype=int)
     problem = _Pulling(designs, mode, q, marg, bounds, n, settings.max_time,
                        np.inf if distance is None else float(distance), record)
-    problem.slid[rows] = mode != GRIP
+    problem.slid[rows] = sliding(mode)
     problem.stalled[:] = no_start
     if record:
         for j, row in enumerate(rows):
@@ -189,8 +190,8 @@ class _Pulling:
         up_b = np.where(np.isin(qa + 1, interior), bq[np.arange(a.size), np.minimum(qa + 1, 4)],
                         np.inf)
         down_b = np.where(np.isin(qa, interior), bq[np.arange(a.size), qa], -np.inf)
-        sliding = ma == SLIDE
-        moving = sliding | (ma == GRIP)
+        slide_a = ma == SLIDE
+        moving = slide_a | (ma == GRIP)
         held = (ma == HELD) | (ma == GRIP_HELD)
         goal = self.goal
 
@@ -212,7 +213,7 @@ class _Pulling:
                   ya[0] - STALL_SPEED, y1a[0] - STALL_SPEED, lambda z, r: z[:, 0] - STALL_SPEED),
             Event(crossed(marg[a], marg1[a], 1, (ma == GRIP) | (ma == GRIP_HELD)),
                   marg[a], marg1[a], margin_at),
-            Event(crossed(ya[1] - ya[0], y1a[1] - y1a[0], -1, sliding | (ma == HELD)),
+            Event(crossed(ya[1] - ya[0], y1a[1] - y1a[0], -1, slide_a | (ma == HELD)),
                   ya[1] - ya[0], y1a[1] - y1a[0], lambda z, r: z[:, 1] - z[:, 0]),
             Event(crossed(marg[a] - DEFAULT_REGRIP, marg1[a] - DEFAULT_REGRIP, -1, ma == LOCKED),
                   marg[a] - DEFAULT_REGRIP, marg1[a] - DEFAULT_REGRIP,
@@ -274,7 +275,7 @@ class _Pulling:
                 marg_next[change] = mg
                 lo_next, hi_next = lo_next.copy(), hi_next.copy()
                 lo_next[change], hi_next[change] = lo_c, hi_c
-                self.slid[rows[a[change]]] |= new != GRIP
+                self.slid[rows[a[change]]] |= sliding(new)
         if self.record:
             self._sample(step, x_end, y_next, ma)
         self.mode[a], self.q[a] = mode_next, q_next
@@ -351,12 +352,12 @@ class _Pulling:
                   for x in RECORD_POINTS] if step.F is not None else []
         t1 = t0 + x_end * ha
         for j in range(a.size):
-            sliding = bool(ma[j] != GRIP and ma[j] != GRIP_HELD)
+            slides = bool(sliding(ma[j]))
             out = self.samples[rows[a[j]]]
             for tx, z in inside:
-                out.append((float(tx[j]), float(z[j, 2]), float(z[j, 0]), float(z[j, 1]), sliding))
+                out.append((float(tx[j]), float(z[j, 2]), float(z[j, 0]), float(z[j, 1]), slides))
             out.append((float(t1[j]), float(y_next[j, 2]), float(y_next[j, 0]),
-                        float(y_next[j, 1]), sliding))
+                        float(y_next[j, 1]), slides))
 
     def done(self, step, which):
         a = step.a
