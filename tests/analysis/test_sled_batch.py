@@ -94,9 +94,10 @@ def test_a_pull_the_car_cannot_start_against(reference):
 
 
 def test_max_time_ends_a_pull_that_has_not_stalled(reference):
-    batch = sled_batch.sled_pull_batch(reference, [8.0, 9.0], RunSettings(max_time=2.0))
+    car = reference.replace(hitch_force_longitudinal=22.0)  # (a pull with something to pull)
+    batch = sled_batch.sled_pull_batch(car, [8.0, 9.0], RunSettings(max_time=2.0))
     assert not batch.stalled.any() and np.all(batch.time == 2.0)
-    one = sled_reference.sled_pull(reference, 9.0, RunSettings(max_time=2.0))
+    one = sled_reference.sled_pull(car, 9.0, RunSettings(max_time=2.0))
     assert batch.distance_pulled[1] == pytest.approx(one.distance_pulled, rel=1e-6)
 
 
@@ -155,3 +156,15 @@ def test_gripping_tyres_held_by_the_governor_do_not_slip(reference):
         assert batch.wheel_slip.tolist() == [False, False]
         one = sled.sled_pull(car, 7.0, settings)
         assert not one.wheel_slip and not one.series["wheel_slip"].any()
+
+
+def test_a_pull_with_nothing_to_pull_is_refused_at_once(reference):
+    # Issue 18, item 5: with no hitch force the pull ran to max_time (9.6 km,
+    # and past 120 s of computing at max_time = 1e5 s) as if it were a pull.
+    with pytest.raises(ParameterError, match=r"^hitch_force_longitudinal = 0: nothing to pull: "):
+        sled.sled_pull(reference, 8.0, RunSettings(max_time=1e5))
+    with pytest.raises(ParameterError, match=r"nothing to pull \(design row 1\)"):
+        sled_batch.sled_pull_batch(reference, {"gearbox_ratio": [8.0, 8.0],
+                                               "hitch_force_longitudinal": [100.0, -5.0]})
+    assert sled_batch.sled_pull_batch(reference.replace(hitch_force_growth=1.0), [8.0],
+                                      RunSettings(max_time=1.0)).time[0] == 1.0

@@ -35,7 +35,8 @@ def test_sled_that_cannot_start(capsys):
 
 
 def test_sled_max_time(capsys):
-    code, out, _ = invoke(capsys, "sled", "--max-time", "2 s", "--json")
+    code, out, _ = invoke(capsys, "sled", "--max-time", "2 s", "--json",
+                          "--set", "hitch_force_longitudinal=22 N")
     data = json.loads(out)
     assert code == 0 and data["stalled"] is False and data["time"] == 2.0
 
@@ -58,6 +59,8 @@ def test_hill_json(capsys):
     (("sled", "--max-time", "0"), "--max-time = 0"),
     (("sled", "--max-time", "5 m"), "--max-time = 5 m"),
     (("sled", "--set", "hitch_force_growth=-3"), "hitch_force_growth"),
+    # issue 18, item 5: nothing to pull, said at once
+    (("sled", "--max-time", "1e5 s"), "hitch_force_longitudinal = 0: nothing to pull"),
     (("sled", "--set", "no_such_input=3"), "no_such_input"),
     (("sled", "--set", "novalue"), "--set = novalue"),
     (("sled", "no_such_file.toml"), "no_such_file.toml"),

@@ -23,6 +23,7 @@ from cvtsim.analysis.events.pull_rates import (
     side_rate,
     sliding,
 )
+from cvtsim.errors import ParameterError
 from cvtsim.model import phases
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
 from cvtsim.model.limits import illinois
@@ -79,14 +80,39 @@ def _crossed(g0, g1, sense):
     return ((g0 <= 0.0) & (g1 >= 0.0)) if sense > 0 else ((g0 >= 0.0) & (g1 <= 0.0))
 
 
+def check_something_to_pull(vehicle, columns) -> None:
+    """Refuse a sled pull with nothing to pull: a hitch force that neither
+    pulls back at rest (``hitch_force_longitudinal`` at most 0) nor grows
+    with distance (``hitch_force_growth`` 0) never stalls the car, and the
+    pull would only run to ``max_time``."""
+    n = len(next(iter(columns.values())))
+    f0, k = (np.broadcast_to(np.asarray(columns.get(name, getattr(vehicle, name)), dtype=float),
+                             (n,)) for name in ("hitch_force_longitudinal", "hitch_force_growth"))
+    idle = np.nonzero((k == 0.0) & (f0 <= 0.0))[0]
+    if idle.size == 0:
+        return
+    i = int(idle[0])
+    row = (f" (design row {i})" if "hitch_force_longitudinal" in columns
+           or "hitch_force_growth" in columns else "")
+    raise ParameterError(
+        "hitch_force_longitudinal", float(f0[i]),
+        f"nothing to pull{row}: with hitch_force_growth = 0 a sled pull needs "
+        "hitch_force_longitudinal above 0, else the car never stalls; give the sled's pull "
+        "at rest or its growth with distance")
+
+
 def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=None,
-         record=False) -> Pulled:
+         record=False, sled=False) -> Pulled:
     """The sled pull of every design of a batch (``designs`` as in
     :func:`cvtsim.simulate.simulate_batch`), each ending where it stalls, at
-    ``settings.max_time`` or, given ``distance``, where it covers it."""
+    ``settings.max_time`` or, given ``distance``, where it covers it. A
+    ``sled`` pull with nothing to pull is refused
+    (:func:`check_something_to_pull`)."""
     vehicle = check_vehicle(vehicle)
     settings = RunSettings() if settings is None else check_settings(settings)
     columns = designs_of(vehicle, designs)
+    if sled:
+        check_something_to_pull(vehicle, columns)
     n = len(next(iter(columns.values())))
     inputs = {"gearbox_ratio": np.asarray(columns.get(
         "gearbox_ratio", np.full(n, float(vehicle.gearbox_ratio))), dtype=float)}
@@ -375,4 +401,4 @@ class _Pulling:
         self.designs.keep(keep)
 
 
-__all__ = ["Pulled", "pull", "STALL_SPEED", "DEFAULT_REGRIP", "BATCH_RTOL", "BATCH_ATOL"]
+__all__ = ["Pulled", "pull", "check_something_to_pull", "STALL_SPEED", "DEFAULT_REGRIP", "BATCH_RTOL", "BATCH_ATOL"]

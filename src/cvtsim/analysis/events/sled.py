@@ -52,10 +52,12 @@ def sled_pull(vehicle: Vehicle, gearbox_ratio: float | None = None,
     eq 15 not positive at rest) or ``settings.max_time``: the batch pull
     (:func:`cvtsim.analysis.events.pulling.pull`) of this one design, with
     its time series (time, distance, speed, wheel speed, wheel slip and the
-    hitch force, sampled within every step of the integrator)."""
+    hitch force, sampled within every step of the integrator). A pull with
+    nothing to pull (no hitch force at rest, no growth) is refused at once
+    (:func:`cvtsim.analysis.events.pulling.check_something_to_pull`)."""
     settings = settings or RunSettings()
     ratio = float(vehicle.gearbox_ratio if gearbox_ratio is None else gearbox_ratio)
-    pulled = pull(vehicle, [ratio], settings, record=True)
+    pulled = pull(vehicle, [ratio], settings, record=True, sled=True)
     p = {k: v[0] for k, v in pulled.figures.items() if k not in ("inputs", "settings")}
     f0, k = float(vehicle.hitch_force_longitudinal), float(vehicle.hitch_force_growth)
     s_final, t_final = float(p["distance_pulled"]), float(p["time"])

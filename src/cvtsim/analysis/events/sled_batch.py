@@ -90,7 +90,9 @@ def sled_pull_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None
     """The sled pull for a batch of designs at once (``designs`` as in
     :func:`cvtsim.simulate.simulate_batch`: an array of gearbox ratios, or a
     mapping of any inputs, ``hitch_force_longitudinal`` and
-    ``hitch_force_growth`` among them, to arrays).
+    ``hitch_force_growth`` among them, to arrays). A design with nothing to
+    pull (no hitch force at rest, no growth) is refused at once, naming its
+    row (:func:`cvtsim.analysis.events.pulling.check_something_to_pull`).
 
     Gripping, sliding and sliding with no sliding speed in turn (the slip
     onset, the grip again, the stall as events), integrated for every design
@@ -109,7 +111,7 @@ def sled_pull_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None
     (an integrator that steps across it, as scipy's solve_ivp does, chatters
     there instead, to the same motion, in many small steps).
     """
-    return SledPullBatch(**pull(vehicle, designs, settings, rtol, atol).figures)
+    return SledPullBatch(**pull(vehicle, designs, settings, rtol, atol, sled=True).figures)
 
 
 __all__ = ["SledPullBatch", "sled_pull_batch", "SLED_COLUMNS"]
