@@ -92,3 +92,23 @@ def test_every_command_says_a_car_cannot_start(capsys, tmp_path):
     code, out, err = invoke(capsys, "report", car, "--out", str(out_dir))
     assert code == 0 and "Traceback" not in out + err
     assert "cannot start" in (out_dir / "report.html").read_text()
+
+
+def test_a_car_out_of_time_on_level_ground_is_told_so(car):
+    # Issue 18, item 4: "the car does not climb even level ground" when it only
+    # ran out of max_time (--distance "10 km" at 600 s).
+    climb = hill.steepest_grade(car, 8.03, RunSettings(max_time=1.0))
+    assert climb.grade is None and climb.timed_out and climb.run is None
+    assert climb.message == ("the car does not cover 45.72 m within max_time = 1 s even on "
+                             "level ground (it is still moving then): raise max_time")
+    stuck = hill.steepest_grade(car.replace(hitch_force_longitudinal=1500.0), 8.03, SHORT)
+    assert stuck.grade is None and not stuck.timed_out
+    assert stuck.message.startswith("the car does not climb even level ground: cannot_start")
+
+
+def test_the_bracket_tells_its_grades_apart():
+    # Issue 18, item 6: "climbs 62.20 deg; not 62.20 deg".
+    lo, hi = math.radians(62.2021), math.radians(62.2039)
+    assert hill.bracket(lo, hi) == ("62.202", "62.204")
+    assert hill.bracket(math.radians(28.88), math.radians(28.89)) == ("28.88", "28.89")
+    assert hill.bracket(1.0, 1.0 + 1e-9)[0] != hill.bracket(1.0, 1.0 + 1e-9)[1]

@@ -79,3 +79,12 @@ def test_report_on_bad_input_writes_nothing(capsys, tmp_path):
     out_dir = tmp_path / "review"
     user_error(capsys, "report", "--set", "grade=steep", "--out", str(out_dir))
     assert not out_dir.exists()
+
+
+def test_hill_out_of_time_says_how_to_raise_it(capsys):
+    # Issue 18, item 4.
+    code, out, err = invoke(capsys, "hill", "--max-time", "1 s", "--set", "traction_check=force")
+    assert code == 0, err
+    assert out.splitlines()[-1] == (
+        "  the car does not cover 45.72 m within max_time = 1 s even on level ground "
+        "(it is still moving then): raise max_time (--max-time)")

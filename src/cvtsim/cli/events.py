@@ -43,6 +43,20 @@ def format_sled(pull, name: str, vehicle) -> str:
     return "\n".join(lines)
 
 
+def with_max_time(settings, max_time):
+    """``settings`` with ``--max-time`` if given (None: the file's)."""
+    if max_time is None:
+        return settings
+    import dataclasses  # noqa: PLC0415
+
+    from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
+
+    try:
+        return dataclasses.replace(settings, max_time=max_time)
+    except ParameterError as error:
+        raise CliError(f"--max-time = {max_time:g} s: {error.allowed}") from None
+
+
 @click.command("sled")
 @vehicle_argument
 @ratio_option
@@ -64,16 +78,7 @@ def sled_command(vehicle, sets, ratio, max_time, as_json):
     from cvtsim.analysis.events import sled_batch  # noqa: PLC0415
 
     loaded = load(vehicle, ratio, sets)
-    settings = loaded.settings
-    if max_time is not None:
-        import dataclasses  # noqa: PLC0415
-
-        from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
-
-        try:
-            settings = dataclasses.replace(settings, max_time=max_time)
-        except ParameterError as error:
-            raise CliError(f"--max-time = {max_time:g} s: {error.allowed}") from None
+    settings = with_max_time(loaded.settings, max_time)
     car = loaded.vehicle
     pull = sled_batch.sled_pull_batch(car, [car.gearbox_ratio], settings)
     if as_json:
@@ -92,9 +97,11 @@ def sled_command(vehicle, sets, ratio, max_time, as_json):
               help="How far up the grade the car must climb (default: the file's run.distance).")
 @click.option("--max-grade", "max_grade", type=QuantityParam("angle"), default="60 deg",
               show_default=True, metavar="ANGLE", help="The steepest grade tried.")
+@click.option("--max-time", "max_time", type=QuantityParam("time"), default=None, metavar="T",
+              help="The time the car has for the distance (default: the file's run.max_time).")
 @json_option
 @set_option
-def hill_command(vehicle, sets, ratio, distance, max_grade, as_json):
+def hill_command(vehicle, sets, ratio, distance, max_grade, max_time, as_json):
     """The steepest grade on which the car starts and climbs the distance
     at its gearbox ratio (or --ratio), and its time up that grade.
 
@@ -108,7 +115,7 @@ def hill_command(vehicle, sets, ratio, distance, max_grade, as_json):
     if max_grade >= math.pi / 2:
         raise CliError(f"--max-grade = {math.degrees(max_grade):g} deg: must be less than 90 deg")
     loaded = load(vehicle, ratio, sets)
-    settings = apply_run_options(loaded.settings, distance=distance)
+    settings = with_max_time(apply_run_options(loaded.settings, distance=distance), max_time)
     climb = hill.steepest_grade(loaded.vehicle, None, settings, max_grade=max_grade,
                                   with_run=False)
     if as_json:
@@ -117,7 +124,7 @@ def hill_command(vehicle, sets, ratio, distance, max_grade, as_json):
     lines = [loaded.name, f"hill climb at gearbox ratio {climb.gearbox_ratio:.4f}, "
                           f"distance {climb.distance:.2f} m", ""]
     if climb.grade is None:
-        lines.append(f"  {climb.message}")
+        lines.append(f"  {climb.message}" + (" (--max-time)" if climb.timed_out else ""))
     else:
         lines.append(f"  steepest grade      {math.degrees(climb.grade):.2f} deg "
                      f"(to {math.degrees(climb.tolerance):.2g} deg)")

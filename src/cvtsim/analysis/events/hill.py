@@ -30,7 +30,8 @@ def hill_run(vehicle: Vehicle, grade: float, gearbox_ratio: float | None = None,
 class HillClimb(Exportable):
     """The steepest grade [rad] a car climbs at ``gearbox_ratio``: it starts
     and covers ``distance`` within ``max_time``; ``grade`` is None when it
-    cannot climb even level ground (``message`` says why)."""
+    cannot climb even level ground (``message`` says why: ``timed_out`` when
+    it is still moving there at ``max_time``)."""
 
     gearbox_ratio: float
     grade: float | None
@@ -39,6 +40,8 @@ class HillClimb(Exportable):
     message: str
     run: RunResult | None = None
     traversal_time: float | None = None  #: [s] up the steepest grade
+    #: the car is still moving at ``max_time`` on level ground, short of the distance
+    timed_out: bool = False
 
     def summary(self) -> dict:
         return json_ready({
@@ -53,8 +56,9 @@ class HillClimb(Exportable):
 
 
 def _climbs(vehicle, ratio, grades, settings):
-    """Whether the car covers the distance on each of ``grades``, and the
-    grades that the vehicle's checks accept.
+    """Whether the car covers the distance on each of ``grades``, the grades
+    that the vehicle's checks accept, their times and whether each pull
+    stalled (else, not covering the distance, it ran out of ``max_time``).
 
     Integrated as a pull (:func:`cvtsim.analysis.events.pulling.pull`, the hitch's own constant
     pull) to the distance: a car that stalls on the grade ends there, where
@@ -67,11 +71,43 @@ def _climbs(vehicle, ratio, grades, settings):
         except ParameterError:
             break
     if not ok:
-        return np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0)
+        return np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0), np.zeros(0, dtype=bool)
     grades = np.asarray(ok)
     pulled = pull(vehicle, {"gearbox_ratio": np.full(grades.size, ratio), "grade": grades},
                   settings, distance=settings.distance)
-    return pulled.reached, grades, pulled.figures["time"]
+    return pulled.reached, grades, pulled.figures["time"], pulled.figures["stalled"]
+
+
+def _level_ground(vehicle, ratio, settings, tolerance, out_of_time) -> HillClimb:
+    """The climb of a car that does not cover the distance on level ground:
+    it stalls or cannot start (the run there says why), or it is still
+    moving at ``max_time``."""
+    if out_of_time:
+        return HillClimb(ratio, None, tolerance, settings.distance,
+                         f"the car does not cover {settings.distance:.6g} m within max_time = "
+                         f"{settings.max_time:.6g} s even on level ground (it is still moving "
+                         "then): raise max_time", timed_out=True)
+    run = hill_run(vehicle, 0.0, ratio, settings)
+    return HillClimb(ratio, None, tolerance, settings.distance,
+                     f"the car does not climb even level ground: {run.status}: {run.message}",
+                     run)
+
+
+def bracket(lo: float, hi: float) -> tuple[str, str]:
+    """Two grades [rad] in degrees with as many decimals (two at least) as
+    tell them apart.
+
+    >>> bracket(math.radians(28.88), math.radians(28.89))
+    ('28.88', '28.89')
+    >>> bracket(math.radians(62.2031), math.radians(62.2049))
+    ('62.203', '62.205')
+    """
+    lo, hi = math.degrees(lo), math.degrees(hi)
+    for digits in range(2, 13):
+        shown = f"{lo:.{digits}f}", f"{hi:.{digits}f}"
+        if shown[0] != shown[1]:
+            break
+    return shown
 
 
 def steepest_grade(vehicle: Vehicle, gearbox_ratio: float | None = None,
@@ -94,12 +130,10 @@ def steepest_grade(vehicle: Vehicle, gearbox_ratio: float | None = None,
     check_constant_hitch(vehicle)
     ratio = float(vehicle.gearbox_ratio if gearbox_ratio is None else gearbox_ratio)
     grid = np.linspace(0.0, max_grade, samples)
-    climbs, grid, times = _climbs(vehicle, ratio, grid, settings)
+    climbs, grid, times, stalled = _climbs(vehicle, ratio, grid, settings)
     if climbs.size == 0 or not climbs[0]:
-        run = hill_run(vehicle, 0.0, ratio, settings)
-        return HillClimb(ratio, None, tolerance, settings.distance,
-                         f"the car does not climb even level ground: {run.status}: "
-                         f"{run.message}", run)
+        return _level_ground(vehicle, ratio, settings, tolerance,
+                             climbs.size > 0 and not stalled[0])
     last = int(np.nonzero(climbs)[0][-1]) if climbs.all() else int(np.argmin(climbs)) - 1
     lo, time = float(grid[last]), float(times[last])
     if last == grid.size - 1:
@@ -108,7 +142,7 @@ def steepest_grade(vehicle: Vehicle, gearbox_ratio: float | None = None,
         hi = float(grid[last + 1])
         while hi - lo > tolerance:
             mid = np.linspace(lo, hi, 9)[1:-1]
-            ok, checked, mid_times = _climbs(vehicle, ratio, mid, settings)
+            ok, checked, mid_times, _ = _climbs(vehicle, ratio, mid, settings)
             ok = np.concatenate([ok, np.zeros(mid.size - checked.size, dtype=bool)])
             k = int(np.argmin(ok)) if not ok.all() else mid.size
             if k > 0:
@@ -121,9 +155,9 @@ def steepest_grade(vehicle: Vehicle, gearbox_ratio: float | None = None,
         message = (f"climbs every grade up to {math.degrees(lo):.2f} deg, the steepest "
                    "the vehicle's checks accept or max_grade")
     else:
-        message = (f"climbs {math.degrees(lo):.2f} deg in {time:.4g} s; "
-                   f"not {math.degrees(hi):.2f} deg")
+        shown_lo, shown_hi = bracket(lo, hi)
+        message = f"climbs {shown_lo} deg in {time:.4g} s; not {shown_hi} deg"
     return HillClimb(ratio, lo, tolerance, settings.distance, message, run, time)
 
 
-__all__ = ["HillClimb", "hill_run", "steepest_grade", "GRADE_TOLERANCE"]
+__all__ = ["HillClimb", "hill_run", "steepest_grade", "bracket", "GRADE_TOLERANCE"]
