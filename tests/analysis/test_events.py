@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from cvtsim.analysis.events import hill, sled
@@ -112,3 +113,24 @@ def test_the_bracket_tells_its_grades_apart():
     assert hill.bracket(lo, hi) == ("62.202", "62.204")
     assert hill.bracket(math.radians(28.88), math.radians(28.89)) == ("28.88", "28.89")
     assert hill.bracket(1.0, 1.0 + 1e-9)[0] != hill.bracket(1.0, 1.0 + 1e-9)[1]
+
+
+def test_the_climb_ends_where_the_front_wheels_lift(reference):
+    # Issue 18, item 3: nothing checked the front axle load, so climbs past a
+    # lift were reported (62.20 deg at ratio 14 under the paper's check). Eq 1
+    # under the clutching phase's 8.3 m/s^2 lifts the front wheels between
+    # 19.0 and 19.6 deg (the exact run's series says so); the pull ends there.
+    from cvtsim.analysis.events.pulling import pull
+
+    grades = np.radians([19.0, 19.6])
+    for g, lifts in zip(grades, (False, True)):
+        car = reference.replace(grade=float(g))
+        series = simulate(car, 14.0).series
+        front = car.weight * math.cos(car.grade) - series["rear_axle_load"]
+        assert (front.min() <= 0.0) == lifts
+    pulled = pull(reference, {"gearbox_ratio": [14.0, 14.0], "grade": grades}, RunSettings(),
+                  distance=RunSettings().distance)
+    assert pulled.figures["front_lift"].tolist() == [False, True]
+    assert pulled.reached.tolist() == [True, False]
+    climb = hill.steepest_grade(reference, 14.0, max_grade=math.radians(80.0), with_run=False)
+    assert math.radians(19.0) < climb.grade < math.radians(19.6)

@@ -1,8 +1,12 @@
 """Eqs 1-5, 27 and 28: weight transfer and the traction limit."""
 
+import math
+
+import numpy as np
 import pytest
 
 from cvtsim.params.vehicle import GRAVITY
+from cvtsim.physics import traction
 from cvtsim.physics.traction import (
     available_tractive_force,
     rear_axle_load,
@@ -47,3 +51,25 @@ def test_eq1_grade_and_hitch_terms():
     got = rear_axle_load(2.0, W, B, L, H, grade=theta, hitch_force_longitudinal=rhx,
                          hitch_height=hh, hitch_force_vertical=rhz, hitch_to_rear_axle=dh)
     assert got == pytest.approx(expected, rel=1e-14)
+
+
+def test_the_front_wheels_lift_at_rest_from_atan_of_l_less_b_over_h(reference):
+    # Issue 18, item 3: the reference car's front axle load at rest (eq 1's
+    # front share) falls to zero on the grade atan((L - b) / h) = 51.4 deg.
+    car = reference
+    lift = math.degrees(math.atan((car.wheelbase - car.cg_to_front_axle) / car.cg_height))
+    assert round(lift, 1) == 51.4
+    grades = np.radians([0.0, 51.3, lift, 51.5])
+    front = traction.front_axle_load(0.0, car.weight, car.cg_to_front_axle, car.wheelbase,
+                                     car.cg_height, grade=grades)
+    assert front[0] == pytest.approx(car.weight * (1.0 - car.cg_to_front_axle / car.wheelbase))
+    assert front[1] > 0.0 and abs(front[2]) < 1e-9 * car.weight and front[3] < 0.0
+    # Front and rear share the weight's normal component and the hitch's
+    # vertical force, at any acceleration.
+    args = (car.weight, car.cg_to_front_axle, car.wheelbase, car.cg_height, 30.0, 0.4, 0.2,
+            250.0, 0.3, 100.0, 0.2)
+    rear = traction.rear_axle_load(3.0, *args)
+    assert traction.front_axle_load(3.0, *args) + rear == pytest.approx(
+        car.weight * math.cos(0.2) + 100.0)
+    # ... and sooner under acceleration.
+    assert traction.front_axle_load(3.0, *args) < traction.front_axle_load(0.0, *args)

@@ -35,8 +35,13 @@ def format_sled(pull, name: str, vehicle) -> str:
                      "(eq 15 not positive at rest, or spinning tyres that cannot move it)")
         return "\n".join(lines)
     s, t = float(pull.distance_pulled[0]), float(pull.time[0])
-    end = (f"stalled after {t:.3f} s against {float(pull.final_hitch_force[0]):.1f} N"
-           if pull.stalled[0] else f"still moving at max_time = {t:g} s")
+    force = float(pull.final_hitch_force[0])
+    if pull.stalled[0]:
+        end = f"stalled after {t:.3f} s against {force:.1f} N"
+    elif pull.front_lift[0]:
+        end = f"the front wheels lift after {t:.3f} s against {force:.1f} N"
+    else:
+        end = f"still moving at max_time = {t:g} s"
     lines += [f"  distance pulled     {s:.3f} m ({end})",
               f"  top speed           {float(pull.top_speed[0]):.3f} m/s",
               f"  wheel slip          {'yes' if pull.wheel_slip[0] else 'no'}"]

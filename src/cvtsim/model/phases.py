@@ -147,6 +147,16 @@ def drag_and_moment(model, speed):
     return drag, traction.with_drag_moment(m.moment_at_rest, drag, m.aero_center_height)
 
 
+def front_load(model, speed, acceleration):
+    """Eq 1's front axle load [N] at a vehicle speed and the car's
+    acceleration (:func:`traction.front_axle_load`): the front wheels lift
+    where it falls to zero."""
+    m = model
+    _, moment = drag_and_moment(m, speed)
+    rear = traction.rear_axle_load_at(moment, m.mass, acceleration, m.cg_height, m.wheelbase)
+    return traction.front_axle_load_at(rear, m.weight, m.grade, m.hitch_force_vertical)
+
+
 def checked_resistance(model, drag):
     """Every force against the car but the tyres' drive, as the traction check
     counts it [N]: with ``traction_check = "force"`` drag, rolling resistance,
@@ -359,4 +369,4 @@ def series_columns(model, t, s, v, vw, phase, slipping, acceleration=None) -> di
 __all__ = ["CLUTCHING", "LOW", "SHIFTING", "OVERDRIVE", "GOVERNED", "DriveState", "RoadState",
            "phase_at", "drive", "grip", "slide", "governor_hold", "by_phase", "drive_state",
            "road_state", "power_limited_acceleration", "sliding_state", "series_columns",
-           "drag_and_moment"]
+           "drag_and_moment", "front_load"]

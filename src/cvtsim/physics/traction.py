@@ -1,4 +1,5 @@
-"""Weight transfer and the traction limit (paper eqs 1-5, 27, 28).
+"""Weight transfer and the traction limit (paper eqs 1-5, 27, 28): the rear
+axle load of eq 1 and its front share.
 
 The driven axle is the rear one. ``W`` is the weight [N], ``b`` the distance
 of the centre of gravity from the front axle, ``L`` the wheelbase, ``h`` the
@@ -70,6 +71,40 @@ def rear_axle_load_at(moment, mass, acceleration, cg_height, wheelbase):
     """Eq 1 from its moment: W_r = (moment + M a_x h) / L [N], ``moment`` from
     :func:`static_moment`."""
     return (moment + mass * acceleration * cg_height) / wheelbase
+
+
+def front_axle_load(acceleration, weight, cg_to_front_axle, wheelbase, cg_height,
+                    drag_force=0.0, aero_center_height=0.0, grade=0.0,
+                    hitch_force_longitudinal=0.0, hitch_height=0.0,
+                    hitch_force_vertical=0.0, hitch_to_rear_axle=0.0):
+    """Dynamic front axle load W_f, eq 1's front share [N]: what the road
+    carries, W cos(theta) + R_hz, less the rear axle load of eq 1
+    (:func:`rear_axle_load`, the same arguments),
+
+        W_f = [W (L - b) cos(theta) - R_hx h_h - R_hz d_h - D_A h_a
+               - M a_x h - W h sin(theta)] / L.
+
+    The front wheels lift where it falls to zero: at rest with no hitch and
+    no drag on the grade tan(theta) = (L - b) / h, and sooner under
+    acceleration (the load transfer M a_x h / L).
+
+    >>> round(float(front_axle_load(0.0, 2000.0, 0.9, 1.5, 0.5)), 6)
+    800.0
+    >>> theta = np.arctan((1.5 - 0.9) / 0.5)  # (50.2 deg)
+    >>> abs(float(front_axle_load(0.0, 2000.0, 0.9, 1.5, 0.5, grade=theta))) < 1e-9
+    True
+    """
+    rear = rear_axle_load(acceleration, weight, cg_to_front_axle, wheelbase, cg_height,
+                          drag_force, aero_center_height, grade, hitch_force_longitudinal,
+                          hitch_height, hitch_force_vertical, hitch_to_rear_axle)
+    return front_axle_load_at(rear, weight, grade, hitch_force_vertical)
+
+
+def front_axle_load_at(rear_load, weight, grade=0.0, hitch_force_vertical=0.0):
+    """Eq 1's front share from the rear axle load: W_f = W cos(theta) + R_hz
+    - W_r [N] (the road carries the weight's normal component and the
+    hitch's vertical force, axle by axle)."""
+    return weight * np.cos(grade) + hitch_force_vertical - rear_load
 
 
 def _is_zero(x) -> bool:

@@ -58,14 +58,15 @@ RECORD_POINTS = (0.25, 0.5, 0.75)
 #: the slip onset, the surface speed back at the car's, eq 15 back within the
 #: traction limit (no sliding speed), a held speed let go below or above its
 #: boundary, a (surface) speed reaching the phase boundary above or below,
-#: and the distance.
-STALL, ONSET, REGRIP, SETTLE, RELEASE_DOWN, RELEASE_UP, UP, DOWN, GOAL = range(9)
+#: the distance, and the front wheels lifting (eq 1's front load at zero).
+STALL, ONSET, REGRIP, SETTLE, RELEASE_DOWN, RELEASE_UP, UP, DOWN, GOAL, LIFT = range(10)
 
 
 class Pulled(NamedTuple):
     """What :func:`pull` finds: ``figures``, the fields of a
     :class:`cvtsim.analysis.events.sled_batch.SledPullBatch` by name (one
-    entry a design), whether each design covered the distance
+    entry a design, ``front_lift`` among them: the pull ended where eq 1's
+    front axle load fell to zero), whether each design covered the distance
     (``reached``), and with ``record`` each design's samples ``(time,
     distance, speed, surface speed, sliding)``."""
 
@@ -105,7 +106,9 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
          record=False, sled=False) -> Pulled:
     """The sled pull of every design of a batch (``designs`` as in
     :func:`cvtsim.simulate.simulate_batch`), each ending where it stalls, at
-    ``settings.max_time`` or, given ``distance``, where it covers it. A
+    ``settings.max_time``, where its front wheels lift (eq 1's front axle
+    load at zero, :func:`cvtsim.model.phases.front_load`) or, given
+    ``distance``, where it covers it. A
     ``sled`` pull with nothing to pull is refused
     (:func:`check_something_to_pull`)."""
     vehicle = check_vehicle(vehicle)
@@ -133,16 +136,20 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
     no_start = (a0 <= 0.0) | ((mode == SLIDE) & (f[0] <= 0.0))
     mode[(mode == SLIDE) & (f[1] < f[0])] = LOCKED
     f = rates(m0, mode, y)
+    front = phases.front_load(m0, y[0], f[0])
+    lifts = ~no_start & (front <= 0.0)  # (at once, as it moves off)
 
-    rows = np.nonzero(~no_start)[0]
+    rows = np.nonzero(~no_start & ~lifts)[0]
     designs.keep(rows)
-    y, f, marg, mode = y[:, rows], f[:, rows], marg[rows], mode[rows]
+    y, f, marg, mode, front = y[:, rows], f[:, rows], marg[rows], mode[rows], front[rows]
     bounds = Model.of(vehicle, designs=columns).bounds()[rows]  # (k, 5)
     q = np.asarray(phases.phase_at(designs.model(y[2]), y[1]), dtype=int)
     problem = _Pulling(designs, mode, q, marg, bounds, n, settings.max_time,
                        np.inf if distance is None else float(distance), record)
+    problem.front = front
     problem.slid[rows] = sliding(mode)
     problem.stalled[:] = no_start
+    problem.lifted[:] = lifts
     if record:
         for j, row in enumerate(rows):
             problem.samples[row].append((0.0, 0.0, 0.0, 0.0, bool(mode[j] != GRIP)))
@@ -153,7 +160,7 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
     figures = {"distance_pulled": s_out, "time": problem.t_out, "top_speed": problem.top,
                "stalled": problem.stalled, "wheel_slip": problem.slid,
                "final_hitch_force": final0 + growth * s_out, "cannot_start": no_start,
-               "inputs": inputs, "settings": settings}
+               "inputs": inputs, "settings": settings, "front_lift": problem.lifted}
     return Pulled(figures, problem.reached, problem.samples)
 
 
@@ -165,11 +172,13 @@ class _Pulling:
 
     def __init__(self, designs, mode, q, marg, bounds, n, t_end, goal, record):
         self.designs, self.mode, self.q, self.marg, self.bounds = designs, mode, q, marg, bounds
+        self.front = np.zeros(len(q))  # eq 1's front axle load, one a row (set by pull)
         # r eq 29 below and above a held row's boundary
         self.raw_lo, self.raw_hi = np.zeros(len(q)), np.zeros(len(q))
         self.t_end, self.goal = t_end, goal
         self.s_out, self.t_out, self.top = np.zeros(n), np.zeros(n), np.zeros(n)
         self.stalled = np.zeros(n, dtype=bool)
+        self.lifted = np.zeros(n, dtype=bool)
         self.slid = np.zeros(n, dtype=bool)
         self.reached = np.zeros(n, dtype=bool)
         self.record = record
@@ -198,6 +207,7 @@ class _Pulling:
         y, y1, f, f1 = step.y.T, step.y1.T, step.f.T, step.f1.T  # (3, k) views
         m1 = step.end
         self.marg1 = marg1 = onset_margin(m1, y1[0], self.mode, self.q)
+        self.front1 = front1 = phases.front_load(m1, y1[0], f1[0])
         ya, y1a, ma, qa = y[:, a], y1[:, a], self.mode[a], self.q[a]
         marg = self.marg
         held_a = np.nonzero((ma == HELD) | (ma == GRIP_HELD))[0]
@@ -220,6 +230,10 @@ class _Pulling:
         moving = slide_a | (ma == GRIP)
         held = (ma == HELD) | (ma == GRIP_HELD)
         goal = self.goal
+
+        def front_at(z, r):
+            m = designs.model(z[:, 2], a[r])
+            return phases.front_load(m, z[:, 0], rates(m, ma[r], z.T, q=qa[r])[0])
 
         def margin_at(z, r):
             return onset_margin(designs.model(z[:, 2], a[r]), z[:, 0], ma[r], qa[r])
@@ -252,6 +266,7 @@ class _Pulling:
             Event((u0 >= 0.0) & (u1 < 0.0) & moving, u0, u1, lambda z, r: z[:, 1] - down_b[r]),
             Event(crossed(ya[2] - goal, y1a[2] - goal, 1), ya[2] - goal, y1a[2] - goal,
                   lambda z, r: z[:, 2] - goal),
+            Event(crossed(self.front[a], front1[a], -1), self.front[a], front1[a], front_at),
         ]
         # The top speed: where the acceleration turns negative in the step.
         self.peak = (f[0, a] > 0.0) & (f1[0, a] <= 0.0)
@@ -282,6 +297,7 @@ class _Pulling:
         done = np.zeros(a.size, dtype=bool)
         f_next = step.f1[a].copy()
         marg_next = self.marg1[a].copy()
+        front_next = self.front1[a].copy()
         lo_next, hi_next = self.lo1, self.hi1
         ev_rows = np.zeros(0, dtype=int) if which is None else np.nonzero(which >= 0)[0]
         if ev_rows.size:
@@ -290,15 +306,18 @@ class _Pulling:
             self.stalled[rows[a[ev_rows[w == STALL]]]] = True
             done[ev_rows[w == GOAL]] = True
             self.reached[rows[a[ev_rows[w == GOAL]]]] = True
+            done[ev_rows[w == LIFT]] = True
+            self.lifted[rows[a[ev_rows[w == LIFT]]]] = True
             change = ev_rows[(w > STALL) & (w < GOAL)]
             if change.size:
-                yc, fs, new, qn, mg, lo_c, hi_c = self._change(a, change, which[change],
-                                                             yn[:, change], ma[change],
-                                                             qa[change])
+                yc, fs, new, qn, mg, lo_c, hi_c, fr = self._change(a, change, which[change],
+                                                                 yn[:, change], ma[change],
+                                                                 qa[change])
                 yn[:, change] = yc
                 mode_next[change], q_next[change] = new, qn
                 f_next[change] = fs.T
                 marg_next[change] = mg
+                front_next[change] = fr
                 lo_next, hi_next = lo_next.copy(), hi_next.copy()
                 lo_next[change], hi_next[change] = lo_c, hi_c
                 self.slid[rows[a[change]]] |= sliding(new)
@@ -306,6 +325,7 @@ class _Pulling:
             self._sample(step, x_end, y_next, ma)
         self.mode[a], self.q[a] = mode_next, q_next
         self.marg[a] = marg_next
+        self.front[a] = front_next
         self.raw_lo[a], self.raw_hi[a] = lo_next, hi_next
         self.done_a = done
         return f_next
@@ -314,7 +334,8 @@ class _Pulling:
         """The designs ``change`` (of the accepted ``a``) at an event that
         changes their tyres' mode or phase (``wc``): their states ``yc``
         (3, len(change)) set on it, their rates, modes, phases, onset
-        margins and the rates either side of a boundary they are held on."""
+        margins, the rates either side of a boundary they are held on and
+        their front axle loads."""
         mc = self.designs.model(yc[2], a[change])
         mg = onset_margin(mc, yc[0])
         new, qn = ma.copy(), qa.copy()
@@ -366,7 +387,7 @@ class _Pulling:
         if lock.any():
             new[lock] = LOCKED
             fs = rates(mc, new, yc, q=qn)
-        return yc, fs, new, qn, mg, lo_c, hi_c
+        return yc, fs, new, qn, mg, lo_c, hi_c, phases.front_load(mc, yc[0], fs[0])
 
     def _sample(self, step, x_end, y_next, ma):
         """A recorded pull's samples of the step: on its continuous
@@ -396,9 +417,11 @@ class _Pulling:
 
     def keep(self, keep):
         self.mode, self.q, self.marg = self.mode[keep], self.q[keep], self.marg[keep]
+        self.front = self.front[keep]
         self.raw_lo, self.raw_hi = self.raw_lo[keep], self.raw_hi[keep]
         self.bounds = self.bounds[keep]
         self.designs.keep(keep)
 
 
-__all__ = ["Pulled", "pull", "check_something_to_pull", "STALL_SPEED", "DEFAULT_REGRIP", "BATCH_RTOL", "BATCH_ATOL"]
+__all__ = ["Pulled", "pull", "check_something_to_pull", "STALL_SPEED", "DEFAULT_REGRIP",
+           "BATCH_RTOL", "BATCH_ATOL"]

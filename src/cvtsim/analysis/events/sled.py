@@ -68,6 +68,9 @@ def sled_pull(vehicle: Vehicle, gearbox_ratio: float | None = None,
         message = _cannot_start(vehicle, ratio)
     elif stalled:
         message = f"stalled after {s_final:.4g} m against {f0 + k * s_final:.1f} N"
+    elif p["front_lift"]:
+        message = (f"the front wheels lift after {s_final:.4g} m against {f0 + k * s_final:.1f} N "
+                   "(eq 1's front axle load falls to zero)")
     else:
         message = f"still moving at max_time = {settings.max_time:.6g} s"
     series = {"time": ts.astype(float), "distance": ss.astype(float),

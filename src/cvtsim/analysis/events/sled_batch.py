@@ -33,8 +33,9 @@ class SledPullBatch(Exportable):
     design: ``distance_pulled`` [m], ``time`` [s] (to the stall, or
     ``max_time``), ``top_speed`` [m/s], ``stalled``, ``wheel_slip``,
     ``final_hitch_force`` [N] and ``cannot_start`` (the car does not move
-    off: eq 15 not positive at rest, or spinning tyres that cannot move it);
-    ``inputs`` holds the inputs that vary (name -> array), the gearbox ratio
+    off: eq 15 not positive at rest, or spinning tyres that cannot move it)
+    and ``front_lift`` (the pull ended where the front wheels lift; neither
+    stalled nor out of time); ``inputs`` holds the inputs that vary (name -> array), the gearbox ratio
     always among them."""
 
     distance_pulled: np.ndarray
@@ -46,6 +47,8 @@ class SledPullBatch(Exportable):
     cannot_start: np.ndarray
     inputs: dict
     settings: RunSettings
+    #: the pull ended where the front wheels lift (eq 1's front axle load at zero)
+    front_lift: np.ndarray | None = None
 
     def __len__(self):
         return len(self.distance_pulled)
