@@ -66,3 +66,27 @@ def test_an_overflowing_ratio_is_refused_without_numpy_warnings(reference, solve
         warnings.simplefilter("error")
         with pytest.raises(ParameterError, match=r"^gearbox_ratio = 1e\+308: makes "):
             simulate(reference, 1e308, solver=solver)
+
+
+def test_the_papers_traction_check_off_level_ground_is_warned(reference):
+    # Issue 18, item 2: eq 28 holds on level ground with no hitch only; off it
+    # (5.380 s at -0.5 rad against 5.063 s on level ground) the paper's check
+    # gave impossible answers with no warning.
+    import warnings
+
+    from cvtsim.errors import CvtsimWarning
+    from cvtsim.simulate import simulate_batch
+
+    with pytest.warns(CvtsimWarning, match=r'^traction_check = "paper" with grade not 0: eq 28 '
+                                           r'holds on level ground with no hitch only.*'
+                                           r'traction_check = "force"'):
+        simulate(reference.replace(grade=0.1), 8.0)
+    with pytest.warns(CvtsimWarning, match=r"with grade not 0"):
+        simulate_batch(reference, {"gearbox_ratio": [8.03, 8.03], "grade": [-0.5, 0.0]})
+    with pytest.warns(CvtsimWarning, match=r"with hitch_force_longitudinal not 0"):
+        simulate(reference.replace(hitch_force_longitudinal=100.0), 8.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CvtsimWarning)
+        simulate(reference, 8.0)  # level ground, no hitch
+        simulate(reference.replace(grade=0.1, traction_check="force"), 8.0)
+        simulate_batch(reference, [8.0, 9.0])

@@ -9,9 +9,11 @@
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 
+from cvtsim.errors import CvtsimWarning
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
 from cvtsim.model.model import CHOICE_INPUTS, INPUTS, Model
 from cvtsim.params.checks import check_gearbox_ratio, check_settings, check_vehicle
@@ -40,6 +42,32 @@ def check_constant_hitch(vehicle, designs=None):
                              "(cvtsim.analysis.events.sled.sled_pull); a run takes 0 here")
 
 
+#: The inputs that take a car off eq 28's assumptions (level ground, no hitch).
+OFF_LEVEL_INPUTS = ("grade", "hitch_force_longitudinal", "hitch_force_vertical",
+                    "hitch_force_growth")
+
+
+def warn_paper_traction(vehicle, designs=None) -> None:
+    """Warn (:class:`~cvtsim.errors.CvtsimWarning`) when the paper's traction
+    check is asked for where it does not hold: eq 28 is derived for level
+    ground with no hitch, and with ``traction_check = "paper"`` on a grade
+    or behind a hitch (the vehicle's, or any design's of ``designs``, a
+    mapping of inputs to arrays) its limit is not the tyres' (it rises
+    uphill and behind a sled, and downhill the car is slower than on level
+    ground). The force check holds there."""
+    if vehicle.traction_check != "paper":
+        return
+    designs = designs if isinstance(designs, dict) else {}
+    off = [name for name in OFF_LEVEL_INPUTS
+           if np.any(np.asarray(designs.get(name, getattr(vehicle, name)), dtype=float) != 0.0)]
+    if off:
+        warnings.warn(
+            f'traction_check = "paper" with {", ".join(off)} not 0: eq 28 holds on level '
+            "ground with no hitch only, so its traction limit is not the tyres' here (it "
+            'rises uphill and behind a hitch); traction_check = "force" is the check that '
+            "holds here", CvtsimWarning, stacklevel=3)
+
+
 def _check_solver(solver):
     solver = default_solver() if solver is None else solver
     if solver not in SOLVERS:
@@ -55,6 +83,7 @@ def simulate(vehicle: Vehicle, gearbox_ratio: float | None = None,
     solver = _check_solver(solver)
     vehicle = check_vehicle(vehicle)
     check_constant_hitch(vehicle)
+    warn_paper_traction(vehicle)
     settings = RunSettings() if settings is None else check_settings(settings)
     if gearbox_ratio is not None:
         gearbox_ratio = check_gearbox_ratio(gearbox_ratio, vehicle)
@@ -138,6 +167,7 @@ def simulate_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None 
     check_constant_hitch(vehicle, designs)
     settings = RunSettings() if settings is None else check_settings(settings)
     columns = designs_of(vehicle, designs, check=not checked)
+    warn_paper_traction(vehicle, columns)
     n = len(next(iter(columns.values())))
     if solver == "stepping":
         return _stepping_batch(vehicle, columns, n, settings, progress)

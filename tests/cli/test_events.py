@@ -88,3 +88,18 @@ def test_hill_out_of_time_says_how_to_raise_it(capsys):
     assert out.splitlines()[-1] == (
         "  the car does not cover 45.72 m within max_time = 1 s even on level ground "
         "(it is still moving then): raise max_time (--max-time)")
+
+
+def test_the_papers_check_off_level_ground_is_warned_once(capsys):
+    # Issue 18, item 2: one line, once in a command, naming the force check.
+    code, out, err = invoke(capsys, "sweep", "--ratios", "8.03", "--vary",
+                            "grade=-0.5,-0.3,-0.2,0")
+    assert code == 0 and "-0.5" in out
+    assert err.splitlines() == [
+        'cvtsim: warning: traction_check = "paper" with grade not 0: eq 28 holds on level '
+        "ground with no hitch only, so its traction limit is not the tyres' here (it rises "
+        'uphill and behind a hitch); traction_check = "force" is the check that holds here']
+    code, out, err = invoke(capsys, "hill", "--max-time", "1 s")
+    assert code == 0 and len(err.splitlines()) == 1 and "force" in err
+    code, out, err = invoke(capsys, "run", "--set", "traction_check=force", "--set", "grade=0.1")
+    assert code == 0 and err == ""

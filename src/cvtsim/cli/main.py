@@ -38,12 +38,18 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _show_warning(default):
-    """cvtsim's warnings as one line, ``cvtsim: warning: ...``; others as Python shows them."""
+    """cvtsim's warnings as one line, ``cvtsim: warning: ...``, each once in a
+    command (wherever it was raised); others as Python shows them."""
+    shown = set()
+
     def show(message, category, filename, lineno, file=None, line=None):
         from cvtsim.errors import CvtsimWarning  # noqa: PLC0415  (only when warning)
 
         if issubclass(category, CvtsimWarning):
-            click.echo(f"cvtsim: warning: {' '.join(str(message).split())}", err=True)
+            text = " ".join(str(message).split())
+            if text not in shown:
+                shown.add(text)
+                click.echo(f"cvtsim: warning: {text}", err=True)
         else:
             default(message, category, filename, lineno, file, line)
     return show

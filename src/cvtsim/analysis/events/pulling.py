@@ -30,7 +30,7 @@ from cvtsim.model.limits import illinois
 from cvtsim.model.model import Model
 from cvtsim.params.checks import check_settings, check_vehicle
 from cvtsim.params.vehicle import RunSettings
-from cvtsim.simulate import designs_of
+from cvtsim.simulate import designs_of, warn_paper_traction
 from cvtsim.solvers.events_driver import Event, integrate
 
 #: Below this speed [m/s] a sled pull has stalled (the car's speed back to zero:
@@ -116,6 +116,7 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
     columns = designs_of(vehicle, designs)
     if sled:
         check_something_to_pull(vehicle, columns)
+    warn_paper_traction(vehicle, columns)
     n = len(next(iter(columns.values())))
     inputs = {"gearbox_ratio": np.asarray(columns.get(
         "gearbox_ratio", np.full(n, float(vehicle.gearbox_ratio))), dtype=float)}
