@@ -401,3 +401,19 @@ def test_input_constraints_and_impossible_designs_are_infeasible_and_say_why():
     feasible = result.feasible & (result.origin == "grid")
     assert feasible.sum() == 1 and np.isfinite(result.score[feasible]).all()
     assert np.all(np.isnan(result.metrics["acceleration"][~result.feasible]))
+
+
+def test_points_above_the_weight_are_explained(capsys):
+    # Issue 18, item 7: the current design at "points (of 75) 75.30" with no
+    # word on why: points are relative to the best feasible design, and only
+    # a design that is not feasible does better than it.
+    study = load_study(EXAMPLES / "tune-baja2025.toml")
+    pts = {e.kind: np.array([e.weight, e.weight * 1.004]) for e in study.events}
+    assert scoring.above_weight(study, pts, 0) == []
+    assert scoring.above_weight(study, pts, 1) == [e.kind for e in study.events]
+    code, out, err = invoke(capsys, "tune", str(EXAMPLES / "tune-baja2025.toml"))
+    assert code == 0, err
+    lines = out.splitlines()
+    at = lines.index("the current design is not feasible: wheel slip in acceleration")
+    assert lines[at + 1] == ("its points above the weight (acceleration): it does better there "
+                             "than the best feasible design, which sets the points")

@@ -75,7 +75,7 @@ def _digits(name: str) -> int:
 
 def format_tune(result) -> str:
     """The best design beside the current one, event by event, and the Pareto front."""
-    from cvtsim.analysis.tuning.scoring import metric_name  # noqa: PLC0415
+    from cvtsim.analysis.tuning.scoring import above_weight, metric_name  # noqa: PLC0415
     from cvtsim.params.fields import field_info  # noqa: PLC0415
 
     s = result.study
@@ -119,6 +119,10 @@ def format_tune(result) -> str:
         cli.fixed(result.score[cur], 2))
     if not result.feasible[cur]:
         lines.append(f"the current design is not feasible: {result.violation[cur]}")
+        over = above_weight(s, result.points, cur)
+        if over:
+            lines.append(f"its points above the weight ({', '.join(over)}): it does better "
+                         "there than the best feasible design, which sets the points")
     if best is None:
         lines.append("no design is feasible: " + _why_none(result))
         return "\n".join(lines)

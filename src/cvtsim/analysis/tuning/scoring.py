@@ -274,6 +274,14 @@ def points(event: Event, metric, completed, reference, normalisation: str) -> np
     return np.maximum(p, 0.0)
 
 
+def above_weight(study: Study, pts: dict, k: int) -> list[str]:
+    """The events in which design ``k`` has more points than their weight
+    (``pts`` as :func:`score` gives them). The points are relative to the
+    best feasible design, so only a design that is not feasible can do
+    better than that and score above the weight (it has no score itself)."""
+    return [e.kind for e in study.events if pts[e.kind][k] > e.weight]
+
+
 def score(study: Study, ev: Evaluation, refs: dict) -> tuple[dict, np.ndarray]:
     """Each event's points (times its weight) and the score; NaN score where infeasible."""
     pts = {e.kind: e.weight * points(e, ev.metrics[e.kind], ev.completed[e.kind],
