@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from cvtsim.analysis.events import hill, sled
@@ -92,3 +93,44 @@ def test_every_command_says_a_car_cannot_start(capsys, tmp_path):
     code, out, err = invoke(capsys, "report", car, "--out", str(out_dir))
     assert code == 0 and "Traceback" not in out + err
     assert "cannot start" in (out_dir / "report.html").read_text()
+
+
+def test_a_car_out_of_time_on_level_ground_is_told_so(car):
+    # Issue 18, item 4: "the car does not climb even level ground" when it only
+    # ran out of max_time (--distance "10 km" at 600 s).
+    climb = hill.steepest_grade(car, 8.03, RunSettings(max_time=1.0))
+    assert climb.grade is None and climb.timed_out and climb.run is None
+    assert climb.message == ("the car does not cover 45.72 m within max_time = 1 s even on "
+                             "level ground (it is still moving then): raise max_time")
+    stuck = hill.steepest_grade(car.replace(hitch_force_longitudinal=1500.0), 8.03, SHORT)
+    assert stuck.grade is None and not stuck.timed_out
+    assert stuck.message.startswith("the car does not climb even level ground: cannot_start")
+
+
+def test_the_bracket_tells_its_grades_apart():
+    # Issue 18, item 6: "climbs 62.20 deg; not 62.20 deg".
+    lo, hi = math.radians(62.2021), math.radians(62.2039)
+    assert hill.bracket(lo, hi) == ("62.202", "62.204")
+    assert hill.bracket(math.radians(28.88), math.radians(28.89)) == ("28.88", "28.89")
+    assert hill.bracket(1.0, 1.0 + 1e-9)[0] != hill.bracket(1.0, 1.0 + 1e-9)[1]
+
+
+def test_the_climb_ends_where_the_front_wheels_lift(reference):
+    # Issue 18, item 3: nothing checked the front axle load, so climbs past a
+    # lift were reported (62.20 deg at ratio 14 under the paper's check). Eq 1
+    # under the clutching phase's 8.3 m/s^2 lifts the front wheels between
+    # 19.0 and 19.6 deg (the exact run's series says so); the pull ends there.
+    from cvtsim.analysis.events.pulling import pull
+
+    grades = np.radians([19.0, 19.6])
+    for g, lifts in zip(grades, (False, True)):
+        car = reference.replace(grade=float(g))
+        series = simulate(car, 14.0).series
+        front = car.weight * math.cos(car.grade) - series["rear_axle_load"]
+        assert (front.min() <= 0.0) == lifts
+    pulled = pull(reference, {"gearbox_ratio": [14.0, 14.0], "grade": grades}, RunSettings(),
+                  distance=RunSettings().distance)
+    assert pulled.figures["front_lift"].tolist() == [False, True]
+    assert pulled.reached.tolist() == [True, False]
+    climb = hill.steepest_grade(reference, 14.0, max_grade=math.radians(80.0), with_run=False)
+    assert math.radians(19.0) < climb.grade < math.radians(19.6)

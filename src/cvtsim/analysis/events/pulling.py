@@ -21,14 +21,16 @@ from cvtsim.analysis.events.pull_rates import (
     onset_margin,
     rates,
     side_rate,
+    sliding,
 )
+from cvtsim.errors import ParameterError
 from cvtsim.model import phases
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
 from cvtsim.model.limits import illinois
 from cvtsim.model.model import Model
 from cvtsim.params.checks import check_settings, check_vehicle
 from cvtsim.params.vehicle import RunSettings
-from cvtsim.simulate import designs_of
+from cvtsim.simulate import designs_of, warn_paper_traction
 from cvtsim.solvers.events_driver import Event, integrate
 
 #: Below this speed [m/s] a sled pull has stalled (the car's speed back to zero:
@@ -56,14 +58,15 @@ RECORD_POINTS = (0.25, 0.5, 0.75)
 #: the slip onset, the surface speed back at the car's, eq 15 back within the
 #: traction limit (no sliding speed), a held speed let go below or above its
 #: boundary, a (surface) speed reaching the phase boundary above or below,
-#: and the distance.
-STALL, ONSET, REGRIP, SETTLE, RELEASE_DOWN, RELEASE_UP, UP, DOWN, GOAL = range(9)
+#: the distance, and the front wheels lifting (eq 1's front load at zero).
+STALL, ONSET, REGRIP, SETTLE, RELEASE_DOWN, RELEASE_UP, UP, DOWN, GOAL, LIFT = range(10)
 
 
 class Pulled(NamedTuple):
     """What :func:`pull` finds: ``figures``, the fields of a
     :class:`cvtsim.analysis.events.sled_batch.SledPullBatch` by name (one
-    entry a design), whether each design covered the distance
+    entry a design, ``front_lift`` among them: the pull ended where eq 1's
+    front axle load fell to zero), whether each design covered the distance
     (``reached``), and with ``record`` each design's samples ``(time,
     distance, speed, surface speed, sliding)``."""
 
@@ -78,14 +81,42 @@ def _crossed(g0, g1, sense):
     return ((g0 <= 0.0) & (g1 >= 0.0)) if sense > 0 else ((g0 >= 0.0) & (g1 <= 0.0))
 
 
+def check_something_to_pull(vehicle, columns) -> None:
+    """Refuse a sled pull with nothing to pull: a hitch force that neither
+    pulls back at rest (``hitch_force_longitudinal`` at most 0) nor grows
+    with distance (``hitch_force_growth`` 0) never stalls the car, and the
+    pull would only run to ``max_time``."""
+    n = len(next(iter(columns.values())))
+    f0, k = (np.broadcast_to(np.asarray(columns.get(name, getattr(vehicle, name)), dtype=float),
+                             (n,)) for name in ("hitch_force_longitudinal", "hitch_force_growth"))
+    idle = np.nonzero((k == 0.0) & (f0 <= 0.0))[0]
+    if idle.size == 0:
+        return
+    i = int(idle[0])
+    row = (f" (design row {i})" if "hitch_force_longitudinal" in columns
+           or "hitch_force_growth" in columns else "")
+    raise ParameterError(
+        "hitch_force_longitudinal", float(f0[i]),
+        f"nothing to pull{row}: with hitch_force_growth = 0 a sled pull needs "
+        "hitch_force_longitudinal above 0, else the car never stalls; give the sled's pull "
+        "at rest or its growth with distance")
+
+
 def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=None,
-         record=False) -> Pulled:
+         record=False, sled=False) -> Pulled:
     """The sled pull of every design of a batch (``designs`` as in
     :func:`cvtsim.simulate.simulate_batch`), each ending where it stalls, at
-    ``settings.max_time`` or, given ``distance``, where it covers it."""
+    ``settings.max_time``, where its front wheels lift (eq 1's front axle
+    load at zero, :func:`cvtsim.model.phases.front_load`) or, given
+    ``distance``, where it covers it. A
+    ``sled`` pull with nothing to pull is refused
+    (:func:`check_something_to_pull`)."""
     vehicle = check_vehicle(vehicle)
     settings = RunSettings() if settings is None else check_settings(settings)
     columns = designs_of(vehicle, designs)
+    if sled:
+        check_something_to_pull(vehicle, columns)
+    warn_paper_traction(vehicle, columns)
     n = len(next(iter(columns.values())))
     inputs = {"gearbox_ratio": np.asarray(columns.get(
         "gearbox_ratio", np.full(n, float(vehicle.gearbox_ratio))), dtype=float)}
@@ -106,16 +137,20 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
     no_start = (a0 <= 0.0) | ((mode == SLIDE) & (f[0] <= 0.0))
     mode[(mode == SLIDE) & (f[1] < f[0])] = LOCKED
     f = rates(m0, mode, y)
+    front = phases.front_load(m0, y[0], f[0])
+    lifts = ~no_start & (front <= 0.0)  # (at once, as it moves off)
 
-    rows = np.nonzero(~no_start)[0]
+    rows = np.nonzero(~no_start & ~lifts)[0]
     designs.keep(rows)
-    y, f, marg, mode = y[:, rows], f[:, rows], marg[rows], mode[rows]
+    y, f, marg, mode, front = y[:, rows], f[:, rows], marg[rows], mode[rows], front[rows]
     bounds = Model.of(vehicle, designs=columns).bounds()[rows]  # (k, 5)
     q = np.asarray(phases.phase_at(designs.model(y[2]), y[1]), dtype=int)
     problem = _Pulling(designs, mode, q, marg, bounds, n, settings.max_time,
                        np.inf if distance is None else float(distance), record)
-    problem.slid[rows] = mode != GRIP
+    problem.front = front
+    problem.slid[rows] = sliding(mode)
     problem.stalled[:] = no_start
+    problem.lifted[:] = lifts
     if record:
         for j, row in enumerate(rows):
             problem.samples[row].append((0.0, 0.0, 0.0, 0.0, bool(mode[j] != GRIP)))
@@ -126,7 +161,7 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
     figures = {"distance_pulled": s_out, "time": problem.t_out, "top_speed": problem.top,
                "stalled": problem.stalled, "wheel_slip": problem.slid,
                "final_hitch_force": final0 + growth * s_out, "cannot_start": no_start,
-               "inputs": inputs, "settings": settings}
+               "inputs": inputs, "settings": settings, "front_lift": problem.lifted}
     return Pulled(figures, problem.reached, problem.samples)
 
 
@@ -138,11 +173,13 @@ class _Pulling:
 
     def __init__(self, designs, mode, q, marg, bounds, n, t_end, goal, record):
         self.designs, self.mode, self.q, self.marg, self.bounds = designs, mode, q, marg, bounds
+        self.front = np.zeros(len(q))  # eq 1's front axle load, one a row (set by pull)
         # r eq 29 below and above a held row's boundary
         self.raw_lo, self.raw_hi = np.zeros(len(q)), np.zeros(len(q))
         self.t_end, self.goal = t_end, goal
         self.s_out, self.t_out, self.top = np.zeros(n), np.zeros(n), np.zeros(n)
         self.stalled = np.zeros(n, dtype=bool)
+        self.lifted = np.zeros(n, dtype=bool)
         self.slid = np.zeros(n, dtype=bool)
         self.reached = np.zeros(n, dtype=bool)
         self.record = record
@@ -171,6 +208,7 @@ class _Pulling:
         y, y1, f, f1 = step.y.T, step.y1.T, step.f.T, step.f1.T  # (3, k) views
         m1 = step.end
         self.marg1 = marg1 = onset_margin(m1, y1[0], self.mode, self.q)
+        self.front1 = front1 = phases.front_load(m1, y1[0], f1[0])
         ya, y1a, ma, qa = y[:, a], y1[:, a], self.mode[a], self.q[a]
         marg = self.marg
         held_a = np.nonzero((ma == HELD) | (ma == GRIP_HELD))[0]
@@ -189,10 +227,14 @@ class _Pulling:
         up_b = np.where(np.isin(qa + 1, interior), bq[np.arange(a.size), np.minimum(qa + 1, 4)],
                         np.inf)
         down_b = np.where(np.isin(qa, interior), bq[np.arange(a.size), qa], -np.inf)
-        sliding = ma == SLIDE
-        moving = sliding | (ma == GRIP)
+        slide_a = ma == SLIDE
+        moving = slide_a | (ma == GRIP)
         held = (ma == HELD) | (ma == GRIP_HELD)
         goal = self.goal
+
+        def front_at(z, r):
+            m = designs.model(z[:, 2], a[r])
+            return phases.front_load(m, z[:, 0], rates(m, ma[r], z.T, q=qa[r])[0])
 
         def margin_at(z, r):
             return onset_margin(designs.model(z[:, 2], a[r]), z[:, 0], ma[r], qa[r])
@@ -212,7 +254,7 @@ class _Pulling:
                   ya[0] - STALL_SPEED, y1a[0] - STALL_SPEED, lambda z, r: z[:, 0] - STALL_SPEED),
             Event(crossed(marg[a], marg1[a], 1, (ma == GRIP) | (ma == GRIP_HELD)),
                   marg[a], marg1[a], margin_at),
-            Event(crossed(ya[1] - ya[0], y1a[1] - y1a[0], -1, sliding | (ma == HELD)),
+            Event(crossed(ya[1] - ya[0], y1a[1] - y1a[0], -1, slide_a | (ma == HELD)),
                   ya[1] - ya[0], y1a[1] - y1a[0], lambda z, r: z[:, 1] - z[:, 0]),
             Event(crossed(marg[a] - DEFAULT_REGRIP, marg1[a] - DEFAULT_REGRIP, -1, ma == LOCKED),
                   marg[a] - DEFAULT_REGRIP, marg1[a] - DEFAULT_REGRIP,
@@ -225,6 +267,7 @@ class _Pulling:
             Event((u0 >= 0.0) & (u1 < 0.0) & moving, u0, u1, lambda z, r: z[:, 1] - down_b[r]),
             Event(crossed(ya[2] - goal, y1a[2] - goal, 1), ya[2] - goal, y1a[2] - goal,
                   lambda z, r: z[:, 2] - goal),
+            Event(crossed(self.front[a], front1[a], -1), self.front[a], front1[a], front_at),
         ]
         # The top speed: where the acceleration turns negative in the step.
         self.peak = (f[0, a] > 0.0) & (f1[0, a] <= 0.0)
@@ -255,6 +298,7 @@ class _Pulling:
         done = np.zeros(a.size, dtype=bool)
         f_next = step.f1[a].copy()
         marg_next = self.marg1[a].copy()
+        front_next = self.front1[a].copy()
         lo_next, hi_next = self.lo1, self.hi1
         ev_rows = np.zeros(0, dtype=int) if which is None else np.nonzero(which >= 0)[0]
         if ev_rows.size:
@@ -263,22 +307,26 @@ class _Pulling:
             self.stalled[rows[a[ev_rows[w == STALL]]]] = True
             done[ev_rows[w == GOAL]] = True
             self.reached[rows[a[ev_rows[w == GOAL]]]] = True
+            done[ev_rows[w == LIFT]] = True
+            self.lifted[rows[a[ev_rows[w == LIFT]]]] = True
             change = ev_rows[(w > STALL) & (w < GOAL)]
             if change.size:
-                yc, fs, new, qn, mg, lo_c, hi_c = self._change(a, change, which[change],
-                                                             yn[:, change], ma[change],
-                                                             qa[change])
+                yc, fs, new, qn, mg, lo_c, hi_c, fr = self._change(a, change, which[change],
+                                                                 yn[:, change], ma[change],
+                                                                 qa[change])
                 yn[:, change] = yc
                 mode_next[change], q_next[change] = new, qn
                 f_next[change] = fs.T
                 marg_next[change] = mg
+                front_next[change] = fr
                 lo_next, hi_next = lo_next.copy(), hi_next.copy()
                 lo_next[change], hi_next[change] = lo_c, hi_c
-                self.slid[rows[a[change]]] |= new != GRIP
+                self.slid[rows[a[change]]] |= sliding(new)
         if self.record:
             self._sample(step, x_end, y_next, ma)
         self.mode[a], self.q[a] = mode_next, q_next
         self.marg[a] = marg_next
+        self.front[a] = front_next
         self.raw_lo[a], self.raw_hi[a] = lo_next, hi_next
         self.done_a = done
         return f_next
@@ -287,7 +335,8 @@ class _Pulling:
         """The designs ``change`` (of the accepted ``a``) at an event that
         changes their tyres' mode or phase (``wc``): their states ``yc``
         (3, len(change)) set on it, their rates, modes, phases, onset
-        margins and the rates either side of a boundary they are held on."""
+        margins, the rates either side of a boundary they are held on and
+        their front axle loads."""
         mc = self.designs.model(yc[2], a[change])
         mg = onset_margin(mc, yc[0])
         new, qn = ma.copy(), qa.copy()
@@ -339,7 +388,7 @@ class _Pulling:
         if lock.any():
             new[lock] = LOCKED
             fs = rates(mc, new, yc, q=qn)
-        return yc, fs, new, qn, mg, lo_c, hi_c
+        return yc, fs, new, qn, mg, lo_c, hi_c, phases.front_load(mc, yc[0], fs[0])
 
     def _sample(self, step, x_end, y_next, ma):
         """A recorded pull's samples of the step: on its continuous
@@ -351,12 +400,12 @@ class _Pulling:
                   for x in RECORD_POINTS] if step.F is not None else []
         t1 = t0 + x_end * ha
         for j in range(a.size):
-            sliding = bool(ma[j] != GRIP and ma[j] != GRIP_HELD)
+            slides = bool(sliding(ma[j]))
             out = self.samples[rows[a[j]]]
             for tx, z in inside:
-                out.append((float(tx[j]), float(z[j, 2]), float(z[j, 0]), float(z[j, 1]), sliding))
+                out.append((float(tx[j]), float(z[j, 2]), float(z[j, 0]), float(z[j, 1]), slides))
             out.append((float(t1[j]), float(y_next[j, 2]), float(y_next[j, 0]),
-                        float(y_next[j, 1]), sliding))
+                        float(y_next[j, 1]), slides))
 
     def done(self, step, which):
         a = step.a
@@ -369,9 +418,11 @@ class _Pulling:
 
     def keep(self, keep):
         self.mode, self.q, self.marg = self.mode[keep], self.q[keep], self.marg[keep]
+        self.front = self.front[keep]
         self.raw_lo, self.raw_hi = self.raw_lo[keep], self.raw_hi[keep]
         self.bounds = self.bounds[keep]
         self.designs.keep(keep)
 
 
-__all__ = ["Pulled", "pull", "STALL_SPEED", "DEFAULT_REGRIP", "BATCH_RTOL", "BATCH_ATOL"]
+__all__ = ["Pulled", "pull", "check_something_to_pull", "STALL_SPEED", "DEFAULT_REGRIP",
+           "BATCH_RTOL", "BATCH_ATOL"]

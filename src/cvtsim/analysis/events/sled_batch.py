@@ -33,8 +33,9 @@ class SledPullBatch(Exportable):
     design: ``distance_pulled`` [m], ``time`` [s] (to the stall, or
     ``max_time``), ``top_speed`` [m/s], ``stalled``, ``wheel_slip``,
     ``final_hitch_force`` [N] and ``cannot_start`` (the car does not move
-    off: eq 15 not positive at rest, or spinning tyres that cannot move it);
-    ``inputs`` holds the inputs that vary (name -> array), the gearbox ratio
+    off: eq 15 not positive at rest, or spinning tyres that cannot move it)
+    and ``front_lift`` (the pull ended where the front wheels lift; neither
+    stalled nor out of time); ``inputs`` holds the inputs that vary (name -> array), the gearbox ratio
     always among them."""
 
     distance_pulled: np.ndarray
@@ -46,6 +47,8 @@ class SledPullBatch(Exportable):
     cannot_start: np.ndarray
     inputs: dict
     settings: RunSettings
+    #: the pull ended where the front wheels lift (eq 1's front axle load at zero)
+    front_lift: np.ndarray | None = None
 
     def __len__(self):
         return len(self.distance_pulled)
@@ -90,7 +93,9 @@ def sled_pull_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None
     """The sled pull for a batch of designs at once (``designs`` as in
     :func:`cvtsim.simulate.simulate_batch`: an array of gearbox ratios, or a
     mapping of any inputs, ``hitch_force_longitudinal`` and
-    ``hitch_force_growth`` among them, to arrays).
+    ``hitch_force_growth`` among them, to arrays). A design with nothing to
+    pull (no hitch force at rest, no growth) is refused at once, naming its
+    row (:func:`cvtsim.analysis.events.pulling.check_something_to_pull`).
 
     Gripping, sliding and sliding with no sliding speed in turn (the slip
     onset, the grip again, the stall as events), integrated for every design
@@ -109,7 +114,7 @@ def sled_pull_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None
     (an integrator that steps across it, as scipy's solve_ivp does, chatters
     there instead, to the same motion, in many small steps).
     """
-    return SledPullBatch(**pull(vehicle, designs, settings, rtol, atol).figures)
+    return SledPullBatch(**pull(vehicle, designs, settings, rtol, atol, sled=True).figures)
 
 
 __all__ = ["SledPullBatch", "sled_pull_batch", "SLED_COLUMNS"]
