@@ -1,5 +1,6 @@
 """Gearbox ratios as the user gives them: ``"START:STOP:STEP"`` or a list
-(:func:`parse_ratios`, :func:`as_ratios`), and the ratios of the report's
+(:func:`parse_ratios`, :func:`as_ratios`; a range of any input:
+:func:`value_range`), and the ratios of the report's
 sweep of traversal time (:func:`parse_sweep_ratios`, :func:`sweep_ratios`:
 denser about the slip onset and the least-time ratio)."""
 
@@ -12,8 +13,9 @@ import numpy as np
 
 from cvtsim.errors import ParameterError
 
-#: Most ratios one sweep may hold. A run takes milliseconds to tens of
-#: milliseconds, so 1e5 runs are already minutes to an hour; more is a typo.
+#: Most ratios one sweep may hold (and most values a range of any input
+#: gives). A run takes milliseconds to tens of milliseconds, so 1e5 runs are
+#: already minutes to an hour; more is a typo.
 MAX_RATIOS = 100_000
 
 _NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
@@ -63,26 +65,7 @@ def parse_ratios(text: str) -> np.ndarray:
         if start <= 0:
             raise ParameterError("ratios", text,
                                  f"START = {start:g}: gearbox ratios must be greater than zero")
-        if stop < start:
-            raise ParameterError("ratios", text,
-                                 f"reversed range: STOP = {stop:g} is below START = {start:g}")
-        if step <= 0:
-            raise ParameterError("ratios", text,
-                                 f"STEP = {step:g}: the step must be greater than zero")
-        # 1e-9 of a step absorbs the rounding of decimal inputs such as 0.1.
-        steps = (stop - start) / step
-        if not steps < MAX_RATIOS:  # also catches an infinite count (a tiny step)
-            raise ParameterError("ratios", text,
-                                 f"gives more than {MAX_RATIOS} ratios; at most "
-                                 f"{MAX_RATIOS} are allowed")
-        count = math.floor(steps + 1e-9) + 1
-        if count > MAX_RATIOS:
-            raise ParameterError("ratios", text,
-                                 f"gives {count} ratios; at most {MAX_RATIOS} are allowed")
-        ratios = start + step * np.arange(count, dtype=float)
-        if abs(steps - (count - 1)) <= 1e-9:
-            ratios[-1] = stop
-        return ratios
+        return value_range(start, stop, step, field="ratios", text=text, noun="ratios")
 
     items = body.split(",")
     if len(items) > MAX_RATIOS:
@@ -98,6 +81,42 @@ def parse_ratios(text: str) -> np.ndarray:
                                  f"ratio {value:g}: gearbox ratios must be greater than zero")
         values.append(value)
     return np.array(values, dtype=float)
+
+
+def value_range(start: float, stop: float, step: float, *, field: str = "ratios",
+                text=None, noun: str = "values") -> np.ndarray:
+    """The values ``START, START + STEP, ...`` up to ``STOP`` (included when it
+    falls on the grid, within 1e-9 of a step: float rounding of the decimal
+    input), of any sign: what an input allows is checked where it is used.
+
+    >>> value_range(-0.1, 0.1, 0.05).tolist()
+    [-0.1, -0.05, 0.0, 0.05, 0.1]
+
+    Raises :class:`ParameterError` (``field``, ``text`` as its value, default
+    the range) for a reversed range, a step that is not positive, or more
+    than :data:`MAX_RATIOS` values (``noun``: what the message calls them).
+    """
+    text = f"{start:g}:{stop:g}:{step:g}" if text is None else text
+    if stop < start:
+        raise ParameterError(field, text,
+                             f"reversed range: STOP = {stop:g} is below START = {start:g}")
+    if step <= 0:
+        raise ParameterError(field, text,
+                             f"STEP = {step:g}: the step must be greater than zero")
+    # 1e-9 of a step absorbs the rounding of decimal inputs such as 0.1.
+    steps = (stop - start) / step
+    if not steps < MAX_RATIOS:  # also catches an infinite count (a tiny step)
+        raise ParameterError(field, text,
+                             f"gives more than {MAX_RATIOS} {noun}; at most "
+                             f"{MAX_RATIOS} are allowed")
+    count = math.floor(steps + 1e-9) + 1
+    if count > MAX_RATIOS:
+        raise ParameterError(field, text,
+                             f"gives {count} {noun}; at most {MAX_RATIOS} are allowed")
+    values = start + step * np.arange(count, dtype=float)
+    if abs(steps - (count - 1)) <= 1e-9:
+        values[-1] = stop
+    return values
 
 
 def as_ratios(ratios) -> np.ndarray:

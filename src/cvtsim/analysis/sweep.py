@@ -52,6 +52,16 @@ class SweepResult(BatchSummary, Exportable):
     def __len__(self):
         return len(self.gearbox_ratio)
 
+    def take(self, index) -> "SweepResult":
+        """The designs at ``index`` (a position, a slice or positions), as a sweep."""
+        rows = np.atleast_1d(np.arange(len(self))[index])
+        values = {f.name: None if getattr(self, f.name) is None else
+                  np.asarray(getattr(self, f.name))[rows] for f in fields(BatchSummary)
+                  if f.name != "inputs"}
+        inputs = {k: np.asarray(v)[rows] for k, v in self.inputs.items()}
+        return SweepResult(**values, inputs=inputs, vehicle=self.vehicle,
+                           settings=self.settings, solver=self.solver)
+
     def varied(self) -> tuple[str, ...]:
         """The inputs the sweep varied besides the gearbox ratio, in order."""
         return tuple(k for k in self.inputs if k != "gearbox_ratio")
