@@ -1,9 +1,12 @@
 """The executors: same results, in order, wherever the chunks run."""
 
 import functools
+import http.server
 import os
 import socket
 import sys
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -325,3 +328,25 @@ def test_a_batch_on_a_local_cluster_gives_the_local_rows(cluster, reference):
 def test_executor_interface():
     with pytest.raises(NotImplementedError):
         Executor().map(TORQUE, CHUNKS)
+
+
+def test_a_server_that_is_not_a_scheduler_is_refused_within_the_timeout():
+    """A web server on the port accepts the connection but never greets as a
+    dask scheduler does: refused within the timeout, not waited on."""
+    pytest.importorskip("distributed")
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0),
+                                             http.server.BaseHTTPRequestHandler)
+    server.daemon_threads = True
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    address = f"tcp://127.0.0.1:{server.server_address[1]}"
+    try:
+        started = time.monotonic()
+        with pytest.raises(ParameterError) as error:
+            DaskExecutor(address, timeout=0.5)
+        assert time.monotonic() - started < 5
+    finally:
+        server.shutdown()
+        server.server_close()
+    assert str(error.value).startswith(f"scheduler = {address}: cannot connect to a dask "
+                                       "scheduler there within 0.5 s")
+    assert "not a dask scheduler" in str(error.value)

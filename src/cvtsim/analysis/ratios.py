@@ -89,8 +89,8 @@ def value_range(start: float, stop: float, step: float, *, field: str = "ratios"
     falls on the grid, within 1e-9 of a step: float rounding of the decimal
     input), of any sign: what an input allows is checked where it is used.
 
-    >>> value_range(-0.1, 0.1, 0.05).tolist()
-    [-0.1, -0.05, 0.0, 0.05, 0.1]
+    >>> value_range(-100, 100, 50).tolist()
+    [-100.0, -50.0, 0.0, 50.0, 100.0]
 
     Raises :class:`ParameterError` (``field``, ``text`` as its value, default
     the range) for a reversed range, a step that is not positive, or more

@@ -221,9 +221,18 @@ def _connect(distributed, address, timeout, field):
         ) from None
 
 
+#: The largest first message a dask scheduler's greeting may announce [bytes]
+#: (its handshake is a few hundred): a larger length is not dask's.
+_GREETING_MAX = 1 << 26
+
+
 def _probe(address: str, timeout: float) -> None:
-    """Open and close a plain connection to a TCP scheduler address, so that
-    a wrong address fails here (an OSError) before a dask client exists."""
+    """Open a plain connection to a TCP scheduler address and wait, within
+    ``timeout``, for the greeting a dask scheduler sends at once (its
+    handshake, a message whose 8-byte length leads), so that a wrong address
+    fails here (an OSError) before a dask client exists: a closed port at
+    once, and a server that is not a scheduler (a web server, which waits
+    for a request) within ``timeout``, where the client would wait on."""
     from distributed.comm import parse_address, parse_host_port  # noqa: PLC0415
     from distributed.comm.registry import get_backend  # noqa: PLC0415
 
@@ -232,8 +241,18 @@ def _probe(address: str, timeout: float) -> None:
     if scheme != "tcp":
         return
     host, port = parse_host_port(location)
-    with socket.create_connection((host, port), timeout=timeout):
-        pass
+    with socket.create_connection((host, port), timeout=timeout) as sock:
+        sock.settimeout(timeout)
+        try:
+            head = sock.recv(8, socket.MSG_WAITALL)
+        except TimeoutError:
+            raise OSError(f"something answers at {host}:{port} but sends no dask greeting: "
+                          "not a dask scheduler") from None
+    if len(head) < 8:
+        raise OSError(f"{host}:{port} closed the connection without a dask greeting: "
+                      "not a dask scheduler")
+    if not 0 < int.from_bytes(head, sys.byteorder) <= _GREETING_MAX:
+        raise OSError(f"{host}:{port} answers, but not as a dask scheduler does")
 
 
 def _check_picklable(fn) -> None:
