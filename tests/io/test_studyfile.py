@@ -75,6 +75,15 @@ def test_a_vehicle_file_is_found_beside_the_study_and_set_overrides_it(tmp_path)
     assert study.vehicle.mass == 250.0
 
 
+def test_a_study_whose_vehicle_is_itself_says_so(tmp_path):
+    """It said "unknown key": the study read as a vehicle file."""
+    path = write(tmp_path, GOOD.replace('"reference"', '"study.toml"'))
+    with pytest.raises(StudyFileError) as error:
+        load_study(path)
+    assert 'vehicle = "study.toml": names this study file itself' in str(error.value)
+    assert "unknown key" not in str(error.value)
+
+
 @pytest.mark.parametrize("path", sorted(EXAMPLES.glob("tune-*.toml")))
 def test_the_shipped_examples_read(path):
     study = load_study(path)

@@ -129,7 +129,7 @@ def set_option(command):
     its [run] section) set for this command, the value as the file writes it."""
     return click.option(
         "--set", "sets", multiple=True, metavar="KEY=VALUE",
-        help="Set any input of the vehicle file, e.g. --set shift_speed=3400 or "
+        help="Set any input of the vehicle file (or its name), e.g. --set shift_speed=3400 or "
              "--set 'mass=250 kg' (a plain number in SI/rpm, or a value with a unit); "
              "repeatable.",
     )(command)
@@ -145,17 +145,33 @@ def key_value(text: str, option: str, allowed: str) -> tuple[str, str]:
     return key, value
 
 
+#: The ``--set`` key that names the vehicle (the vehicle file's ``name``):
+#: not an input, so set apart from the others (:func:`set_name`).
+NAME_KEY = "name"
+
+
 def parse_sets(sets) -> dict:
     """``--set`` pairs as ``{field: value}``, each value read as the vehicle
-    file reads it (:func:`cvtsim.io.vehiclefile.parse_input`)."""
+    file reads it (:func:`cvtsim.io.vehiclefile.parse_input`); the vehicle's
+    name (:data:`NAME_KEY`) is not among them (see :func:`set_name`)."""
     from cvtsim.io.vehiclefile import parse_input  # noqa: PLC0415
 
     out = {}
-    for text in sets or ():
-        key, value = key_value(text, "--set", "KEY=VALUE, e.g. shift_speed=3400 or "
-                               "'tyre_radius=11 in'")
-        out[key] = parse_input(key, value)
+    for key, value in _set_pairs(sets):
+        if key != NAME_KEY:
+            out[key] = parse_input(key, value)
     return out
+
+
+def set_name(sets) -> str | None:
+    """The vehicle's name that ``--set name=...`` gives (the last one), or None."""
+    names = [value for key, value in _set_pairs(sets) if key == NAME_KEY]
+    return names[-1] if names else None
+
+
+def _set_pairs(sets):
+    return [key_value(text, "--set", "KEY=VALUE, e.g. shift_speed=3400 or 'tyre_radius=11 in'")
+            for text in sets or ()]
 
 
 def load(vehicle_path: str | None, ratio: float | None = None, sets=None):
@@ -166,7 +182,9 @@ def load(vehicle_path: str | None, ratio: float | None = None, sets=None):
     overrides = parse_sets(sets)
     if ratio is not None:
         overrides["gearbox_ratio"] = ratio
-    return load_vehicle(vehicle_path, overrides=overrides or None)
+    loaded = load_vehicle(vehicle_path, overrides=overrides or None)
+    name = set_name(sets)
+    return loaded if name is None else loaded._replace(name=name)
 
 
 #: Which option sets which RunSettings field, and its kind, for messages.

@@ -20,6 +20,7 @@ from cvtsim.cli._common import (
     set_option,
     solver_option,
 )
+from cvtsim.io import builtins
 
 
 @click.command("compare")
@@ -33,7 +34,8 @@ def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
     """Run each vehicle at its own traction-limited ratio, at its least-time
     ratio and at --ratio (each file's own gearbox_ratio without it), and print
     them side by side: the inputs that differ, with their units, and what they
-    did to the results. The word 'reference' stands for the packaged vehicle.
+    did to the results. A built-in's name ('reference', 'baja2025') stands for
+    that car, and labels it.
 
     \b
     Examples:
@@ -43,6 +45,10 @@ def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
     from cvtsim.analysis.compare import compare  # noqa: PLC0415
 
     solver = check_solver(solver)
+    if len(vehicles) < 2:
+        raise CliError(f"VEHICLE... = {' '.join(vehicles)}: compare needs two or more "
+                       "vehicles (e.g. cvtsim compare reference my_car.toml); "
+                       "cvtsim optimize shows one")
     entries = []
     seen = {}  # resolved path (or the reference word) -> as given
     for path in vehicles:
@@ -52,7 +58,9 @@ def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
             raise CliError(f"VEHICLE = {path}: given twice{same}; compare different vehicles")
         seen[key] = path
         loaded = load(None if path == REFERENCE_WORD else path, sets=sets)
-        label = loaded.name
+        # A built-in by the name it was given by, as a file by its short name
+        # (its full name is long, and would be shown as a letter).
+        label = path if builtins.is_builtin(path) else loaded.name
         if any(label == e[0] for e in entries):
             label = path  # two files with the same name = ...: tell them apart by path
         entries.append((label, loaded.vehicle, loaded.settings))

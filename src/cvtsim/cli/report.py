@@ -30,7 +30,8 @@ from cvtsim.cli.log import report_log_options, report_logs
 @click.option("--ratios", default=None, metavar="R1,R2,...",
               help="More gearbox ratios to show beside the analytical and traction-limited ones.")
 @click.option("--out", "out_dir", default="cvtsim-report", show_default=True, metavar="DIR",
-              help="Folder to write the report into (created if missing).")
+              help="Folder to write the report into: new (created), empty, or holding a "
+                   "report (its files replaced).")
 @click.option("--sweep-ratios", "sweep_ratios", default=None,
               metavar="START:STOP[:STEP]|R1,R2,...",
               help="Gearbox ratios of the traversal-time sweep: START:STOP (33 spaced "
@@ -88,6 +89,7 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
         report_module.check_out_dir(out_dir)
     except ParameterError as error:
         raise CliError(f"--out = {out_dir!r}: {error.allowed}") from None
+    _check_not_a_stranger(out_dir, report_module.planned_files()[-1])
     existing = [name for name in report_module.planned_files(logs is not None,
                                                              fit_free is not None)
                 + (report_module.study_files() if study else [])
@@ -123,6 +125,19 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
     click.echo(f"report written to {result.html}")
     for path in result.paths.values():
         click.echo(f"  {path}")
+
+
+def _check_not_a_stranger(out_dir: str, page: str) -> None:
+    """Refuse a folder that holds other files and no report (its ``page``):
+    the report's many files would be strewn among them (``--out .``)."""
+    if not os.path.isdir(out_dir):
+        return
+    others = sorted(name for name in os.listdir(out_dir) if not name.startswith("."))
+    if others and page not in others:
+        raise CliError(f"--out = {out_dir}: holds other files ({len(others)}, e.g. "
+                       f"{others[0]}) and no report; the report's files go into a new or "
+                       "empty folder, or one that holds a report: name one, e.g. "
+                       "--out cvtsim-report")
 
 
 def register(group: click.Group) -> None:

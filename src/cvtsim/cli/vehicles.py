@@ -10,7 +10,7 @@ import re
 
 import click
 
-from cvtsim.cli._common import CliError
+from cvtsim.cli._common import STDOUT, CliError
 from cvtsim.io import builtins
 from cvtsim.io.files import write_new_file
 
@@ -61,6 +61,9 @@ def init_command(path, builtin, as_json):
     if not builtins.is_builtin(builtin):
         raise CliError(f"--from = {builtin}: not a built-in vehicle; the built-ins are "
                        f"{', '.join(builtins.BUILTINS)} (cvtsim vehicles)")
+    if path == STDOUT:
+        raise CliError(f"NAME.toml = {path}: cvtsim init writes a file, not to standard "
+                       "output; give a file name (cvtsim vehicle --toml prints a vehicle file)")
     if os.path.isdir(path):
         raise CliError(f"NAME.toml = {path}: is a folder; give a file name")
     if os.path.lexists(path):

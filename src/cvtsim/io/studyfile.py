@@ -235,7 +235,8 @@ def parse_study(data: dict, source: str = "<study>", *, base: Path | None = None
     if "vehicle" not in data:
         raise fail("vehicle", allowed="missing; give a built-in's name (reference, baja2025) "
                    "or a vehicle file's path")
-    loaded, vehicle_source = _vehicle(data["vehicle"], base, overrides, fail)
+    own = Path(source) if base is not None and Path(source).is_file() else None
+    loaded, vehicle_source = _vehicle(data["vehicle"], base, overrides, fail, own)
     vehicle = loaded.vehicle
     inputs = _inputs(_section(data, "inputs", fail, required=True), vehicle, fail)
     events = _events(_section(data, "events", fail, required=True), vehicle, loaded.settings,
@@ -292,7 +293,7 @@ def _section(data, key, fail, required=False) -> dict:
     return value
 
 
-def _vehicle(value, base, overrides, fail):
+def _vehicle(value, base, overrides, fail, study=None):
     from cvtsim.io import builtins  # noqa: PLC0415
 
     if not isinstance(value, str) or not value.strip():
@@ -306,6 +307,9 @@ def _vehicle(value, base, overrides, fail):
     if not path.exists():
         raise fail("vehicle", value, f"no such vehicle file ({path}) and not a built-in "
                    f"({', '.join(builtins.BUILTINS)})")
+    if study is not None and path.resolve() == Path(study).resolve():
+        raise fail("vehicle", value, "names this study file itself; give a vehicle file "
+                   f"(cvtsim init writes one) or a built-in ({', '.join(builtins.BUILTINS)})")
     return load_vehicle(path, overrides=overrides), str(path)
 
 
