@@ -101,17 +101,24 @@ def _read_logs(paths, channel, unit, window):
 
 
 def _check_outputs(force, **paths):
+    """The files a command writes, before any work: each new (or ``force``),
+    and a ``--plot`` of a format it can draw."""
     for option, path in paths.items():
         if path is not None:
+            if option == "--plot":
+                _check_plot_format(path)
             check_new_file(path, force, option)
+
+
+def _check_plot_format(path):
+    suffix = path.rsplit(".", 1)[-1].lower() if "." in path else ""
+    if suffix not in ("png", "svg", "pdf"):
+        raise CliError(f"--plot = {path}: must end in .png, .svg or .pdf")
 
 
 def _save_plot(result, path):
     from cvtsim.viz.log_plots import save_figure  # noqa: PLC0415
 
-    suffix = path.rsplit(".", 1)[-1].lower() if "." in path else ""
-    if suffix not in ("png", "svg", "pdf"):
-        raise CliError(f"--plot = {path}: must end in .png, .svg or .pdf")
     try:
         save_figure(result.plot(), path)
     except OSError as error:

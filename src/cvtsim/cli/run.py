@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 
 import click
+import numpy as np
 
 from cvtsim.cli._common import (
     CliError,
@@ -166,15 +168,73 @@ def format_vehicle_toml(loaded) -> str:
     return "\n".join(lines)
 
 
+#: Most rows ``run --rate`` writes (a run of 100 s at 10 kHz).
+MAX_RATE_ROWS = 1_000_000
+
+
+class RateParam(click.ParamType):
+    """A sampling rate: ``50Hz``, ``50 Hz``, ``2 kHz`` or a plain number (Hz);
+    finite and greater than zero."""
+
+    name = "rate"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, float):
+            return value
+        text = str(value).strip().lower().replace(" ", "")
+        scale = 1000.0 if text.endswith("khz") else 1.0
+        number = text[:-3] if text.endswith("khz") else text[:-2] if text.endswith("hz") else text
+        try:
+            rate = float(number) * scale
+        except ValueError:
+            rate = float("nan")
+        if not (rate > 0 and math.isfinite(rate)):
+            raise CliError(f"--rate = {value}: must be a sampling rate greater than zero, "
+                           "e.g. 50Hz, '2 kHz' or 50 (Hz)")
+        return rate
+
+
+def at_rate(result, rate: float):
+    """``result`` (a :class:`~cvtsim.results.run.RunResult`) with its time
+    series at ``rate`` [Hz], its times ``k / rate`` from 0 to the run's end:
+    the state (distance and speed by cubic Hermite interpolation with their
+    derivatives, the tyre surface speed, the phase and the slip of the
+    sample before) interpolated from the solver's series, as the log
+    overlay does (:class:`cvtsim.analysis.calibration.trace.SimTrace`), and
+    every other column computed from it by the model, as the solvers do."""
+    from cvtsim.analysis.calibration.trace import SimTrace  # noqa: PLC0415
+    from cvtsim.model.model import Model  # noqa: PLC0415
+    from cvtsim.model.phases import series_columns  # noqa: PLC0415
+
+    times = np.asarray(result.series["time"], dtype=float)
+    end = float(times[-1])
+    count = math.floor(end * rate + 1e-9) + 1
+    if count > MAX_RATE_ROWS:
+        raise CliError(f"--rate = {rate:g} Hz: gives {count:,} rows over the run's "
+                       f"{end:.6g} s; at most {MAX_RATE_ROWS:,}")
+    t = np.arange(count) / rate
+    state = SimTrace(result, end).evaluate(t)
+    before = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1)
+    slipping = np.asarray(result.series["wheel_slip"], dtype=bool)[before]
+    model = Model.of(result.vehicle, result.gearbox_ratio)
+    series = series_columns(model, t, state["distance"], state["speed"],
+                            state["wheel_speed"], state["phase"], slipping)
+    return dataclasses.replace(result, series=series)
+
+
 @click.command()
 @vehicle_argument
 @ratio_option
 @run_settings_options
 @solver_option
 @csv_options("Write the time series to FILE (header: name [unit]).")
+@click.option("--rate", type=RateParam(), default=None, metavar="RATE",
+              help="Write the --csv time series at RATE, e.g. 50Hz (its times k/RATE, "
+                   "interpolated from the run, to lay over a logger's samples); default: "
+                   "the solver's own steps.")
 @json_option
 @set_option
-def run(vehicle, sets, ratio, distance, time_step, solver, csv_path, force, as_json):
+def run(vehicle, sets, ratio, distance, time_step, solver, csv_path, force, rate, as_json):
     """Simulate one straight-line run and print its summary: traversal time,
     speed at the distance, top speed, wheel slip and the CVT phases.
 
@@ -183,15 +243,20 @@ def run(vehicle, sets, ratio, distance, time_step, solver, csv_path, force, as_j
       cvtsim run
       cvtsim run my_car.toml --ratio 7.5 --distance "150 ft" --dt "0.5 ms"
       cvtsim run --solver stepping --csv run.csv --json
+      cvtsim run --csv run.csv --rate 50Hz
     """
     from cvtsim.simulate import simulate  # noqa: PLC0415
 
     solver = check_solver(solver)
+    if rate is not None and csv_path is None:
+        raise CliError(f"--rate = {rate:g} Hz: applies to the --csv time series; give "
+                       "--csv FILE")
     loaded = load(vehicle, ratio, sets)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
     check_csv(csv_path, force, as_json)
     result = simulate(loaded.vehicle, None, settings, solver)
-    emit(result, as_json, lambda: format_run(result, loaded.name), csv_path, "time series")
+    written = result if rate is None else at_rate(result, rate)
+    emit(written, as_json, lambda: format_run(result, loaded.name), csv_path, "time series")
 
 
 @click.command()
