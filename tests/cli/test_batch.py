@@ -36,7 +36,7 @@ def test_set_changes_the_run_as_the_file_would(capsys):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("command", [["run"], ["estimate"], ["vehicle"], ["optimize"],
-                                     ["sweep", "--ratios", "8"], ["compare", "reference"]])
+                                     ["sweep", "--ratios", "8"], ["compare", "reference", "baja2025"]])
 def test_every_command_takes_set(capsys, command):
     assert invoke(capsys, *command, "--set", "mass=230", "--json")[0] == 0
 
