@@ -10,7 +10,6 @@ import json
 import math
 
 import click
-import numpy as np
 
 from cvtsim.cli._common import (
     CliError,
@@ -202,6 +201,8 @@ def at_rate(result, rate: float):
     sample before) interpolated from the solver's series, as the log
     overlay does (:class:`cvtsim.analysis.calibration.trace.SimTrace`), and
     every other column computed from it by the model, as the solvers do."""
+    import numpy as np  # noqa: PLC0415
+
     from cvtsim.analysis.calibration.trace import SimTrace  # noqa: PLC0415
     from cvtsim.model.model import Model  # noqa: PLC0415
     from cvtsim.model.phases import series_columns  # noqa: PLC0415
