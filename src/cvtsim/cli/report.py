@@ -89,7 +89,8 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
         report_module.check_out_dir(out_dir)
     except ParameterError as error:
         raise CliError(f"--out = {out_dir!r}: {error.allowed}") from None
-    _check_not_a_stranger(out_dir, report_module.planned_files()[-1])
+    every = report_module.planned_files(logs=True, fit=True) + report_module.study_files()
+    _check_not_a_stranger(out_dir, every, page=report_module.planned_files()[-1])
     existing = [name for name in report_module.planned_files(logs is not None,
                                                              fit_free is not None)
                 + (report_module.study_files() if study else [])
@@ -127,13 +128,15 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
         click.echo(f"  {path}")
 
 
-def _check_not_a_stranger(out_dir: str, page: str) -> None:
-    """Refuse a folder that holds other files and no report (its ``page``):
-    the report's many files would be strewn among them (``--out .``)."""
+def _check_not_a_stranger(out_dir: str, names, page: str) -> None:
+    """Refuse a folder that holds files other than a report's (``names``)
+    and no report ``page``: the report's many files would be strewn among
+    them (``--out .``)."""
     if not os.path.isdir(out_dir):
         return
-    others = sorted(name for name in os.listdir(out_dir) if not name.startswith("."))
-    if others and page not in others:
+    present = sorted(name for name in os.listdir(out_dir) if not name.startswith("."))
+    others = [name for name in present if name not in names]
+    if others and page not in present:
         raise CliError(f"--out = {out_dir}: holds other files ({len(others)}, e.g. "
                        f"{others[0]}) and no report; the report's files go into a new or "
                        "empty folder, or one that holds a report: name one, e.g. "
