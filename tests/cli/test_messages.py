@@ -32,12 +32,14 @@ def test_init_dash_is_refused_and_writes_nothing(capsys, tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-def test_compare_labels_a_builtin_by_its_name(capsys):
-    code, out, err = invoke(capsys, "compare", "reference", "baja2025", "--json")
+def test_compare_heads_a_builtin_by_its_name(capsys):
+    """Built-ins were headed "A" and "B" (their names are long)."""
+    code, out, err = invoke(capsys, "compare", "reference", "baja2025")
     assert code == 0, err
-    assert [v["label"] for v in json.loads(out)["vehicles"]] == ["reference", "baja2025"]
-    code, out, _ = invoke(capsys, "compare", "reference", "baja2025")
-    assert out.splitlines()[0].split() == ["input", "reference", "baja2025"]
+    lines = out.splitlines()
+    assert lines[:2] == ["reference: Verulkar et al. 2018 SAE Baja car (reference)",
+                         "baja2025: Modern SAE Baja car, Kohler CH440 (baja2025)"]
+    assert lines[3].split() == ["input", "reference", "baja2025"]
 
 
 def test_set_names_the_vehicle(capsys):

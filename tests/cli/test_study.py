@@ -217,8 +217,9 @@ def test_compare_output_is_readable(capsys, tmp_path):
     loaded = optimize(load_vehicle(measured).vehicle)
     assert f"{loaded.min_time_ratio:.4f}" in out
     assert max(len(line) for line in out.splitlines()) <= 100
-    # A built-in by its name, as a file by its own (it was a letter, "A").
-    assert re.search(r"^input +reference +measured inertias$", out, re.M)
+    # A built-in headed by the name it is given by (it was a letter, "A").
+    assert "reference: Verulkar et al. 2018 SAE Baja car (reference)" in out
+    assert re.search(r"^input +reference +B$", out, re.M)
 
 
 def test_optimize_says_why_there_is_no_improvement(capsys, tmp_path):

@@ -5,6 +5,7 @@ ratio, with the inputs that differ between them."""
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -97,10 +98,10 @@ class CompareResult(Exportable):
 
     def text_table(self) -> str:
         """The inputs that differ (with their units) and the results, one
-        column a vehicle; a long label is shown as a letter, with a key."""
+        column a vehicle; a long label is shown by its short form (see
+        :func:`_heads`), with a key."""
         labels = self.labels
-        heads = [label if len(label) <= COMPARE_LABEL_WIDTH else chr(ord("A") + k)
-                 if k < 26 else f"#{k + 1}" for k, label in enumerate(labels)]
+        heads = _heads(labels)
         key = [f"{h}: {label}" for h, label in zip(heads, labels) if h != label]
         rows = [("input", *heads)]
         if self.differences:
@@ -162,8 +163,29 @@ class CompareResult(Exportable):
         return plots.figure_of(plots.plot_compare(self, **kwargs))
 
 
-#: A label longer than this is shown as a letter in :meth:`CompareResult.text_table`.
+#: A label longer than this is shown by a short form in :meth:`CompareResult.text_table`.
 COMPARE_LABEL_WIDTH = 14
+
+
+def _heads(labels) -> list[str]:
+    """The column heads of ``labels``: a label of at most
+    :data:`COMPARE_LABEL_WIDTH` characters as it is; a longer one by the
+    word in the parentheses that end it, if short and no other head's (a
+    built-in's name ends with its own, "... (reference)"); else a letter.
+
+    >>> _heads(["heavy", "Verulkar et al. 2018 SAE Baja car (reference)", "a long name here"])
+    ['heavy', 'reference', 'C']
+    """
+    def short(label):
+        found = re.search(r"\(([^()]+)\)\s*$", label)
+        return found.group(1).strip() if found else ""
+
+    heads = [label if len(label) <= COMPARE_LABEL_WIDTH else short(label) for label in labels]
+    for k, head in enumerate(heads):
+        if not head or len(head) > COMPARE_LABEL_WIDTH or heads.count(head) > 1 \
+                or (head != labels[k] and head in labels):
+            heads[k] = chr(ord("A") + k) if k < 26 else f"#{k + 1}"
+    return heads
 #: Decimals of each figure in :meth:`CompareResult.text_table` (a column's digits line up).
 COMPARE_DECIMALS = {"traversal_time": 4, "speed_at_distance": 3, "top_speed": 3,
                     "time_to_top_speed": 3, "distance_to_top_speed": 2, "wheel_slip": 0,

@@ -20,7 +20,6 @@ from cvtsim.cli._common import (
     set_option,
     solver_option,
 )
-from cvtsim.io import builtins
 
 
 @click.command("compare")
@@ -35,7 +34,7 @@ def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
     ratio and at --ratio (each file's own gearbox_ratio without it), and print
     them side by side: the inputs that differ, with their units, and what they
     did to the results. A built-in's name ('reference', 'baja2025') stands for
-    that car, and labels it.
+    that car.
 
     \b
     Examples:
@@ -58,9 +57,7 @@ def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
             raise CliError(f"VEHICLE = {path}: given twice{same}; compare different vehicles")
         seen[key] = path
         loaded = load(None if path == REFERENCE_WORD else path, sets=sets)
-        # A built-in by the name it was given by, as a file by its short name
-        # (its full name is long, and would be shown as a letter).
-        label = path if builtins.is_builtin(path) else loaded.name
+        label = loaded.name
         if any(label == e[0] for e in entries):
             label = path  # two files with the same name = ...: tell them apart by path
         entries.append((label, loaded.vehicle, loaded.settings))
