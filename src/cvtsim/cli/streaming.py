@@ -49,9 +49,9 @@ def csv_stream(path: str, option: str = "--csv"):
         return
     from cvtsim.io.files import umask  # noqa: PLC0415
 
-    folder, name = os.path.split(os.path.abspath(path))
     temporary = None
     try:
+        folder, name = os.path.split(os.path.abspath(path))
         with tempfile.NamedTemporaryFile("w", encoding="utf-8", newline="", dir=folder,
                                          prefix=f".{name}.", suffix=".tmp",
                                          delete=False) as handle:
