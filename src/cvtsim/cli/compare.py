@@ -33,7 +33,8 @@ def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
     """Run each vehicle at its own traction-limited ratio, at its least-time
     ratio and at --ratio (each file's own gearbox_ratio without it), and print
     them side by side: the inputs that differ, with their units, and what they
-    did to the results. The word 'reference' stands for the packaged vehicle.
+    did to the results. A built-in's name ('reference', 'baja2025') stands for
+    that car.
 
     \b
     Examples:
@@ -43,6 +44,10 @@ def compare_command(vehicles, sets, ratio, solver, csv_path, force, as_json):
     from cvtsim.analysis.compare import compare  # noqa: PLC0415
 
     solver = check_solver(solver)
+    if len(vehicles) < 2:
+        raise CliError(f"VEHICLE... = {' '.join(vehicles)}: compare needs two or more "
+                       "vehicles (e.g. cvtsim compare reference my_car.toml); "
+                       "cvtsim optimize shows one")
     entries = []
     seen = {}  # resolved path (or the reference word) -> as given
     for path in vehicles:
