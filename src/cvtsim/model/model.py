@@ -24,7 +24,7 @@ import dataclasses
 
 import numpy as np
 
-from cvtsim.model import phases
+from cvtsim.model import cvt_parts, phases
 from cvtsim.params.vehicle import Vehicle
 from cvtsim.physics import cvt, dynamics, engine, resistance, traction
 from cvtsim.physics.cvt import CLUTCHING, LOW, SHIFTING
@@ -54,7 +54,12 @@ class Model:
         self.__dict__.update(values)
         g = self.gearbox_ratio
         r = self.tyre_radius
+        if self.cvt_model == "parts":  # the parts' shift curve and stops
+            cvt_parts.fold_shift(self)
         self.boundaries = tuple(cvt.phase_boundaries(self, g))
+        if self.cvt_model == "parts":
+            ve, _, _, vmax = self.boundaries
+            self.boundaries = (ve, *cvt_parts.shift_boundaries(self, g), vmax)
         self.low_ratio = cvt.overall_ratio(self.cvt_low_ratio, g, self.final_drive_ratio)
         self.high_ratio = cvt.overall_ratio(self.cvt_high_ratio, g, self.final_drive_ratio)
         self.clutch_coefficients = cvt.clutch_torque_coefficients(
@@ -119,7 +124,7 @@ class Model:
                 varying["gearbox_ratio"] = gearbox_ratio
         if designs is None and "gearbox_ratio" not in varying:
             return cls(vehicle, values, None)
-        unknown = sorted(set(varying) - set(INPUTS))
+        unknown = sorted(set(varying) - set(INPUTS) - set(cvt_parts.PART_INPUTS))
         if unknown:
             raise KeyError(f"not an input of the vehicle: {', '.join(unknown)}")
         arrays = [np.asarray(v, dtype=float) for v in varying.values()]

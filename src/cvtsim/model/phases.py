@@ -32,6 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from cvtsim.model import cvt_parts
 from cvtsim.physics import cvt, dynamics, engine, resistance, traction
 from cvtsim.physics.cvt import CLUTCHING, GOVERNED, LOW, OVERDRIVE, SHIFTING
 
@@ -89,9 +90,15 @@ def transmission(model, phase: int, road_speed, sliding: bool = False):
     m = model
     u = road_speed
     if phase == SHIFTING:
-        _, vs1, vs2, _ = m.boundaries
-        cvt_ratio = cvt.shifting_cvt_ratio(_clip(u, vs1, vs2), m.shift_speed, m.gearbox_ratio,
-                                           m.tyre_radius, m.final_drive_ratio)
+        if m.cvt_model == "parts":  # the parts' shift curve (eqs R1-R2)
+            speed, cvt_ratio = cvt_parts.shifting_drive(m, u)
+            torque = engine.engine_torque(speed, m.torque_polynomial)
+        else:  # eq 26 at the shift speed
+            _, vs1, vs2, _ = m.boundaries
+            cvt_ratio = cvt.shifting_cvt_ratio(_clip(u, vs1, vs2), m.shift_speed,
+                                               m.gearbox_ratio, m.tyre_radius,
+                                               m.final_drive_ratio)
+            speed, torque = m.shift_speed, m.torque_shift
         ratio = cvt.overall_ratio(cvt_ratio, m.gearbox_ratio, m.final_drive_ratio)
         if m.inertia_unlinked is None:  # eq 13 at the shifting ratio (the paper's)
             inertia = dynamics.equivalent_inertia(ratio, m.primary_inertia,
@@ -99,7 +106,7 @@ def transmission(model, phase: int, road_speed, sliding: bool = False):
                                                   m.driveshaft_inertia, m.final_drive_ratio)
         else:
             inertia = m.inertia_unlinked
-        return m.shift_speed, cvt_ratio, ratio, m.torque_shift, m.efficiency_shifting, inertia
+        return speed, cvt_ratio, ratio, torque, m.efficiency_shifting, inertia
     low = phase < SHIFTING
     cvt_ratio = m.cvt_low_ratio if low else m.cvt_high_ratio
     ratio = m.low_ratio if low else m.high_ratio

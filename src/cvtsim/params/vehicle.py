@@ -18,6 +18,7 @@ from cvtsim.params.metadata import (
     COEFFICIENTS,
     ENGINE_SPEED_FIELDS,
     PARTS,
+    PARTS_CHOICES,
     choice_field,
     input_field,
 )
@@ -91,8 +92,20 @@ class Vehicle:
         "default: the paper's 90 % while shifting (section IV.C)", 0.90)
     cvt_parts: CvtParts | None = dataclasses.field(default=None, metadata={
         "kind": PARTS, "unit": "-", "symbol": "", "section": "cvt.parts",
-        "source": "docs/cvt-parts.md; the CVT's parts ([cvt.parts]), described but not yet "
-                  "used by the run; default None"})
+        "source": "docs/cvt-parts.md; the CVT's parts ([cvt.parts]), used by the run where "
+                  "clutch_model or cvt_model is 'parts'; default None"})
+    clutch_model: str = choice_field(
+        "cvt",
+        "the launch: 'paper' (default), eqs 17-24, the engine speed tied to the road speed; "
+        "'parts', the engine free while the primary slips, its clutch torque from the "
+        "flyweights' clamping force (docs/cvt-parts.md, eqs L1-L5; needs [cvt.parts])",
+        "clutch_model")
+    cvt_model: str = choice_field(
+        "cvt",
+        "the shift: 'paper' (default), eq 26 at shift_speed; 'parts', the engine speed of "
+        "the parts' shift curve at each ratio and the ratios of its stops "
+        "(docs/cvt-parts.md, eqs R1-R3; needs [cvt.parts])",
+        "cvt_model")
     # driveline
     gearbox_ratio: float = input_field("ratio", "-", "N_gearbox", "driveline",
                                        "eqs 6-8; the ratio being chosen")
@@ -138,6 +151,10 @@ class Vehicle:
             check_choice(name, getattr(self, name))
         if self.cvt_parts is not None and not isinstance(self.cvt_parts, CvtParts):
             raise ParameterError("cvt_parts", self.cvt_parts, "must be a CvtParts or None")
+        for name in PARTS_CHOICES:
+            if getattr(self, name) == "parts" and self.cvt_parts is None:
+                raise ParameterError(name, "parts", "needs the CVT's parts: give a "
+                                     "[cvt.parts] table, or keep \"paper\"")
         peak_torque = validate_vehicle(self)
         warn_implausible(self, peak_torque)
 
@@ -162,10 +179,13 @@ class Vehicle:
 
     def to_dict(self) -> dict:
         """Every input by its nomenclature name, SI; engine speeds keyed ``_rpm``
-        (the CVT's parts are not among them: ``cvt_parts.to_dict()`` has theirs)."""
+        (the CVT's parts are not among them: ``cvt_parts.to_dict()`` has theirs;
+        nor ``clutch_model`` and ``cvt_model`` while they are the paper's)."""
         out = {}
         for f in dataclasses.fields(self):
             if f.metadata["kind"] == PARTS:
+                continue
+            if f.name in PARTS_CHOICES and getattr(self, f.name) == "paper":
                 continue
             value = getattr(self, f.name)
             key = f.name + "_rpm" if f.name in ENGINE_SPEED_FIELDS else f.name
