@@ -142,3 +142,64 @@ def parse_parts(table, source: str, location: str = SECTION) -> CvtParts:
     except ParameterError as error:
         where, shown = written.get(error.field, (f"{location}.{error.field}", NOTHING))
         raise VehicleFileError(source, where, shown, error.allowed) from None
+
+
+#: How ``--set`` and a study may name a part input: the field's own name
+#: (``helix_angle``) or its place in the file (``cvt.parts.helix_angle``).
+PREFIX = SECTION + "."
+
+
+def part_key(key) -> str | None:
+    """The part field or catalogue key that ``key`` names (with or without
+    the ``cvt.parts.`` prefix), or None if it names none.
+
+    >>> part_key("cvt.parts.helix_angle"), part_key("helix"), part_key("mass")
+    ('helix_angle', 'helix', None)
+    """
+    if not isinstance(key, str):
+        return None
+    name = key[len(PREFIX):] if key.startswith(PREFIX) else key
+    return name if name in PART_FIELDS or name in CATALOGUES else None
+
+
+def parse_part_input(key: str, value):
+    """``value`` for the part input ``key`` (:func:`part_key`), read as the
+    ``[cvt.parts]`` table reads it: a catalogue's entry name (checked), or
+    the field's value. Raises :class:`ParameterError` naming ``key``."""
+    name = part_key(key)
+    if name in CATALOGUES:
+        if not isinstance(value, str) or value not in catalogue(name):
+            raise ParameterError(key, value, "must name one of " + ", ".join(
+                f'"{n}"' for n in catalogue(name)) + f" ({catalogue_source(name)})")
+        return value
+    try:
+        return read_value(name, value, key)
+    except UnitError as error:
+        raise ParameterError(key, value, error.allowed) from None
+
+
+def catalogue_fields(key: str, entry: str) -> dict:
+    """The part fields the catalogue ``key``'s ``entry`` gives, read (SI)."""
+    return {name: read_value(name, item, f"{catalogue_source(key)} [{entry}] {name}")
+            for name, item in catalogue(key)[entry].items()}
+
+
+def apply_part_inputs(parts: CvtParts | None, inputs: dict) -> CvtParts:
+    """``parts`` with the part inputs ``inputs`` (``{key: value}``, keys as
+    :func:`part_key` takes them, values as :func:`parse_part_input` gives
+    them; a catalogue's entry sets its fields) applied: they replace the
+    file's, the catalogues' among them."""
+    if parts is None:
+        key = next(iter(inputs))
+        raise ParameterError(key, inputs[key], "the vehicle has no [cvt.parts] table to set "
+                             "it in (docs/cvt-parts.md)")
+    fields: dict = {}
+    for key, value in inputs.items():
+        name = part_key(key)
+        if name in CATALOGUES:
+            fields.update(catalogue_fields(name, value))
+    for key, value in inputs.items():
+        name = part_key(key)
+        if name not in CATALOGUES:
+            fields[name] = value
+    return parts.replace(**fields)

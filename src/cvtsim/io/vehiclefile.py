@@ -54,7 +54,7 @@ from typing import NamedTuple
 
 from cvtsim.errors import NOTHING, CvtsimWarning, ParameterError, UnitError, VehicleFileError, show_value  # noqa: F401 - re-exported: defined there
 from cvtsim.io import builtins
-from cvtsim.io.partsfile import parse_parts
+from cvtsim.io.partsfile import apply_part_inputs, parse_part_input, parse_parts, part_key
 from cvtsim.io.tomlfile import decode_text, parse_toml, read_file_bytes
 from cvtsim.params.fields import FIELDS, field_info, unknown_input
 from cvtsim.params.metadata import CHOICE, COEFFICIENTS
@@ -207,10 +207,14 @@ def parse_vehicle(data: dict, source: str = "<vehicle data>", *,
 
     _choose_torque_curve(values, source)
     overrides = dict(overrides or {})
+    part_inputs = {k: overrides.pop(k) for k in list(overrides) if part_key(k) is not None}
     for field in overrides:
         if field not in _VEHICLE_FIELDS and field not in _RUN_FIELDS:
             raise ValueError(f"overrides: unknown field {field!r}")
     values.update(overrides)
+    if part_inputs:  # a part's inputs (cvt.parts.<field>, or a catalogue's entry)
+        values["cvt_parts"] = apply_part_inputs(values.get("cvt_parts"), part_inputs)
+        overrides.update(part_inputs)
     _check_required(values, source)
 
     run_values = {k: v for k, v in values.items() if k in _RUN_FIELDS}
@@ -441,13 +445,17 @@ def parse_input(key: str, value):
     """``value`` for the vehicle or run input ``key``, read exactly as the
     vehicle file reads it: a plain number in the field's unit (SI; engine
     speeds in rpm) or a string with a unit; a float (a tuple of floats for
-    ``torque_polynomial``). Not yet checked against the other inputs (that
-    happens when the :class:`Vehicle` is built). Raises
+    ``torque_polynomial``); a part's input (``helix_angle`` or
+    ``cvt.parts.helix_angle``, or a catalogue's entry, ``helix = "gx9-28"``)
+    as the ``[cvt.parts]`` table reads it. Not yet checked against the other
+    inputs (that happens when the :class:`Vehicle` is built). Raises
     :class:`ParameterError` naming ``key``.
 
     >>> parse_input("tyre_radius", "11.5 in"), parse_input("shift_speed", 3600)
     (0.2921, 3600.0)
     """
+    if part_key(key) is not None:  # a part's input (docs/cvt-parts.md)
+        return parse_part_input(key, value)
     try:
         info = field_info(key)
     except ParameterError:
