@@ -48,6 +48,12 @@ class Accuracy:
     #: car that cannot quite move off would otherwise make 15,807 panels).
     refine_levels: int = 40
     refine_panels: int = 256
+    #: Panels per phase where a phase of a car with the parts' shift
+    #: (``cvt_model = "parts"``) is integrated: the interpolant of the shift
+    #: curve (eq R2) is a Chebyshev series of degree 32, whose wiggles 3
+    #: panels of 10 nodes leave 2e-8 s out in the built-in GX9's time; 24
+    #: bring it within 1e-11 s of an adaptive quadrature.
+    parts_shift_panels: int = 24
     #: The most Newton iterations for s(v) = distance (quadratic convergence
     #: from a first guess inside one panel: linear in w, or as the square
     #: root where the panel starts from rest and s grows as w^2; each design

@@ -8,7 +8,8 @@ The secondary's speed ``n_s = N / N_CVT`` [rpm] rises along the shift from
 the low stop to the high stop; the road speed is ``n_s`` through the
 gearbox and the final drive (eq 25 with ``N_CVT = 1``). The interpolant is
 a Chebyshev series in ``n_s`` fitted by least squares to the curve at
-:data:`FIT_POINTS` travels; its error, the largest distance from the curve
+:data:`FIT_POINTS` travels and through its two ends exactly (so the shift
+meets the fixed ratios without a step in the engine speed); its error, the largest distance from the curve
 at those travels and at the travels halfway between them, is stated with
 it (:attr:`ShiftFit.error`). The curve itself is only continuous in its
 slope where the ramp's angle is given (eq P1 is piecewise linear), so the
@@ -87,6 +88,11 @@ def fit_shift_curve(parts, torque_polynomial, degree: int = FIT_DEGREE,
     low, high = float(n_s[0]), float(n_s[-1])
     t = (2.0 * n_s - (low + high)) / (high - low)
     coefficients = chebyshev.chebfit(t, curve.engine_speed, degree)
+    # Through the two stops exactly (T_0 and T_1 take up the ends' residuals),
+    # so that the shift meets the fixed ratios' engine speeds without a step.
+    ends = chebyshev.chebval(np.array([-1.0, 1.0]), coefficients) - curve.engine_speed[[0, -1]]
+    coefficients[0] -= 0.5 * (ends[0] + ends[1])
+    coefficients[1] -= 0.5 * (ends[1] - ends[0])
     between = shift.shift_curve(parts, torque_polynomial, 0.5 * (travel[1:] + travel[:-1]))
     error = 0.0
     for c in (curve, between):

@@ -40,6 +40,7 @@ from numpy.polynomial.legendre import leggauss, legvander
 
 from cvtsim.model.limits import GOVERNOR, HOLD, ONSET, RESISTANCE, accel, in_phases, is_one_of, scan
 from cvtsim.model.model import Model
+from cvtsim.physics.cvt import SHIFTING
 
 
 @lru_cache(maxsize=16)
@@ -209,7 +210,9 @@ def _phase_quadrature(model, p, rows, lo, b, root, acc, gl):
     span = c - lo
     with np.errstate(divide="ignore"):
         w_end = np.where(root, acc.root_span, np.log(span / np.where(root, 1.0, c - b)))
-    P = acc.root_panels if root.any() else acc.panels
+    P = acc.root_panels if root.any() else (
+        acc.parts_shift_panels if model.cvt_model == "parts" and np.any(p == SHIFTING)
+        else acc.panels)
     k = np.arange(P + 1)
     uniform = k / P
     graded = (2.0 ** k - 1.0) / (2.0 ** P - 1.0)
