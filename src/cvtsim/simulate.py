@@ -15,6 +15,7 @@ import numpy as np
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
 from cvtsim.model.model import CHOICE_INPUTS, INPUTS, Model
 from cvtsim.params.checks import check_gearbox_ratio, check_settings, check_vehicle
+from cvtsim.params.parts import PART_INPUTS
 from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
 from cvtsim.results.run import BatchSummary, RunResult
 from cvtsim.solvers.exact import simulate_exact, summarize_model
@@ -84,6 +85,8 @@ def designs_of(vehicle: Vehicle, designs, check: bool = True) -> dict:
         designs = {"gearbox_ratio": designs}
     names = list(designs)
     for name in names:
+        if name in PART_INPUTS and vehicle.cvt_parts is not None:
+            continue  # a part's input (helix_angle, flyweight_mass, ...)
         if name not in INPUTS or name == "torque_polynomial" or name in CHOICE_INPUTS:
             allowed = "must be an input of the vehicle (a key of the vehicle file)"
             raise ParameterError(name, "(in designs)", allowed)

@@ -11,18 +11,14 @@ design names (``helix_angle``, ``flyweight_mass``, ...: any field of
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 
 import numpy as np
 
 from cvtsim.errors import ParameterError
-from cvtsim.params.parts import PARTS
+from cvtsim.params.parts import PART_INPUTS
 from cvtsim.physics import cvt
 from cvtsim.physics.parts.shift_fit import fit_shift_curve, fitted_engine_speed
-
-#: Every field of the CVT's parts, by name: inputs a design may vary.
-PART_INPUTS = tuple(f.name for cls in PARTS.values() for f in dataclasses.fields(cls))
 
 
 @functools.lru_cache(maxsize=256)
@@ -114,5 +110,5 @@ def shifting_drive(model, road_speed):
     return speed, speed / n_s
 
 
-__all__ = ["PART_INPUTS", "design_parts", "fold_shift", "shift_boundaries",
+__all__ = ["design_parts", "fold_shift", "shift_boundaries",
            "shift_engine_speed", "shifting_drive"]

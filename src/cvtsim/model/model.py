@@ -25,6 +25,7 @@ import dataclasses
 import numpy as np
 
 from cvtsim.model import cvt_parts, phases
+from cvtsim.params.parts import PART_INPUTS
 from cvtsim.params.vehicle import Vehicle
 from cvtsim.physics import cvt, dynamics, engine, resistance, traction
 from cvtsim.physics.cvt import CLUTCHING, LOW, SHIFTING
@@ -124,7 +125,7 @@ class Model:
                 varying["gearbox_ratio"] = gearbox_ratio
         if designs is None and "gearbox_ratio" not in varying:
             return cls(vehicle, values, None)
-        unknown = sorted(set(varying) - set(INPUTS) - set(cvt_parts.PART_INPUTS))
+        unknown = sorted(set(varying) - set(INPUTS) - set(PART_INPUTS))
         if unknown:
             raise KeyError(f"not an input of the vehicle: {', '.join(unknown)}")
         arrays = [np.asarray(v, dtype=float) for v in varying.values()]

@@ -222,3 +222,7 @@ class CvtParts:
 
 #: Each part's dataclass, by the name of its attribute in :class:`CvtParts`.
 PARTS = {"primary": PrimaryClutch, "secondary": SecondaryClutch, "belt": Belt}
+
+#: Every field of the three parts, by name: the part inputs that
+#: ``Vehicle.replace``, a batch's designs and ``--set`` reach.
+PART_INPUTS = tuple(f.name for cls in PARTS.values() for f in dataclasses.fields(cls))

@@ -22,7 +22,7 @@ from cvtsim.params.metadata import (
     choice_field,
     input_field,
 )
-from cvtsim.params.parts import CvtParts
+from cvtsim.params.parts import PART_INPUTS, CvtParts
 from cvtsim.params.plausibility import warn_implausible
 from cvtsim.params.reading import check_choice, read_coefficients, read_scalars
 from cvtsim.params.validation import check_positive, validate_vehicle
@@ -174,7 +174,17 @@ class Vehicle:
         return dataclasses.replace(self, gearbox_ratio=gearbox_ratio)
 
     def replace(self, **changes) -> "Vehicle":
-        """The same vehicle with some inputs changed (validated again)."""
+        """The same vehicle with some inputs changed (validated again); a
+        part's input (``helix_angle=0.49``, any field of the CVT's parts)
+        changes it in ``cvt_parts``."""
+        parts = {k: changes.pop(k) for k in list(changes) if k in PART_INPUTS}
+        if parts:
+            base = changes.get("cvt_parts", self.cvt_parts)
+            if base is None:
+                name = next(iter(parts))
+                raise ParameterError(name, parts[name], "the vehicle has no [cvt.parts] table "
+                                     "to set it in (docs/cvt-parts.md)")
+            changes["cvt_parts"] = base.replace(**parts)
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict:
