@@ -99,8 +99,7 @@ def test_the_stepping_solver_runs_the_parts_shift_too():
 
 
 def test_the_paper_stays_the_default_and_parts_need_parts(reference):
-    assert (BAJA.cvt_model, BAJA.clutch_model) == ("paper", "paper")
-    assert "cvt_model" not in BAJA.to_dict() and "clutch_model" not in BAJA.to_dict()
+    assert BAJA.cvt_model == "paper" and "cvt_model" not in BAJA.to_dict()
     assert PARTS_CAR.to_dict()["cvt_model"] == "parts"
     with pytest.raises(ParameterError, match=r"cvt_model.*\[cvt.parts\]"):
         reference.replace(cvt_model="parts")

@@ -93,13 +93,7 @@ class Vehicle:
     cvt_parts: CvtParts | None = dataclasses.field(default=None, metadata={
         "kind": PARTS, "unit": "-", "symbol": "", "section": "cvt.parts",
         "source": "docs/cvt-parts.md; the CVT's parts ([cvt.parts]), used by the run where "
-                  "clutch_model or cvt_model is 'parts'; default None"})
-    clutch_model: str = choice_field(
-        "cvt",
-        "the launch: 'paper' (default), eqs 17-24, the engine speed tied to the road speed; "
-        "'parts', the engine free while the primary slips, its clutch torque from the "
-        "flyweights' clamping force (docs/cvt-parts.md, eqs L1-L5; needs [cvt.parts])",
-        "clutch_model")
+                  "cvt_model is 'parts'; default None"})
     cvt_model: str = choice_field(
         "cvt",
         "the shift: 'paper' (default), eq 26 at shift_speed; 'parts', the engine speed of "
@@ -190,7 +184,7 @@ class Vehicle:
     def to_dict(self) -> dict:
         """Every input by its nomenclature name, SI; engine speeds keyed ``_rpm``
         (the CVT's parts are not among them: ``cvt_parts.to_dict()`` has theirs;
-        nor ``clutch_model`` and ``cvt_model`` while they are the paper's)."""
+        nor ``cvt_model`` while it is the paper's)."""
         out = {}
         for f in dataclasses.fields(self):
             if f.metadata["kind"] == PARTS:
