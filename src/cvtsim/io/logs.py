@@ -6,9 +6,16 @@ Two formats are read:
 - **plain CSV**: a header row of column names, units in brackets or
   parentheses (``time [ms]``, ``speed (mph)``) or given by the caller; then
   one row a sample, empty cells where a channel has no sample (commas, or
-  semicolons as a spreadsheet writes them; UTF-8 or Latin-1);
+  semicolons or tabs with decimal commas as a spreadsheet writes them; UTF-8
+  or Latin-1);
 - **RaceCapture export**: header cells ``"Name"|"unit"|min|max|rate``, rows
   at the fastest channel's rate with empty cells for slower channels.
+
+The rows are streamed (:mod:`cvtsim.io.logrows`): each must have a cell for
+each column of the header, the last excepted (a logger that lost power cut
+it: left out, with a warning); cells that are no number are counted and
+warned of, a column mostly of them refused. Units are checked by
+:mod:`cvtsim.io.logunits`. The time must increase from row to row.
 
 Channels (the nomenclature's names; rpm channels say so in their name):
 
@@ -46,34 +53,21 @@ caller's ``window``).
 
 from __future__ import annotations
 
-import csv
-import io
 import os
 import re
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from cvtsim import units
 from cvtsim.constants import LOG_CHANNELS as CHANNELS
 from cvtsim.constants import road_speed_from_wheel_rpm
+from cvtsim.errors import CvtsimWarning
 from cvtsim.errors import LogError, ParameterError  # noqa: F401 - re-exported: defined there
 from cvtsim.io.logclean import clean_channel, find_quantum
+from cvtsim.io.logrows import open_text, read_header, read_rows
 from cvtsim.io.logrun import find_run
-from cvtsim.units import parse_quantity
-
-#: The kind of quantity each channel is (for :func:`cvtsim.units.parse_quantity`
-#: where it knows the kind; speed and acceleration are converted with pint).
-_CHANNEL_KINDS = {
-    "time": "time",
-    "distance": "length",
-    "wheel_speed_rpm": "engine_speed",
-    "engine_speed_rpm": "engine_speed",
-}
-_EXTRA_KINDS = {
-    "speed": ("m/s", "a speed, e.g. m/s, km/h or mph"),
-    "acceleration": ("m/s**2", "an acceleration, e.g. m/s^2 or g"),
-}
+from cvtsim.io.logunits import unit_factor
 
 #: Column names (lower case, spaces and punctuation as underscores) that are
 #: guessed to be each channel when the caller maps none.
@@ -94,8 +88,9 @@ class Log:
 
     ``start_time`` and ``end_time`` bound the run; ``quantum`` is each
     channel's step (0 when it is not quantised), ``removed`` how many samples
-    cleaning took out of each channel, ``columns`` which column each channel
-    came from.
+    cleaning took out of each channel, ``unreadable`` how many of its cells
+    were no number (channels with none left out), ``columns`` which column
+    each channel came from, ``warnings`` what the reader warned of.
     """
 
     source: str
@@ -111,6 +106,8 @@ class Log:
     #: sample at rest before the car moves, so the car cannot have started
     #: more than a sample later), or "window" (given by the caller)
     start_source: str = "window"
+    unreadable: dict = field(default_factory=dict)
+    warnings: tuple = ()
 
     @property
     def channel_names(self) -> tuple[str, ...]:
@@ -153,6 +150,7 @@ class Log:
             "channels": {c: self.columns.get(c, c) for c in self.channel_names},
             "samples": {c: int(len(self.data[c])) for c in self.channel_names},
             "removed": {c: int(self.removed.get(c, 0)) for c in self.channel_names},
+            "unreadable": {c: int(self.unreadable.get(c, 0)) for c in self.channel_names},
             "quantum": {c: float(self.quantum.get(c, 0.0)) for c in self.channel_names},
             "start_time": self.start_time,
             "start_source": self.start_source,
@@ -162,10 +160,17 @@ class Log:
 
 # -- reading ---------------------------------------------------------------
 
+#: A column with more than this fraction of its non-empty cells no number is
+#: refused (a wrong separator, a unit in every cell): read, it would be a
+#: channel of the few cells that happen to be numbers.
+MAX_UNREADABLE = 0.5
+
+
 def read_log(path, *, channels: dict | None = None, units: dict | None = None,
              window: tuple | None = None, source: str | None = None) -> Log:
     """Read a logged run (plain CSV or a RaceCapture export) from ``path``
-    (a file name or a text stream).
+    (a file name or a text stream), row by row (a log of any length in
+    bounded memory).
 
     ``channels`` maps a channel name to the column that holds it
     (``{"wheel_speed_rpm": "RPM2"}``), for columns whose names cannot be
@@ -173,50 +178,44 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
     none or gives a wrong one (``{"speed": "mph"}``); ``window`` is the run's
     ``(start, end)`` in the log's time [s], either end ``None`` to find it.
     Raises :class:`LogError` (one line naming the file, the column and the
-    value) for anything it cannot read.
+    value, or the line) for anything it cannot read; warns
+    (:class:`~cvtsim.errors.CvtsimWarning`, also kept in ``Log.warnings``)
+    of cells that are no number and of a last row cut short.
     """
     if source is None:
         source = str(path) if isinstance(path, (str, os.PathLike)) else "<log>"
-    text = _read_text(path, source)
-    first_line = text.split("\n", 1)[0]
-    # a spreadsheet in a comma-decimal locale separates with semicolons
-    delimiter = ";" if first_line.count(";") > first_line.count(",") else ","
-    rows = list(csv.reader(io.StringIO(text), delimiter=delimiter))
-    rows = [r for r in rows if any(cell.strip() for cell in r)]
-    if not rows:
-        raise LogError(source, None, None, "is empty; a log is CSV with a header row")
-    header = rows[0]
-    racecapture = _is_racecapture(header)
-    if racecapture:
-        columns = [_racecapture_cell(cell, source) for cell in _split_header(text)]
-    else:
-        columns = [_plain_cell(cell) for cell in header]
-    body = rows[1:]
-    if not body:
+    with open_text(path, source) as stream:
+        header = read_header(stream, source, _plain_cell, _racecapture_cell)
+        columns = header.columns
+        mapping = _map_channels([name for name, _ in columns], channels or {}, source)
+        if "time" not in mapping:
+            names = ", ".join(repr(name) for name, _ in columns)
+            raise LogError(source, "time", None,
+                           f"no time column among {names}; map one with "
+                           "time=COLUMN (--channel time=COLUMN)")
+        log_units = _check_units_option(units or {}, source)
+        factors = {channel: unit_factor(channel, log_units.get(channel, columns[i][1]), source,
+                                        _label(*columns[i]))
+                   for channel, i in mapping.items()}
+        rows = read_rows(stream, header, sorted(set(mapping.values())), source)
+    if len(rows.lines) == 0:
         raise LogError(source, None, None, "has a header but no rows of samples")
-    mapping = _map_channels([name for name, _ in columns], channels or {}, source)
-    log_units = _check_units_option(units or {}, source)
-
-    times_raw = None
-    parsed = {}
-    for channel, index in mapping.items():
-        name, unit = columns[index]
-        label = _label(name, unit)
-        unit = log_units.get(channel, unit)
-        factor = _unit_factor(channel, unit, source, label)
-        parsed[channel] = _column(body, index) * factor
-        if channel == "time":
-            times_raw = parsed[channel]
-    if times_raw is None:
-        names = ", ".join(repr(name) for name, _ in columns)
-        raise LogError(source, "time", None,
-                       f"no time column among {names}; map one with "
-                       "time=COLUMN (--channel time=COLUMN)")
-    data, times, removed, quantum = {}, {}, {}, {}
+    if len(rows.lines) == 1:
+        raise LogError(source, None, None,
+                       f"has one row of samples (line {rows.lines[0]}); a run needs two or more")
+    said, unreadable = _unreadable(source, rows, mapping, columns)
+    for message in said:
+        warnings.warn(message, CvtsimWarning, stacklevel=2)
+    raw_times = np.frombuffer(rows.columns[mapping["time"]].values)
+    times_raw = raw_times * factors["time"]
     time_ok = np.isfinite(times_raw)
-    for channel, values in parsed.items():
+    _check_increasing(source, _label(*columns[mapping["time"]]), raw_times[time_ok],
+                      rows.lines[time_ok], len(rows.lines))
+    data, times, removed, quantum = {}, {}, {}, {}
+    for channel, index in mapping.items():
         if channel == "time":
             continue
+        values = np.frombuffer(rows.columns[index].values) * factors[channel]
         t, v, n_removed = clean_channel(channel, times_raw, values, time_ok)
         if len(v) == 0:
             continue
@@ -228,42 +227,49 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
                        "has a time column but no channel with a sample; the channels are "
                        + ", ".join(CHANNELS[1:]))
     t_valid = times_raw[time_ok]
-    if len(t_valid) < 2 or not np.all(np.diff(t_valid) >= 0):
-        raise LogError(source, _label(*columns[mapping["time"]]), None,
-                       "the time column must increase from row to row")
     start, end, found_in = find_run(source, times, data, window, float(t_valid[0]),
                                     float(t_valid[-1]))
     return Log(source=source, times=times, data=data, start_time=start, end_time=end,
                start_source=found_in,
-               quantum=quantum, removed=removed,
+               quantum=quantum, removed=removed, unreadable=unreadable, warnings=tuple(said),
                columns={c: _label(*columns[i]) for c, i in mapping.items()},
-               format="racecapture" if racecapture else "csv")
+               format=header.format)
 
 
-def _read_text(path, source: str) -> str:
-    if hasattr(path, "read"):
-        raw = path.read()
-    else:
-        try:
-            with open(path, "rb") as handle:
-                raw = handle.read()
-        except FileNotFoundError:
-            raise LogError(source, None, None, "no such file") from None
-        except IsADirectoryError:
-            raise LogError(source, None, None, "is a directory; give a log file (CSV)") from None
-        except OSError as error:
-            raise LogError(source, None, None,
-                           f"cannot be read ({error.strerror or error})") from None
-    if isinstance(raw, str):
-        return raw
-    if b"\0" in raw[:4096]:
-        raise LogError(source, None, None, "is a binary file; export the log as CSV")
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        # Loggers on Windows write Latin-1 (a degree sign in a unit); only the
-        # header's names and units can hold such a byte.
-        return raw.decode("latin-1")
+def _unreadable(source, rows, mapping, columns) -> tuple[list, dict]:
+    """The reading's warnings (a cut last row, cells that are no number) and
+    each channel's count of cells that are no number; a column mostly of
+    them is refused."""
+    said, unreadable = list(rows.warnings), {}
+    for channel, index in mapping.items():
+        column = rows.columns[index]
+        label = _label(*columns[index])
+        if column.unreadable > MAX_UNREADABLE * column.filled:
+            raise LogError(source, f"column {label!r} at line {column.first_bad_line}",
+                           column.first_bad,
+                           f"{column.unreadable} of {column.filled} cells are no number; "
+                           "a log's cells are numbers (with a decimal comma where ; or a tab "
+                           "separates them), or empty")
+        if column.unreadable:
+            unreadable[channel] = column.unreadable
+            said.append(f"{source}: {label}: {column.unreadable} of {column.filled} cells are "
+                        f"no number (the first {column.first_bad!r} at line "
+                        f"{column.first_bad_line}); read as no sample")
+    return said, unreadable
+
+
+def _check_increasing(source, label, raw, lines, n_rows) -> None:
+    """The time column (in its own unit, the rows that have one) must
+    increase from row to row: a repeated time is refused as a backward one."""
+    if len(raw) < 2:
+        raise LogError(source, label, None,
+                       f"{len(raw)} of {n_rows} rows have a time; a run needs two or more")
+    bad = np.flatnonzero(np.diff(raw) <= 0)
+    if len(bad):
+        k = int(bad[0]) + 1
+        raise LogError(source, label, f"{raw[k]:.15g} at line {lines[k]}",
+                       f"the time column must increase from row to row (line {lines[k - 1]}: "
+                       f"{raw[k - 1]:.15g})")
 
 
 def _label(name: str, unit: str | None) -> str:
@@ -280,27 +286,6 @@ def _plain_cell(cell: str) -> tuple[str, str | None]:
     if match:
         return match.group(1).strip(), match.group(2).strip() or None
     return cell, None
-
-
-def _is_racecapture(header: list[str]) -> bool:
-    return bool(header) and header[0].count("|") == 4
-
-
-def _split_header(text: str) -> list[str]:
-    """The first line's cells, split on commas outside double quotes."""
-    line = text.splitlines()[0]
-    cells, current, quoted = [], [], False
-    for char in line:
-        if char == '"':
-            quoted = not quoted
-            current.append(char)
-        elif char == "," and not quoted:
-            cells.append("".join(current))
-            current = []
-        else:
-            current.append(char)
-    cells.append("".join(current))
-    return cells
 
 
 def _racecapture_cell(cell: str, source: str) -> tuple[str, str | None]:
@@ -346,49 +331,3 @@ def _check_units_option(units: dict, source: str) -> dict:
             raise LogError(source, "unit", channel,
                            f"unknown channel; the channels are {', '.join(CHANNELS)}")
     return {c: (u.strip() if isinstance(u, str) else u) for c, u in units.items()}
-
-
-#: Spellings loggers use that pint does not read (or reads as something else:
-#: "g" is a gram to pint, a standard gravity to a logger).
-_UNIT_SPELLINGS = {
-    "g": "g0", "gs": "g0", "g's": "g0", "kph": "km/h", "kmh": "km/h", "km/h": "km/h",
-    "mph": "mph", "rpm": "rpm", "sec": "s", "secs": "s", "msec": "ms",
-    "meters": "m", "metres": "m", "feet": "ft", "m/s/s": "m/s**2", "m/s2": "m/s**2",
-}
-
-
-def _unit_factor(channel: str, unit: str | None, source: str, label: str) -> float:
-    """The factor from the column's unit to the channel's unit."""
-    if unit is None or unit == "":
-        return 1.0
-    spelled = _UNIT_SPELLINGS.get(unit.lower(), unit)
-    if channel == "acceleration" and spelled == "G":
-        spelled = "g0"
-    kind = _CHANNEL_KINDS.get(channel)
-    if kind is not None:
-        try:
-            return parse_quantity(f"1 {spelled}", kind, label)
-        except ParameterError as error:
-            allowed = error.allowed.split("; it must")[0]
-            raise LogError(source, f"column {label!r} unit", unit,
-                           f"{channel} {allowed}") from None
-    target, description = _EXTRA_KINDS[channel]
-    try:
-        quantity = units.registry().Quantity(1.0, spelled)
-        return float(quantity.to(target).magnitude)
-    except Exception:  # noqa: BLE001 - pint raises many kinds on a bad unit
-        raise LogError(source, f"column {label!r} unit", unit,
-                       f"{channel} must be {description}") from None
-
-
-def _column(rows: list[list[str]], index: int) -> np.ndarray:
-    out = np.full(len(rows), np.nan)
-    for k, row in enumerate(rows):
-        if index < len(row):
-            cell = row[index].strip()
-            if cell:
-                try:
-                    out[k] = float(cell)
-                except ValueError:
-                    pass  # not a number: no sample
-    return out
