@@ -419,7 +419,7 @@ def test_figures_draw_the_overlay_and_the_shift_curve(fits, tmp_path):
 
     result = fits[COMBINATIONS[0]]
     fig = result.plot()
-    assert len(fig.axes) == 4
+    assert len(fig.axes) == 5  # speed, distance, engine speed, shift curve, wheel speed
     shift = fig.axes[3]
     gids = {line.get_gid() for line in shift.get_lines()}
     assert {"measured", "simulated:clutching", "simulated:low", "simulated:shifting"} <= gids

@@ -77,7 +77,7 @@ def test_the_run_ends_where_every_channel_drops_to_zero(car, samples):
             "engine_speed_rpm": np.r_[samples["engine_speed_rpm"],
                                       np.full_like(after, car.idle_speed)]}
     log = read(format_log(idle))
-    assert log.end_time == pytest.approx(t_drop, abs=1e-9)
+    assert log.end_time == pytest.approx(t_drop, abs=1e-3)  # the log's clock in ms
     overlay = compare_log(car, log).overlays[0]
     assert overlay.duration < 4.1
     assert overlay.rms_engine_speed_error < 200  # idle samples would give over 1000 rpm
@@ -90,7 +90,7 @@ def test_the_run_ends_where_every_channel_drops_to_zero(car, samples):
 def test_a_choice_is_refused_as_a_free_input(name, choices):
     with pytest.raises(FitError) as info:
         check_free(["shift_speed", name])
-    assert str(info.value) == (f"free = {name!r}: is a choice ({choices}), not a number: "
+    assert str(info.value) == (f"free = {name}: is a choice ({choices}), not a number: "
                                "a fit takes inputs that are single numbers")
 
 
@@ -108,8 +108,7 @@ def test_the_commands_refuse_a_choice_in_one_line(capsys, log_file, tmp_path):
                     "numbers")
     line = one_line_error(capsys, "report", "--log", log_file, "--fit-free", "inertia_model",
                           "--out", tmp_path / "r")
-    assert line.startswith("cvtsim: error: --fit-free = inertia_model: inertia_model: is a "
-                           "choice")
+    assert line.startswith("cvtsim: error: --fit-free = inertia_model: is a choice")
 
 
 # -- the smaller ones -------------------------------------------------------------------
@@ -129,12 +128,12 @@ def test_the_rms_speed_error_counts_the_speed_samples(shift_fit):
 
 
 def test_one_singular_jacobian_warning(car, samples):
-    # neither friction acts on a run whose tyres never slide: two null directions
-    result = fit(car, read(format_log(samples)), ["static_friction", "kinetic_friction"],
+    # neither acts on a run without a hitch force: two null directions
+    result = fit(car, read(format_log(samples)), ["hitch_height", "hitch_to_rear_axle"],
                  multistart=False)
     singular = [w for w in result.warnings if w.startswith("singular Jacobian")]
-    assert singular == ["singular Jacobian: the logs do not determine static_friction and "
-                        "kinetic_friction (their standard errors are not meaningful)"]
+    assert singular == ["singular Jacobian: the logs do not determine hitch_height and "
+                        "hitch_to_rear_axle (their standard errors are not meaningful)"]
 
 
 def test_the_overlay_has_a_wheel_speed_panel(shift_fit):

@@ -168,7 +168,8 @@ def test_units_loggers_write_are_read():
                          ("m/s", 1.0), ("ft/s", 0.3048), ("knots", 1852 / 3600)):
         log = read(f"time [s],speed [{unit}]\n0,0\n1,10\n2,20\n")
         assert log.values("speed")[-1] == pytest.approx(20 * factor), unit
-    log = read("time [min],distance [mi],engine rpm [rad/s]\n0,0,1600\n1,0.5,2000\n")
+    log = read("time [min],distance [mi],engine rpm [rad/s]\n0,0,160\n1,0.5,200\n",
+               window=(0.0, 60.0))
     assert log.time("distance")[-1] == 60.0
     assert log.values("distance")[-1] == pytest.approx(804.672)
 

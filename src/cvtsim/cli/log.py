@@ -180,7 +180,8 @@ def format_fit(result) -> str:
                      f"{stat['unit']}, RMS residual {stat['rms_residual']:.3g} {stat['unit']}")
     lines += [
         f"RMS speed error {_num(result.rms_speed_error, '{:.4g}', ' m/s')} over "
-        f"{result.samples} samples (reduced chi-square {result.reduced_chi_square:.3g}); "
+        f"{result.comparison.speed_samples} speed samples (reduced chi-square "
+        f"{result.reduced_chi_square:.3g} over {result.samples} samples of all channels); "
         f"{result.evaluations} simulated runs",
     ]
     for o in result.comparison.overlays:
@@ -219,7 +220,8 @@ def _log_options(command):
 @click.option("--csv", "csv_path", default=None, metavar="FILE",
               help="Write every measured sample beside the model's value to FILE.")
 @click.option("--plot", "plot_path", default=None, metavar="FILE",
-              help="Draw speed, distance, engine speed and the shift curve to FILE (.png, .svg, .pdf).")
+              help="Draw speed, distance, engine speed, wheel speed and the shift curve to FILE "
+                   "(.png, .svg, .pdf).")
 @click.option("--force", is_flag=True, help="Overwrite the --csv and --plot files if they exist.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
 def compare_log_command(vehicle, logs, channel, unit, window, distance, csv_path, plot_path,

@@ -3,7 +3,8 @@ driver lifts.
 
 The run starts where the wheel speed (else the speed, else the distance)
 leaves zero, and ends at its top speed before the driver lifts (the speed
-falls :data:`END_DROP` below its highest), or where the caller says
+falls :data:`END_DROP` below its highest, or its samples stop
+:data:`STOPPED` before the log does), or where the caller says
 (``window=(start, end)`` in the log's own time, s; either may be ``None``).
 """
 
@@ -19,6 +20,11 @@ from cvtsim.io.logclean import threshold_speed
 #: highest (a GPS scatters by 0.1 m/s; the model's wheels never fall while
 #: the car accelerates, not even after a slide) [m/s].
 END_DROP = 1.5
+
+#: A speed channel whose samples stop this long before the end of the log
+#: ends the run at its last sample [s] (longer than the gaps of a slow
+#: channel, or of a logger).
+STOPPED = 1.0
 
 #: The run starts where the moving channel first reaches this speed [m/s],
 #: back to its last sample at rest: zero for a wheel sensor, at most
@@ -74,7 +80,10 @@ def _end_from(times, data, start, end) -> float:
     highest = np.maximum.accumulate(v)
     dropped = np.flatnonzero(v < highest - END_DROP)
     if len(dropped) == 0:
-        return end
+        # the channel's samples stop before the log does (every channel
+        # dropped to zero at once, a jump cleaning took out): the run ends
+        # at its last sample, not where the engine idles on
+        return float(t[-1]) if t[-1] < end - STOPPED else end
     return float(t[int(np.argmax(v[:dropped[0]]))])
 
 

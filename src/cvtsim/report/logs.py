@@ -181,8 +181,9 @@ def _fit_parts(fit) -> list[str]:
                             [[n, *(f"{c:.3f}" for c in row)]
                              for n, row in zip(fit.free, fit.correlation)]))
     rms = "-" if fit.rms_speed_error is None else f"{fit.rms_speed_error:.4g} m/s"
-    parts.append(f"<p>RMS speed error {esc(rms)} over {fit.samples} samples (reduced "
-                 f"chi-square {fit.reduced_chi_square:.3g}); {fit.evaluations} simulated runs."
+    parts.append(f"<p>RMS speed error {esc(rms)} over {fit.comparison.speed_samples} speed "
+                 f"samples (reduced chi-square {fit.reduced_chi_square:.3g} over {fit.samples} "
+                 f"samples of all channels); {fit.evaluations} simulated runs."
                  + ("" if fit.success else f" The fit did not converge: {esc(fit.message)}.")
                  + "</p>")
     if fit.warnings:

@@ -1,5 +1,5 @@
-"""Figures of logged runs against the model: the overlay of speed, distance
-and engine speed over time, and the shift curve (engine speed against
+"""Figures of logged runs against the model: the overlay of speed, distance,
+engine speed and wheel speed over time, and the shift curve (engine speed against
 vehicle speed) with the model's CVT phases. They draw
 :class:`cvtsim.analysis.calibration.overlay.LogComparison` and :class:`~cvtsim.analysis.calibration.fitting.FitResult`
 objects and compute nothing.
@@ -26,10 +26,17 @@ KINDS = {
     "speed": ("time [s]", "speed [m/s]", "Speed: log against model"),
     "distance": ("time [s]", "distance [m]", "Distance: log against model"),
     "engine_speed": ("time [s]", "engine speed [rpm]", "Engine speed: log against model"),
+    "wheel_speed": ("time [s]", "wheel speed [rpm]", "Wheel speed: log against model"),
     "shift": ("vehicle speed [m/s]", "engine speed [rpm]", "Shift curve: log against model"),
 }
-_MODEL_KEY = {"speed": "speed", "distance": "distance", "engine_speed": "engine_speed"}
-_LOG_KEY = {"speed": "speed", "distance": "distance", "engine_speed": "engine_speed_rpm"}
+_MODEL_KEY = {"speed": "speed", "distance": "distance", "engine_speed": "engine_speed",
+              "wheel_speed": "wheel_speed_rpm"}
+_LOG_KEY = {"speed": "speed", "distance": "distance", "engine_speed": "engine_speed_rpm",
+            "wheel_speed": "wheel_speed_rpm"}
+#: The overview's panels, in the order they are made, and where each goes
+#: on its 3 x 2 grid (the shift curve across the bottom row).
+OVERVIEW = (("speed", (0, 0)), ("distance", (0, 1)), ("engine_speed", (1, 0)),
+            ("shift", (2, slice(None))), ("wheel_speed", (1, 1)))
 PHASE_COLOURS = {"clutching": "tab:red", "low": "tab:orange", "shifting": "tab:green",
                  "overdrive": "tab:blue", "governed": "tab:purple"}
 
@@ -42,13 +49,13 @@ def _new_axes(figsize=(7.0, 4.5)):
 
 def plot_comparison(comparison, kind: str = "overview", ax=None):
     """Draw a :class:`~cvtsim.analysis.calibration.overlay.LogComparison`: ``kind`` is one of
-    :data:`KINDS` or ``"overview"`` (all four on one Figure)."""
+    :data:`KINDS` or ``"overview"`` (all five on one Figure, :data:`OVERVIEW`)."""
     if kind == "overview":
-        fig = Figure(figsize=(11.0, 7.5), layout="constrained")
+        fig = Figure(figsize=(11.0, 10.5), layout="constrained")
         FigureCanvasAgg(fig)
-        axes = fig.subplots(2, 2)
-        for a, k in zip(axes.flat, ("speed", "distance", "engine_speed", "shift")):
-            plot_comparison(comparison, k, ax=a)
+        grid = fig.add_gridspec(3, 2)
+        for k, where in OVERVIEW:
+            plot_comparison(comparison, k, ax=fig.add_subplot(grid[where]))
         fig.suptitle(f"{comparison.name}: logged runs against the model")
         return fig
     if kind not in KINDS:

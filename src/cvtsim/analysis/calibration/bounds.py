@@ -7,6 +7,7 @@ import dataclasses
 import difflib
 
 from cvtsim.errors import FitError
+from cvtsim.params.metadata import CHOICES
 from cvtsim.params.vehicle import Vehicle
 
 #: Default bounds of the inputs the fit knows best, as factors of the start
@@ -27,7 +28,8 @@ _MAY_BE_ZERO = ("primary_inertia", "transmission_inertia", "driveshaft_inertia",
 _INERTIA_UPPER = 0.05
 
 
-_NUMERIC_FIELDS = tuple(f.name for f in dataclasses.fields(Vehicle) if f.name != "torque_polynomial")
+_NUMERIC_FIELDS = tuple(f.name for f in dataclasses.fields(Vehicle)
+                        if f.name != "torque_polynomial" and f.name not in CHOICES)
 
 
 def check_free(free) -> tuple[str, ...]:
@@ -37,6 +39,10 @@ def check_free(free) -> tuple[str, ...]:
         if name == "torque_polynomial":
             raise FitError("free", name, "the torque curve is not fitted; measure it on a "
                            "dynamometer, or fit the inputs that are single numbers")
+        if name in CHOICES:
+            shown = " or ".join(repr(c) for c in CHOICES[name])
+            raise FitError("free", name, f"is a choice ({shown}), not a number: a fit takes "
+                           "inputs that are single numbers")
         if name not in _NUMERIC_FIELDS:
             close = difflib.get_close_matches(name, _NUMERIC_FIELDS, n=1)
             hint = f"; did you mean {close[0]}?" if close else \

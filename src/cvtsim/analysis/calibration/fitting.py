@@ -169,14 +169,19 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
     scales = np.array(problem.scales)
     se = np.sqrt(np.maximum(np.diag(cov_x)[:k], 0.0)) * scales
     if singular.any():
+        # one warning for every direction the logs do not determine
+        involved, start = set(), False
         for idx in np.flatnonzero(singular):
             weights = np.abs(vt[idx, :k])
-            involved = [free[j] for j in np.flatnonzero(weights > 0.1 * max(weights.max(), 1e-300))]
-            warnings.append("singular Jacobian: the logs do not determine "
-                            + (" and ".join(involved) if involved else "the run's start")
-                            + " (their standard errors are not meaningful)")
-            for j in np.flatnonzero(weights > 0.1 * max(weights.max(), 1e-300)):
-                se[j] = math.inf
+            inputs = np.flatnonzero(weights > 0.1 * max(weights.max(), 1e-300))
+            involved.update(int(j) for j in inputs)
+            start = start or len(inputs) == 0
+        names = [free[j] for j in sorted(involved)] + (["the run's start"] if start else [])
+        warnings.append("singular Jacobian: the logs do not determine "
+                        + (", ".join(names[:-1]) + " and " if len(names) > 1 else "")
+                        + names[-1] + " (their standard errors are not meaningful)")
+        for j in involved:
+            se[j] = math.inf
     sd = np.sqrt(np.maximum(np.diag(cov_x), 0.0))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr_all = cov_x / np.outer(sd, sd)

@@ -11,7 +11,8 @@ import numpy as np
 from cvtsim.analysis.calibration.channels import FIT_CHANNELS, PreparedChannel, check_channels
 from cvtsim.analysis.calibration.problem import Problem, as_logs, solve
 from cvtsim.analysis.calibration.trace import SimTrace
-from cvtsim.constants import BAJA_DISTANCE, LOG_CHANNEL_UNITS, road_speed_from_wheel_rpm
+from cvtsim.constants import (BAJA_DISTANCE, LOG_CHANNEL_UNITS, road_speed_from_wheel_rpm,
+                              wheel_rpm_from_road_speed)
 from cvtsim.io.logs import Log
 from cvtsim.params.vehicle import Vehicle
 from cvtsim.physics.cvt import PHASES, SHIFTING
@@ -27,7 +28,7 @@ class LogOverlay:
     radius (``speed_source`` says which); the distance the logged one
     (from the start) or the measured speed integrated. ``simulated`` holds the
     simulated series (``time``, ``speed``, ``distance``, ``engine_speed``,
-    ``phase``) over the log's run; ``at_samples`` the simulated value of each
+    ``phase``, ``wheel_speed_rpm``) over the log's run; ``at_samples`` the simulated value of each
     measured channel at its sample times.
     """
 
@@ -92,6 +93,12 @@ class LogComparison(Exportable):
         """RMS speed error over every log's speed samples [m/s]."""
         return _pooled_rms([(o.measured.get("speed"), o.at_samples.get("speed"))
                             for o in self.overlays])
+
+    @property
+    def speed_samples(self) -> int:
+        """How many speed samples :attr:`rms_speed_error` is over (the wheel
+        speed's, for a log without a speed)."""
+        return sum(len(o.measured["speed"][0]) for o in self.overlays if "speed" in o.measured)
 
     def summary(self) -> dict:
         return {"vehicle": self.name, "rms_speed_error": self.rms_speed_error,
@@ -179,7 +186,8 @@ def _overlay(problem: Problem, vehicle: Vehicle, trace: SimTrace, log: Log, star
     grid_t = np.concatenate([trace.t[trace.t <= duration], [duration]])
     sim_values = trace.evaluate(grid_t)
     simulated = {"time": grid_t, "speed": sim_values["speed"], "distance": sim_values["distance"],
-                 "engine_speed": sim_values["engine_speed"], "phase": sim_values["phase"]}
+                 "engine_speed": sim_values["engine_speed"], "phase": sim_values["phase"],
+                 "wheel_speed_rpm": wheel_rpm_from_road_speed(sim_values["wheel_speed"], radius)}
 
     rms_speed = None
     if "speed" in measured and len(measured["speed"][0]):

@@ -131,7 +131,17 @@ _OPEN_DISTANCE = 1.0e5  # m
 _TRACE_MARGIN = 0.25
 
 
+#: The longest simulated run [s]: :class:`RunSettings`' default ``max_time``
+#: (the model's run ends sooner, at its top speed). A log's run that lasts
+#: longer (a logger left running) is compared past it with the car holding
+#: its speed (:meth:`SimTrace.evaluate`): the run is sized to the pull, not
+#: to the log.
+MAX_TRACE_TIME = RunSettings().max_time
+
+
 def simulate_trace(vehicle: Vehicle, duration: float) -> SimTrace:
-    """The vehicle's run for at least ``duration`` seconds, as a :class:`SimTrace`."""
-    settings = RunSettings(distance=_OPEN_DISTANCE, max_time=max(duration, 0.05) + _TRACE_MARGIN)
+    """The vehicle's run for at least ``duration`` seconds (at most
+    :data:`MAX_TRACE_TIME`), as a :class:`SimTrace`."""
+    max_time = min(max(duration, 0.05) + _TRACE_MARGIN, MAX_TRACE_TIME)
+    settings = RunSettings(distance=_OPEN_DISTANCE, max_time=max_time)
     return SimTrace(simulate(vehicle, settings=settings), settings.max_time)
