@@ -1,7 +1,7 @@
 """Time and peak memory of reading a 200 MB log, and of overlaying it on the
 model (not a test).
 
-    python benchmarks/bench_logs.py [--megabytes 200] [--keep FILE]
+    python benchmarks/bench_logs.py [--megabytes 200] [--read-only] [--keep FILE]
 
 The log is a day of a logger left running: a synthetic pull of the reference
 car (cvtsim.analysis.calibration.synthetic, 6 s at 50 Hz: GPS speed, wheel
@@ -82,6 +82,7 @@ def measure(path: str, compare: bool) -> dict:
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--megabytes", type=float, default=200.0)
+    parser.add_argument("--read-only", action="store_true", help="time the reading only")
     parser.add_argument("--keep", default=None, metavar="FILE",
                         help="write the log to FILE and keep it (default: a temporary file)")
     args = parser.parse_args()
@@ -90,7 +91,7 @@ def main():
         size = write_log(path, args.megabytes)
         scale = size / 200e6
         print(f"log: {size / 1e6:.0f} MB")
-        for step in ("read_log", "compare_log"):
+        for step in ("read_log",) if args.read_only else ("read_log", "compare_log"):
             result = measure(path, step == "compare_log")
             seconds, peak = TARGETS[step]
             seconds, peak = seconds * scale, peak * max(scale, 0.25)

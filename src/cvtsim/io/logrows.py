@@ -1,10 +1,13 @@
 """Reading a log's text: its header, then its rows, streamed.
 
-The rows are read one at a time into one array of numbers a column that is
-wanted (a log of any length in memory of about 8 bytes a wanted cell); every
-row must have a cell for each column of the header (a header missing a
-column would shift every column after it), except the last, which a logger
-that lost its power may have cut short: it is left out, with a warning.
+The rows are read a chunk of text at a time into arrays of numbers, one a
+column that is wanted (a log of any length in memory of about 8 bytes a
+wanted cell, besides a chunk's text): a chunk of plain rows is split and
+converted at once, one with quotes, blank rows or a row of the wrong length
+row by row with :mod:`csv`. Every row must have a cell for each column of
+the header (a header missing a column would shift every column after it),
+except the last, which a logger that lost its power may have cut short: it
+is left out, with a warning.
 
 The separator is the header's most frequent of comma, semicolon and tab.
 With semicolons or tabs a cell may have a decimal comma (``1,5``), as a
@@ -21,6 +24,7 @@ import codecs
 import contextlib
 import csv
 import io
+import math
 from array import array
 from dataclasses import dataclass, field
 
@@ -46,15 +50,19 @@ class Header:
 
 @dataclass
 class Column:
-    """A column's numbers as read, NaN for an empty cell or one that is no
+    """A column's numbers as read (arrays, a chunk of rows each), NaN for an empty cell or one that is no
     number; ``filled`` counts the non-empty cells, ``unreadable`` those that
     are no number, the first of which is ``first_bad`` on line ``first_bad_line``."""
 
-    values: array = field(default_factory=lambda: array("d"))
+    values: list = field(default_factory=list)  #: arrays, a chunk of rows each
     filled: int = 0
     unreadable: int = 0
     first_bad: str = ""
     first_bad_line: int = 0
+
+    def numbers(self) -> np.ndarray:
+        """The column's numbers, one a row."""
+        return np.concatenate(self.values) if self.values else np.zeros(0)
 
 
 @dataclass(frozen=True)
@@ -155,51 +163,114 @@ def split_cells(line: str, delimiter: str) -> list[str]:
     return cells
 
 
-def _cells_error(source, line, cells, columns) -> LogError:
-    return LogError(source, f"line {line}", f"{cells} cells",
-                    f"the header has {columns} columns; every row must have a cell for each")
+#: Text read at a time [characters, about]: its rows are converted together.
+CHUNK_CHARS = 1 << 22
 
 
 def read_rows(stream, header: Header, wanted, source: str) -> Rows:
     """The rows after the header: the numbers of the ``wanted`` column
-    indices, row by row (a blank row skipped)."""
-    width = len(header.columns)
-    columns = {index: Column() for index in wanted}
-    targets = [(index, column, column.values.append) for index, column in columns.items()]
-    lines = array("q")
-    comma = header.delimiter != ","
-    reader = csv.reader(stream, delimiter=header.delimiter)
-    short = None  # (line, cells) of a short row: refused unless it is the last
-    nan = float("nan")
-    for row in reader:
-        if len(row) != width:
-            if not any(cell.strip() for cell in row):
-                continue
-            if short is not None or len(row) > width:
-                raise _cells_error(source, *(short or (header.line + reader.line_num, len(row))),
-                                   width)
-            short = (header.line + reader.line_num, len(row))
-            continue
-        if short is not None:
-            raise _cells_error(source, *short, width)
-        line = header.line + reader.line_num
-        lines.append(line)
-        for index, column, append in targets:
-            cell = row[index]
-            try:
-                append(float(cell))
-            except ValueError:
-                cell = cell.strip()
-                if not cell:
-                    append(nan)
-                    continue
-                append(_number(cell, comma, column, line))
-            column.filled += 1
+    indices, :data:`CHUNK_CHARS` of text at a time (a blank row skipped)."""
+    reader = _RowReader(header, wanted, source)
+    line = header.line  # the lines read so far
+    while True:
+        chunk = stream.readlines(CHUNK_CHARS)
+        if not chunk:
+            break
+        if not reader.fast(chunk, line):
+            reader.slow(chunk, line)
+        line += len(chunk)
     said = []
-    if short is not None:
-        said.append(f"{source}: line {short[0]} has {short[1]} of the header's {width} cells "
+    if reader.short is not None:
+        line, cells = reader.short
+        said.append(f"{source}: line {line} has {cells} of the header's {reader.width} cells "
                     "(the log ends mid-line: the logger stopped?); left out")
-    return Rows(columns=columns, lines=np.array(lines, dtype=np.int64), warnings=tuple(said))
+    return Rows(columns=reader.columns, lines=np.array(reader.lines, dtype=np.int64),
+                warnings=tuple(said))
+
+
+class _RowReader:
+    """The state of :func:`read_rows`: the columns so far, each row's line,
+    and a short row that is refused unless it is the last."""
+
+    def __init__(self, header: Header, wanted, source: str):
+        self.width = len(header.columns)
+        self.delimiter = header.delimiter
+        self.comma = header.delimiter != ","  # a decimal comma may be read
+        self.source = source
+        self.columns = {index: Column() for index in wanted}
+        self.lines = array("q")
+        self.short = None  # (line, cells)
+
+    def fast(self, chunk, line) -> bool:
+        """Convert a chunk of plain rows (no quotes, no blank row, each with
+        the header's cells) at once; False, having done nothing, for another."""
+        text = "".join(chunk)
+        if self.short is not None or '"' in text:
+            return False
+        rows = text.splitlines()
+        if len(rows) != len(chunk) or rows.count("") or \
+                [r.count(self.delimiter) for r in rows].count(self.width - 1) != len(rows):
+            return False
+        joined = self.delimiter.join(rows)
+        if self.comma:
+            joined = joined.replace(",", ".")
+        cells = joined.split(self.delimiter)
+        first = len(self.lines)
+        self.lines.extend(range(line + 1, line + 1 + len(rows)))
+        for index, column in self.columns.items():
+            self._convert(cells[index::self.width], column, first)
+        return True
+
+    def slow(self, chunk, line) -> None:
+        """Convert a chunk row by row (:mod:`csv`, quotes and all), checking
+        each row's cells."""
+        reader = csv.reader(chunk, delimiter=self.delimiter)
+        rows = []
+        first = len(self.lines)
+        for row in reader:
+            here = line + reader.line_num
+            if len(row) != self.width:
+                if not any(cell.strip() for cell in row):
+                    continue
+                if self.short is not None or len(row) > self.width:
+                    raise self._cells_error(*(self.short or (here, len(row))))
+                self.short = (here, len(row))
+                continue
+            if self.short is not None:
+                raise self._cells_error(*self.short)
+            self.lines.append(here)
+            rows.append(row)
+        for index, column in self.columns.items():
+            self._convert([row[index] for row in rows], column, first)
+
+    def _cells_error(self, line, cells) -> LogError:
+        return LogError(self.source, f"line {line}", f"{cells} cells",
+                        f"the header has {self.width} columns; every row must have a cell "
+                        "for each")
+
+    def _convert(self, cells, column: Column, first: int) -> None:
+        """A column's cells of a chunk (its rows from row ``first``): at once
+        where each is a number, else cell by cell."""
+        try:
+            numbers = np.array(cells, dtype=np.float64)
+            column.filled += len(cells)
+        except ValueError:
+            numbers = np.array([_cell(cell, self.comma, column, self.lines[first + k])
+                                for k, cell in enumerate(cells)], dtype=np.float64)
+        column.values.append(numbers)
+
+
+def _cell(cell: str, comma: bool, column: Column, line: int) -> float:
+    """One cell's number: NaN for an empty one (not counted as filled)."""
+    try:
+        number = float(cell)
+    except ValueError:
+        cell = cell.strip()
+        if not cell:
+            return math.nan
+        number = _number(cell, comma, column, line)
+    column.filled += 1
+    return number
 
 
 def _number(cell: str, comma: bool, column: Column, line: int) -> float:

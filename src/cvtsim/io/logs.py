@@ -206,7 +206,7 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
     said, unreadable = _unreadable(source, rows, mapping, columns)
     for message in said:
         warnings.warn(message, CvtsimWarning, stacklevel=2)
-    raw_times = np.frombuffer(rows.columns[mapping["time"]].values)
+    raw_times = rows.columns[mapping["time"]].numbers()
     times_raw = raw_times * factors["time"]
     time_ok = np.isfinite(times_raw)
     _check_increasing(source, _label(*columns[mapping["time"]]), raw_times[time_ok],
@@ -215,7 +215,7 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
     for channel, index in mapping.items():
         if channel == "time":
             continue
-        values = np.frombuffer(rows.columns[index].values) * factors[channel]
+        values = rows.columns[index].numbers() * factors[channel]
         t, v, n_removed = clean_channel(channel, times_raw, values, time_ok)
         if len(v) == 0:
             continue
