@@ -17,9 +17,9 @@ from cvtsim.analysis.calibration.overlay import compare_log
 from cvtsim.analysis.calibration.synthetic import format_log, synthetic_samples
 from cvtsim.analysis.calibration.trace import simulate_trace
 from cvtsim.cli.log import format_fit
-from cvtsim.cli.main import main
 from cvtsim.errors import FitError
 from cvtsim.io.logs import read_log
+from test_calibrate import user_error
 
 
 @pytest.fixture(scope="module")
@@ -34,20 +34,6 @@ def samples(car):
 
 def read(text, **kwargs):
     return read_log(io.StringIO(text), source="run.csv", **kwargs)
-
-
-def invoke(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def one_line_error(capsys, *args) -> str:
-    code, out, err = invoke(capsys, *args)
-    assert code == 2, (out, err)
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("cvtsim: error: "), err
-    return lines[0]
 
 
 # -- item 13: the model's run is sized to the pull, not to the log ---------------------
@@ -102,11 +88,11 @@ def log_file(tmp_path_factory, samples):
 
 
 def test_the_commands_refuse_a_choice_in_one_line(capsys, log_file, tmp_path):
-    line = one_line_error(capsys, "fit", "reference", log_file, "--free", "traction_check")
+    line = user_error(capsys, "fit", "reference", log_file, "--free", "traction_check")
     assert line == ("cvtsim: error: --free = traction_check: traction_check: is a choice "
                     "('force' or 'paper'), not a number: a fit takes inputs that are single "
                     "numbers")
-    line = one_line_error(capsys, "report", "--log", log_file, "--fit-free", "inertia_model",
+    line = user_error(capsys, "report", "--log", log_file, "--fit-free", "inertia_model",
                           "--out", tmp_path / "r")
     assert line.startswith("cvtsim: error: --fit-free = inertia_model: is a choice")
 

@@ -4,7 +4,6 @@ did not say what was wrong."""
 
 from __future__ import annotations
 
-import io
 import warnings
 
 import numpy as np
@@ -12,20 +11,7 @@ import pytest
 
 from cvtsim.analysis.calibration.synthetic import format_log, synthetic_samples
 from cvtsim.errors import CvtsimWarning
-from cvtsim.io.logs import LogError, read_log
-
-
-def read(text, **kwargs):
-    kwargs.setdefault("source", "run.csv")
-    return read_log(io.StringIO(text), **kwargs)
-
-
-def error_of(text, **kwargs) -> str:
-    with pytest.raises(LogError) as info:
-        read(text, **kwargs)
-    message = str(info.value)
-    assert "\n" not in message and message.startswith("run.csv: ")
-    return message
+from test_logs import error_of, read
 
 
 def read_warned(text, **kwargs):
