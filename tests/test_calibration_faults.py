@@ -10,6 +10,7 @@ import io
 
 import numpy as np
 import pytest
+from test_calibrate import user_error
 
 from cvtsim.analysis.calibration.bounds import check_free
 from cvtsim.analysis.calibration.fitting import fit
@@ -19,7 +20,6 @@ from cvtsim.analysis.calibration.trace import simulate_trace
 from cvtsim.cli.log import format_fit
 from cvtsim.errors import FitError
 from cvtsim.io.logs import read_log
-from test_calibrate import user_error
 
 
 @pytest.fixture(scope="module")
@@ -88,12 +88,12 @@ def log_file(tmp_path_factory, samples):
 
 
 def test_the_commands_refuse_a_choice_in_one_line(capsys, log_file, tmp_path):
-    line = user_error(capsys, "fit", "reference", log_file, "--free", "traction_check")
+    line = user_error(capsys, "fit", "reference", str(log_file), "--free", "traction_check")
     assert line == ("cvtsim: error: --free = traction_check: traction_check: is a choice "
                     "('force' or 'paper'), not a number: a fit takes inputs that are single "
                     "numbers")
-    line = user_error(capsys, "report", "--log", log_file, "--fit-free", "inertia_model",
-                          "--out", tmp_path / "r")
+    line = user_error(capsys, "report", "--log", str(log_file), "--fit-free", "inertia_model",
+                      "--out", str(tmp_path / "r"))
     assert line.startswith("cvtsim: error: --fit-free = inertia_model: is a choice")
 
 

@@ -8,10 +8,10 @@ import warnings
 
 import numpy as np
 import pytest
+from test_logs import error_of, read
 
 from cvtsim.analysis.calibration.synthetic import format_log, synthetic_samples
 from cvtsim.errors import CvtsimWarning
-from test_logs import error_of, read
 
 
 def read_warned(text, **kwargs):

@@ -11,8 +11,12 @@ import numpy as np
 from cvtsim.analysis.calibration.channels import FIT_CHANNELS, PreparedChannel, check_channels
 from cvtsim.analysis.calibration.problem import Problem, as_logs, solve
 from cvtsim.analysis.calibration.trace import SimTrace
-from cvtsim.constants import (BAJA_DISTANCE, LOG_CHANNEL_UNITS, road_speed_from_wheel_rpm,
-                              wheel_rpm_from_road_speed)
+from cvtsim.constants import (
+    BAJA_DISTANCE,
+    LOG_CHANNEL_UNITS,
+    road_speed_from_wheel_rpm,
+    wheel_rpm_from_road_speed,
+)
 from cvtsim.io.logs import Log
 from cvtsim.params.vehicle import Vehicle
 from cvtsim.physics.cvt import PHASES, SHIFTING
