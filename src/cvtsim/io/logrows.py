@@ -61,8 +61,10 @@ class Column:
     first_bad_line: int = 0
 
     def numbers(self) -> np.ndarray:
-        """The column's numbers, one a row."""
-        return np.concatenate(self.values) if self.values else np.zeros(0)
+        """The column's numbers, one a row (its chunks joined, and let go)."""
+        if len(self.values) != 1:
+            self.values = [np.concatenate(self.values) if self.values else np.zeros(0)]
+        return self.values[0]
 
 
 @dataclass(frozen=True)
@@ -184,7 +186,7 @@ def read_rows(stream, header: Header, wanted, source: str) -> Rows:
         line, cells = reader.short
         said.append(f"{source}: line {line} has {cells} of the header's {reader.width} cells "
                     "(the log ends mid-line: the logger stopped?); left out")
-    return Rows(columns=reader.columns, lines=np.array(reader.lines, dtype=np.int64),
+    return Rows(columns=reader.columns, lines=np.frombuffer(reader.lines, dtype=np.int64),
                 warnings=tuple(said))
 
 
