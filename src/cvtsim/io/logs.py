@@ -205,7 +205,7 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
     said, unreadable = _unreadable(source, rows, mapping, columns)
     for message in said:
         warnings.warn(message, CvtsimWarning, stacklevel=2)
-    raw_times = rows.columns[mapping["time"]].numbers()
+    raw_times = rows.columns.pop(mapping["time"]).numbers()  # each column let go once read
     times_raw = raw_times * factors["time"]
     time_ok = np.isfinite(times_raw)
     _check_increasing(source, _label(*columns[mapping["time"]]), raw_times[time_ok],
@@ -214,7 +214,7 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
     for channel, index in mapping.items():
         if channel == "time":
             continue
-        values = rows.columns[index].numbers() * factors[channel]
+        values = rows.columns.pop(index).numbers() * factors[channel]
         t, v, n_removed = clean_channel(channel, times_raw, values, time_ok)
         if len(v) == 0:
             continue
