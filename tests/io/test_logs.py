@@ -3,7 +3,6 @@ plain-CSV twin, cleaning, the run's start, and every bad-log error."""
 
 from __future__ import annotations
 
-import io
 import math
 
 import numpy as np
@@ -12,15 +11,11 @@ import pytest
 from cvtsim.analysis.calibration.synthetic import format_log, synthetic_samples
 from cvtsim.io.logclean import SENTINELS
 from cvtsim.io.logs import LogError, read_log
+from tests.support.logs import error_of, read
 
 MPH = 0.44704
 G0 = 9.80665
 ALL = ("speed", "distance", "wheel_speed_rpm", "engine_speed_rpm", "acceleration")
-
-
-def read(text, **kwargs):
-    kwargs.setdefault("source", "run.csv")
-    return read_log(io.StringIO(text), **kwargs)
 
 
 @pytest.fixture(scope="module")
@@ -213,14 +208,6 @@ def test_a_window_sets_the_run():
 
 
 # -- errors: one line naming the file, the column and the value -----------------------
-
-def error_of(text, **kwargs) -> str:
-    with pytest.raises(LogError) as info:
-        read(text, **kwargs)
-    message = str(info.value)
-    assert "\n" not in message and message.startswith("run.csv: ")
-    return message
-
 
 def test_wrong_unit_is_named():
     message = error_of("time [s],speed [kg]\n0,0\n1,2\n")
