@@ -322,7 +322,10 @@ def test_a_failed_write_leaves_nothing(fits, tmp_path, monkeypatch):
     def fail(*args):
         raise OSError("disk full")
 
+    # The file is put in place by a hard link (never over an existing file) or,
+    # where the file system has none, by a rename: either failing leaves nothing.
     monkeypatch.setattr(os, "replace", fail)
+    monkeypatch.setattr(os, "link", fail)
     with pytest.raises(OSError):
         write_calibrated_vehicle(fits[COMBINATIONS[0]], out)
     assert list(tmp_path.iterdir()) == []
