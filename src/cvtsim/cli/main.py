@@ -761,7 +761,12 @@ def sweep_command(vehicle, sets, ratios, vary, scheduler, distance, time_step, s
     designs = {k: a.ravel() for k, a in zip(grid, axes)}
     count = axes[0].size
     bar, update = _progress(count, enabled=not as_json)
-    run = dict(designs=designs, settings=settings, solver=solver, scheduler=scheduler)
+    from cvtsim.solvers.exact.batch import keep_freed_heap  # noqa: PLC0415
+    from cvtsim.solvers.executor import ProcessExecutor  # noqa: PLC0415
+
+    keep_freed_heap()  # (this command's own process: see keep_freed_heap)
+    run = dict(designs=designs, settings=settings, solver=solver, scheduler=scheduler,
+               executor=None if scheduler else ProcessExecutor())
     if bar is None:
         result = study.sweep(loaded.vehicle, **run)
     else:

@@ -61,7 +61,12 @@ def tune_command(study_path, csv_path, force, workers, as_json, vehicle, sets):
             bar.length = total
             bar.update(done - bar.pos)
 
-        result = tune(study, progress=progress if bar.is_shown else None, workers=workers)
+        from cvtsim.solvers.exact.batch import keep_freed_heap  # noqa: PLC0415
+        from cvtsim.solvers.executor import available_cpus  # noqa: PLC0415
+
+        keep_freed_heap()  # (this command's own process: see keep_freed_heap)
+        result = tune(study, progress=progress if bar.is_shown else None,
+                      workers=workers or available_cpus())
         bar.finish()
     cli.emit(result, as_json, lambda: format_tune(result), csv_path, "designs")
 

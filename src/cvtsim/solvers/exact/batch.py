@@ -174,8 +174,17 @@ _heap_kept = []
 
 
 def keep_freed_heap() -> None:
-    """Ask glibc, once a process, to keep :data:`HEAP_PAD` of freed heap (a
-    no-op where the C library is not glibc)."""
+    """Ask glibc to keep :data:`HEAP_PAD` of freed heap, for the rest of
+    this process (a no-op where the C library is not glibc, and after the
+    first call).
+
+    An option for a process that runs batches, which the library never sets
+    itself (the ``cvtsim`` command sets it for its own process): it is the
+    host's allocator, for all its work, and it cannot be set back. glibc has
+    no call that reads M_TOP_PAD (the host's own value, from
+    ``MALLOC_TOP_PAD_`` or ``GLIBC_TUNABLES``, is not known), and setting it
+    also stops glibc from raising its mmap threshold as it goes, for good.
+    Worker processes forked afterwards keep it too."""
     if _heap_kept:
         return
     _heap_kept.append(True)
@@ -189,6 +198,11 @@ def keep_freed_heap() -> None:
         mallopt(-2, HEAP_PAD)  # M_TOP_PAD (malloc.h)
 
 
+def freed_heap_kept() -> bool:
+    """Whether :func:`keep_freed_heap` was called in this process."""
+    return bool(_heap_kept)
+
+
 def solve_share(model, settings, acc):
     """One share of a batch: the summary arrays of :func:`solve`, in pieces
     of at most ``acc.chunk`` designs (so that memory is bounded and the time
@@ -197,7 +211,6 @@ def solve_share(model, settings, acc):
     if n >= acc.process_min:
         from cvtsim.solvers.executor import one_blas_thread  # noqa: PLC0415 (only for a large batch)
 
-        keep_freed_heap()
         with one_blas_thread():
             return _solve_share(model, settings, acc)
     return _solve_share(model, settings, acc)
