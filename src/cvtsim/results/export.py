@@ -13,6 +13,7 @@ import csv
 import io
 import json
 import math
+import re
 from typing import Callable, NamedTuple
 
 import numpy as np
@@ -34,6 +35,90 @@ def json_ready(value):
         value = float(value)
         return value if math.isfinite(value) else None
     return value
+
+
+def json_text(data: dict, indent: int | None = 2, *, rows: str | None = None) -> str:
+    """``json.dumps(data, indent=indent)``, the same text, except that with
+    ``rows`` (a key of ``data`` whose value is a list of flat objects: numbers,
+    booleans, null and plain words) that list is written one object a line,
+    each object as ``json.dumps`` writes it without ``indent``:
+
+    >>> print(json_text({"solver": "exact", "runs": [{"t": 5.0, "slip": False},
+    ...                  {"t": None, "slip": True}]}, rows="runs"))
+    {
+      "solver": "exact",
+      "runs": [
+        {"t": 5.0, "slip": false},
+        {"t": null, "slip": true}
+      ]
+    }
+    >>> json_text({"runs": [{"t": 1e-05}]}, None, rows="runs")
+    '{"runs": [{"t": 1e-05}]}'
+
+    The rows go through orjson (tens of times faster than json for a sweep of
+    10,000 designs) wherever its text is sure to be json's, else through
+    json."""
+    if rows is None:
+        return json.dumps(data, indent=indent)
+    pad = "" if indent is None else " " * indent
+    between = "}, {" if indent is None else "},\n" + pad * 2 + "{"
+    parts = []
+    for key, value in data.items():
+        if key != rows:
+            text = json.dumps(value, indent=indent).replace("\n", "\n" + pad)
+        elif value:
+            text = "[" + _rows_text(list(value), between) + "]"
+            if indent is not None:
+                text = f"[\n{pad * 2}{text[1:-1]}\n{pad}]"
+        else:
+            text = "[]"
+        parts.append(f"{pad}{json.dumps(key)}: {text}")
+    if indent is None:
+        return "{" + ", ".join(parts) + "}"
+    return "{\n" + ",\n".join(parts) + "\n}" if parts else "{}"
+
+
+#: An exponent of one digit, which orjson writes otherwise than json (1e-07
+#: as 1e-7; json writes 1e-05 as orjson writes 0.00001, a value after ':').
+_SHORT_EXPONENT = re.compile(r"e-\d(?!\d)")
+
+
+def _rows_text(rows: list, between: str) -> str:
+    """The flat objects of ``rows`` as ``json.dumps(rows)[1:-1]`` writes
+    them, with ``between`` for the ``}, {`` between two of them."""
+    fast = _orjson_rows(rows, between)
+    return json.dumps(rows)[1:-1].replace("}, {", between) if fast is None else fast
+
+
+def _orjson_rows(rows: list, between: str) -> str | None:
+    """:func:`_rows_text` through orjson, or None where its text could
+    differ from json's: a NaN or infinity (null in orjson), a value that is
+    not a number, a boolean, null or a word, a word that is not printable
+    ASCII or holds a quote, a backslash or a bracket, a float written
+    otherwise (a short exponent), an integer beyond 64 bits, or orjson not
+    installed."""
+    try:
+        import orjson  # noqa: PLC0415
+    except ImportError:
+        return None
+    isfinite = math.isfinite
+    for row in rows:
+        if type(row) is not dict:
+            return None
+        for value in row.values():
+            if value.__class__ is float and not isfinite(value):
+                return None
+    try:
+        text = orjson.dumps(rows).decode()[1:-1]
+    except TypeError:  # (orjson's JSONEncodeError)
+        return None
+    # No quote in a word (so '":' only ends a key and ',"' only starts one),
+    # one '{' a row and no '[' (no nested value, no bracket in a word).
+    if (not text.isascii() or "\\" in text or "\x7f" in text or "[" in text
+            or text.count("{") != len(rows) or ":0.0000" in text or ":-0.0000" in text
+            or ("e-" in text and _SHORT_EXPONENT.search(text))):
+        return None
+    return text.replace(',"', ', "').replace('":', '": ').replace("},{", between)
 
 
 def number_cell(value) -> str:
