@@ -3,7 +3,10 @@
 import functools
 import os
 import socket
+import subprocess
 import sys
+import textwrap
+import threading
 
 import numpy as np
 import pytest
@@ -193,11 +196,106 @@ def test_executors_are_context_managers():
 
 # -- get_executor ---------------------------------------------------------------
 
-def test_get_executor_defaults_to_local_processes():
-    default = get_executor()
-    assert isinstance(default, ProcessExecutor)
-    assert default.workers == ex.available_cpus()
+def test_get_executor_defaults_to_this_process():
+    """A library does not fork its host unasked: worker processes only for
+    a number of workers."""
+    assert isinstance(get_executor(), SerialExecutor)
+    assert isinstance(get_executor(workers=3), ProcessExecutor)
     assert get_executor(workers=3).workers == 3
+
+
+# -- the host -------------------------------------------------------------------
+
+@pytest.fixture
+def threaded_host():
+    """This process with a second Python thread running, as a Jupyter
+    kernel or a web server has."""
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    yield
+    stop.set()
+    other.join()
+
+
+def no_fork(monkeypatch):
+    def refuse(*args, **kwargs):
+        raise AssertionError("forked")
+
+    monkeypatch.setattr(os, "fork", refuse)
+
+
+def test_a_threaded_host_is_never_forked(threaded_host, monkeypatch):
+    """Worker processes asked for: the chunks run in this process, a fork
+    could copy a lock that the other thread holds."""
+    assert ex.host_is_threaded() and not ex.can_fork()
+    no_fork(monkeypatch)
+    pool = ProcessExecutor(2)
+    assert pool.map(pid_of, CHUNKS) == [os.getpid()] * len(CHUNKS)
+    assert pool.parallelism == 1
+
+
+def test_a_large_batch_forks_no_threaded_host(threaded_host, monkeypatch, reference):
+    no_fork(monkeypatch)
+    ratios = np.linspace(7.0, 8.0, 2048)
+    by_default = simulate_batch(reference, ratios)
+    asked = simulate_batch(reference, ratios, workers=2)
+    assert np.array_equal(by_default.traversal_time, asked.traversal_time)
+
+
+def test_a_large_batch_forks_nothing_unasked(monkeypatch, reference):
+    no_fork(monkeypatch)
+    simulate_batch(reference, np.linspace(7.0, 8.0, 2048))
+
+
+def _os_threads() -> int | None:
+    try:
+        with open("/proc/self/status") as status:
+            return int(next(line for line in status if line.startswith("Threads:")).split()[1])
+    except OSError:
+        return None
+
+
+@pytest.mark.parametrize("workers", [None, 2])
+def test_the_host_has_its_threads_after_a_batch(workers, reference):
+    before = threading.active_count(), _os_threads()
+    simulate_batch(reference, np.linspace(7.0, 8.0, 2048), workers=workers)
+    assert (threading.active_count(), _os_threads()) == before
+
+
+HOST = textwrap.dedent("""
+    import ctypes, sys
+    import numpy as np
+    calls = []
+    real = ctypes.CDLL
+
+    class Spy(real):
+        def __getattr__(self, name):
+            if name == "mallopt":
+                calls.append(name)
+            return super().__getattr__(name)
+
+    ctypes.CDLL = Spy
+    from cvtsim.io.vehiclefile import reference_vehicle
+    from cvtsim.simulate import simulate_batch
+    from cvtsim.solvers.exact import batch
+    car = reference_vehicle()
+    simulate_batch(car, np.linspace(7.0, 8.0, 2048))
+    simulate_batch(car, np.linspace(7.0, 8.0, 2048), workers=2)
+    assert not calls and not batch.freed_heap_kept(), calls
+    batch.keep_freed_heap()
+    assert batch.freed_heap_kept()
+    print("ok", calls == ["mallopt"] or sys.platform != "linux")
+""")
+
+
+def test_a_batch_leaves_the_host_allocator_as_it_was():
+    """glibc's M_TOP_PAD cannot be read or set back: the library leaves it
+    alone, and only a process that asks (the cvtsim command) keeps freed
+    heap."""
+    out = subprocess.run([sys.executable, "-c", HOST], check=True, capture_output=True,
+                         text=True).stdout.split()
+    assert out == ["ok", "True"]
 
 
 def test_get_executor_passes_an_executor_through():
@@ -207,7 +305,7 @@ def test_get_executor_passes_an_executor_through():
 
 
 @pytest.mark.parametrize("kwargs, field, words", [
-    ({"executor": 3}, "executor", "must be None (local worker processes), a dask scheduler"),
+    ({"executor": 3}, "executor", "must be None (this process), a dask scheduler"),
     ({"executor": np.polyval}, "executor", "or a cvtsim.solvers.executor.Executor"),
     ({"scheduler": 8786}, "scheduler", "must be a dask scheduler's address"),
     ({"scheduler": SerialExecutor()}, "scheduler", "must be a dask scheduler's address"),

@@ -1,5 +1,6 @@
 """The paper's time-stepping solver: physics and numerics."""
 
+import importlib
 import math
 
 import numpy as np
@@ -260,7 +261,7 @@ def test_a_summary_records_nothing_and_says_the_same(reference):
 
 
 def test_a_stepping_batch_records_no_series(reference, monkeypatch):
-    from cvtsim import simulate as simulate_module
+    simulate_module = importlib.import_module("cvtsim.simulate")
 
     seen = []
 
