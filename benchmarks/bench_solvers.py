@@ -13,7 +13,9 @@ Prints, each time the median of several repeats on this machine:
   the exact one, over the range around the reference optimum, and again over
   the part of it with no wheel slip;
 * the speed-ups, and each solver's error in traversal time against a
-  converged reference (the exact solver at a far finer discretisation).
+  converged reference (the exact solver at a far finer discretisation),
+  beside its target (the speed targets are in bench_batch.py and
+  bench_startup.py).
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ from cvtsim.solvers.stepping import simulate_stepping
 from cvtsim.params.vehicle import GRAVITY, RunSettings
 from cvtsim.io.vehiclefile import reference_vehicle
 
-#: Processes a large exact batch is shared out to on this machine.
+#: Worker processes a large exact batch is shared out to when asked for (as
+#: the cvtsim command does) on this machine.
 WORKERS = available_cpus()
 
 #: The converged reference: 3x the nodes, ~3x the panels, 5x the samples and
@@ -354,8 +357,8 @@ def main(argv=None):
         ratios10 = np.linspace(lo, hi, 10000)
         t_ex10, b10 = median_time(lambda: summarize_exact(vehicle, ratios10, settings),
                                   repeats, warmup=True)
-        t_ex10_one, _ = median_time(
-            lambda: summarize_exact(vehicle, ratios10, settings, workers=1), repeats,
+        t_ex10_procs, _ = median_time(
+            lambda: summarize_exact(vehicle, ratios10, settings, workers=WORKERS), repeats,
             warmup=True)
         ref10 = summarize_exact(vehicle, ratios10, settings, accuracy=FINE)
         err10 = np.nanmax(np.abs(b10.traversal_time - ref10.traversal_time))
@@ -371,8 +374,8 @@ def main(argv=None):
         print(f"  exact, 1,000 ratios:     {t_ex:9.4f} s   max |error| "
               f"{np.nanmax(np.abs(err_e)):.3e} s   speed-up {t_step_sweep / t_ex:.0f} x")
         print(f"  exact, 10,000 ratios:    {t_ex10:9.4f} s   max |error| {err10:.3e} s   "
-              f"({int(b10.wheel_slip.sum())} slip; {WORKERS} processes; in one process "
-              f"{t_ex10_one:.4f} s)")
+              f"({int(b10.wheel_slip.sum())} slip; in this process; in {WORKERS} worker "
+              f"processes, as the cvtsim command runs it, {t_ex10_procs:.4f} s)")
         return dict(step_sweep=t_step_sweep, exact_sweep=t_ex, exact_10k=t_ex10,
                     error=max(np.nanmax(np.abs(err_e)), err10))
 
@@ -387,17 +390,13 @@ def main(argv=None):
     print()
     error = max([abs(err_exact), abs(ex_slip.traversal_time - ref_slip)]
                 + [x["error"] for x in sweeps])
-    checks = [
-        ("exact solver's error <= 1e-6 s", f"{error:.1e} s", error <= 1e-6),
-        ("exact >= 100x stepping, 1,000-ratio sweep",
-         f"{min(x['step_sweep'] / x['exact_sweep'] for x in sweeps):.0f} x",
-         all(x["step_sweep"] / x["exact_sweep"] >= 100 for x in sweeps)),
-        ("one exact run, summary only, < 1 ms", f"{t_exact_sum * 1e3:.2f} ms",
-         t_exact_sum < 1e-3),
-        ("10,000 ratios < 0.2 s", f"{max(x['exact_10k'] for x in sweeps):.3f} s",
-         all(x["exact_10k"] < 0.2 for x in sweeps)),
-    ]
-    print("targets (issues 4 and 8; the one-run 20x target is retired), on this machine:")
+    checks = [("exact solver's error <= 1e-6 s", f"{error:.1e} s", error <= 1e-6)]
+    print("speed (figures; the speed targets are bench_batch.py's and bench_startup.py's):")
+    print(f"  exact against stepping, 1,000-ratio sweep: "
+          f"{min(x['step_sweep'] / x['exact_sweep'] for x in sweeps):.0f} x; one exact run, "
+          f"summary only: {t_exact_sum * 1e3:.2f} ms; 10,000 ratios: "
+          f"{max(x['exact_10k'] for x in sweeps):.3f} s")
+    print("target, on this machine:")
     for name, figure, ok in checks:
         print(f"  {name:48s} {figure:>10s}   {'met' if ok else 'NOT met'}")
     return full

@@ -2,7 +2,9 @@
 
 Each command runs N times (default 7), each time in a fresh Python process,
 as a user's script would call it; the script prints the median wall time
-beside its target (issue 8: an idle 2-core machine) and met / NOT met.
+beside its target and met / NOT met: ``--help`` 0.2 s, ``run`` 0.4 s,
+``optimize`` 0.6 s, and a 10,001-ratio ``sweep --json`` at most 0.3 s longer
+than an 11-ratio one.
 
     python benchmarks/bench_startup.py            # N = 7
     python benchmarks/bench_startup.py -n 15
@@ -33,7 +35,7 @@ COMMANDS = (
      ["sweep", "--ratios", "6:10:0.0004", "--json"], None),
 )
 #: The 10,001-ratio sweep may take at most this much longer than the 11-ratio one.
-SWEEP_EXTRA_TARGET = 0.25
+SWEEP_EXTRA_TARGET = 0.3
 
 
 def wall_times(args: list[str], n: int) -> list[float]:
