@@ -56,7 +56,25 @@ def fail_on_third(chunk):
     return chunk
 
 
-needs_fork = pytest.mark.skipif(not ex.can_fork(), reason="worker processes are forked")
+needs_fork = pytest.mark.skipif(not sys.platform.startswith("linux"),
+                                reason="worker processes are forked on Linux only")
+
+
+def forks_here(request) -> bool:
+    """Whether this process can fork the test's workers. Where an earlier
+    test left a thread running (dask's offload thread), this process is a
+    threaded host, never forked: the test then runs in a fresh process,
+    which must pass, and False says that it did."""
+    if ex.can_fork():
+        return True
+    if os.environ.get("CVTSIM_TEST_FRESH"):
+        pytest.fail("a fresh process that cannot fork")
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", request.node.nodeid],
+        cwd=request.config.rootpath, env=dict(os.environ, CVTSIM_TEST_FRESH="1"),
+        capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout[-3000:]
+    return False
 
 
 # -- split --------------------------------------------------------------------
@@ -99,14 +117,16 @@ def _blas_threads(_chunk):
     return sorted({lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"})
 
 
-@pytest.mark.skipif(not ex.can_fork(), reason="worker processes are forked on Linux only")
-def test_worker_processes_use_one_blas_thread_each():
+@needs_fork
+def test_worker_processes_use_one_blas_thread_each(request):
     """While chunks run in forked processes, every process (this one too)
     has numpy's BLAS on one thread: a thread a CPU in each of them made a
     batch of 1e5 designs slower in two processes than in one. Afterwards
     this process has its threads back."""
     from threadpoolctl import threadpool_limits
 
+    if not forks_here(request):
+        return
     with threadpool_limits(limits=2, user_api="blas"):
         if _blas_threads(None) != [2]:
             pytest.skip("no BLAS library that threadpoolctl can set to two threads")
@@ -149,7 +169,9 @@ def test_process_executor_takes_iterators():
 
 
 @needs_fork
-def test_process_executor_uses_other_processes_and_this_one():
+def test_process_executor_uses_other_processes_and_this_one(request):
+    if not forks_here(request):
+        return
     pids = ProcessExecutor(2).map(pid_of, CHUNKS)
     # With 2 workers this process takes chunks 0, 2, 4 and one worker 1, 3.
     assert pids[0::2] == [os.getpid()] * 3
@@ -184,7 +206,9 @@ def test_a_parameter_error_in_a_worker_arrives_whole(workers):
 
 
 @needs_fork
-def test_a_function_that_cannot_be_pickled_is_named():
+def test_a_function_that_cannot_be_pickled_is_named(request):
+    if not forks_here(request):
+        return
     with pytest.raises(TypeError, match="must be picklable.*functools.partial"):
         ProcessExecutor(2).map(lambda chunk: chunk, CHUNKS)
 
