@@ -87,6 +87,16 @@ def main(argv=None):
     car = reference_vehicle()
     checks = []
 
+    # First, while this process is small: a child's peak memory starts at its
+    # parent's size at the fork.
+    n_step = 10_000 if args.full else 1_000
+    peak, added = stepping_memory(n_step)
+    small_peak, small_added = stepping_memory(100)
+    growth = (added - small_added) / (n_step - 100) * 1e3  # kB a design
+    print(f"stepping sweep, {n_step:,} ratios: peak {peak:.0f} MB (the sweep added "
+          f"{added:.0f} MB; 100 ratios added {small_added:.0f} MB: "
+          f"{growth:.2f} kB a further design)")
+
     times, fixed, slope = fixed_cost(car, max(args.repeats, 7))
     print("small batches (ratios 6 to 10): " + ", ".join(
         f"{n:,}: {t * 1e3:.1f} ms" for n, t in zip(SMALL, times)))
@@ -113,14 +123,6 @@ def main(argv=None):
             "gearbox_ratio": np.linspace(6.0, 10.0, 100)[None, :]}
     t_grid = median_time(lambda: simulate_batch(car, grid), args.repeats)
     print(f"shift_speed x gearbox_ratio, 100 x 100 designs: {t_grid:.3f} s")
-
-    n_step = 10_000 if args.full else 1_000
-    peak, added = stepping_memory(n_step)
-    small_peak, small_added = stepping_memory(100)
-    growth = (added - small_added) / (n_step - 100) * 1e3  # kB a design
-    print(f"stepping sweep, {n_step:,} ratios: peak {peak:.0f} MB (the sweep added "
-          f"{added:.0f} MB; 100 ratios added {small_added:.0f} MB: "
-          f"{growth:.2f} kB a further design)")
 
     print("targets, on this machine:")
     for name, figure, ok in checks:
