@@ -157,8 +157,8 @@ def simulate_batch(vehicle: Vehicle, designs=None, settings: RunSettings | None 
     an array of gearbox ratios, or a mapping of any inputs to arrays).
 
     Row by row the figures are those of :func:`simulate` with that design's
-    inputs set. A large batch is shared out through ``executor`` (None: local
-    worker processes, ``workers`` of them; a dask scheduler's address or
+    inputs set. A large batch is shared out through ``executor`` (None: this
+    process, or ``workers`` local worker processes; a dask scheduler's address or
     client; see :func:`cvtsim.solvers.executor.get_executor`). ``progress``, if
     given, is called with the number of designs finished so far, as pieces of
     the batch finish. The stepping solver runs one design at a time and keeps

@@ -4,7 +4,9 @@ import functools
 import http.server
 import os
 import socket
+import subprocess
 import sys
+import textwrap
 import threading
 import time
 
@@ -56,7 +58,25 @@ def fail_on_third(chunk):
     return chunk
 
 
-needs_fork = pytest.mark.skipif(not ex.can_fork(), reason="worker processes are forked")
+needs_fork = pytest.mark.skipif(not sys.platform.startswith("linux"),
+                                reason="worker processes are forked on Linux only")
+
+
+def forks_here(request) -> bool:
+    """Whether this process can fork the test's workers. Where an earlier
+    test left a thread running (dask's offload thread), this process is a
+    threaded host, never forked: the test then runs in a fresh process,
+    which must pass, and False says that it did."""
+    if ex.can_fork():
+        return True
+    if os.environ.get("CVTSIM_TEST_FRESH"):
+        pytest.fail("a fresh process that cannot fork")
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", request.node.nodeid],
+        cwd=request.config.rootpath, env=dict(os.environ, CVTSIM_TEST_FRESH="1"),
+        capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout[-3000:]
+    return False
 
 
 # -- split --------------------------------------------------------------------
@@ -99,14 +119,16 @@ def _blas_threads(_chunk):
     return sorted({lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"})
 
 
-@pytest.mark.skipif(not ex.can_fork(), reason="worker processes are forked on Linux only")
-def test_worker_processes_use_one_blas_thread_each():
+@needs_fork
+def test_worker_processes_use_one_blas_thread_each(request):
     """While chunks run in forked processes, every process (this one too)
     has numpy's BLAS on one thread: a thread a CPU in each of them made a
     batch of 1e5 designs slower in two processes than in one. Afterwards
     this process has its threads back."""
     from threadpoolctl import threadpool_limits
 
+    if not forks_here(request):
+        return
     with threadpool_limits(limits=2, user_api="blas"):
         if _blas_threads(None) != [2]:
             pytest.skip("no BLAS library that threadpoolctl can set to two threads")
@@ -149,7 +171,9 @@ def test_process_executor_takes_iterators():
 
 
 @needs_fork
-def test_process_executor_uses_other_processes_and_this_one():
+def test_process_executor_uses_other_processes_and_this_one(request):
+    if not forks_here(request):
+        return
     pids = ProcessExecutor(2).map(pid_of, CHUNKS)
     # With 2 workers this process takes chunks 0, 2, 4 and one worker 1, 3.
     assert pids[0::2] == [os.getpid()] * 3
@@ -184,7 +208,9 @@ def test_a_parameter_error_in_a_worker_arrives_whole(workers):
 
 
 @needs_fork
-def test_a_function_that_cannot_be_pickled_is_named():
+def test_a_function_that_cannot_be_pickled_is_named(request):
+    if not forks_here(request):
+        return
     with pytest.raises(TypeError, match="must be picklable.*functools.partial"):
         ProcessExecutor(2).map(lambda chunk: chunk, CHUNKS)
 
@@ -196,11 +222,110 @@ def test_executors_are_context_managers():
 
 # -- get_executor ---------------------------------------------------------------
 
-def test_get_executor_defaults_to_local_processes():
-    default = get_executor()
-    assert isinstance(default, ProcessExecutor)
-    assert default.workers == ex.available_cpus()
+def test_get_executor_defaults_to_this_process():
+    """A library does not fork its host unasked: worker processes only for
+    a number of workers."""
+    assert isinstance(get_executor(), SerialExecutor)
+    assert isinstance(get_executor(workers=3), ProcessExecutor)
     assert get_executor(workers=3).workers == 3
+
+
+# -- the host -------------------------------------------------------------------
+
+@pytest.fixture
+def threaded_host():
+    """This process with a second Python thread running, as a Jupyter
+    kernel or a web server has."""
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait, daemon=True)
+    other.start()
+    yield
+    stop.set()
+    other.join()
+
+
+def no_fork(monkeypatch):
+    def refuse(*args, **kwargs):
+        raise AssertionError("forked")
+
+    monkeypatch.setattr(os, "fork", refuse)
+
+
+def test_a_threaded_host_is_never_forked(threaded_host, monkeypatch):
+    """Worker processes asked for: the chunks run in this process, a fork
+    could copy a lock that the other thread holds."""
+    assert ex.host_is_threaded() and not ex.can_fork()
+    no_fork(monkeypatch)
+    pool = ProcessExecutor(2)
+    assert pool.map(pid_of, CHUNKS) == [os.getpid()] * len(CHUNKS)
+    assert pool.parallelism == 1
+
+
+def test_a_large_batch_forks_no_threaded_host(threaded_host, monkeypatch, reference):
+    no_fork(monkeypatch)
+    ratios = np.linspace(7.0, 8.0, 2048)
+    by_default = simulate_batch(reference, ratios)
+    asked = simulate_batch(reference, ratios, workers=2)
+    assert np.array_equal(by_default.traversal_time, asked.traversal_time)
+
+
+def test_a_large_batch_forks_nothing_unasked(monkeypatch, reference):
+    no_fork(monkeypatch)
+    simulate_batch(reference, np.linspace(7.0, 8.0, 2048))
+
+
+def _os_threads() -> int | None:
+    try:
+        with open("/proc/self/status") as status:
+            return int(next(line for line in status if line.startswith("Threads:")).split()[1])
+    except OSError:
+        return None
+
+
+@pytest.mark.parametrize("workers", [None, 2])
+def test_the_host_has_its_threads_after_a_batch(workers, reference, request):
+    # (In a host left threaded by an earlier test, whose threads may end at any
+    # time, the count is taken in a fresh process.)
+    if threading.active_count() > 1 and not forks_here(request):
+        return
+    before = threading.active_count(), _os_threads()
+    simulate_batch(reference, np.linspace(7.0, 8.0, 2048), workers=workers)
+    assert (threading.active_count(), _os_threads()) == before
+
+
+HOST = textwrap.dedent("""
+    import ctypes, sys
+    import numpy as np
+    calls = []
+    real = ctypes.CDLL
+
+    class Spy(real):
+        def __getattr__(self, name):
+            if name == "mallopt":
+                calls.append(name)
+            return super().__getattr__(name)
+
+    ctypes.CDLL = Spy
+    from cvtsim.io.vehiclefile import reference_vehicle
+    from cvtsim.simulate import simulate_batch
+    from cvtsim.solvers.exact import batch
+    car = reference_vehicle()
+    simulate_batch(car, np.linspace(7.0, 8.0, 2048))
+    simulate_batch(car, np.linspace(7.0, 8.0, 2048), workers=2)
+    assert not calls and not batch.freed_heap_kept(), calls
+    batch.keep_freed_heap()
+    assert batch.freed_heap_kept()
+    print("ok", calls == ["mallopt"] or sys.platform != "linux")
+""")
+
+
+def test_a_batch_leaves_the_host_allocator_as_it_was():
+    """glibc's M_TOP_PAD cannot be read or set back: the library leaves it
+    alone, and only a process that asks (the cvtsim command) keeps freed
+    heap."""
+    out = subprocess.run([sys.executable, "-c", HOST], check=True, capture_output=True,
+                         text=True).stdout.split()
+    assert out == ["ok", "True"]
 
 
 def test_get_executor_passes_an_executor_through():
@@ -210,7 +335,7 @@ def test_get_executor_passes_an_executor_through():
 
 
 @pytest.mark.parametrize("kwargs, field, words", [
-    ({"executor": 3}, "executor", "must be None (local worker processes), a dask scheduler"),
+    ({"executor": 3}, "executor", "must be None (this process), a dask scheduler"),
     ({"executor": np.polyval}, "executor", "or a cvtsim.solvers.executor.Executor"),
     ({"scheduler": 8786}, "scheduler", "must be a dask scheduler's address"),
     ({"scheduler": SerialExecutor()}, "scheduler", "must be a dask scheduler's address"),

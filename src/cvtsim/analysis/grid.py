@@ -110,7 +110,7 @@ def sweep_grid(vehicle: Vehicle, grid: DesignGrid, settings: RunSettings | None 
     """Run every design of ``grid`` (checked first, :meth:`DesignGrid.check`),
     yielding a :class:`~cvtsim.analysis.sweep.SweepResult` a chunk, in the
     grid's order: :data:`SHARE` designs a worker of the executor (``executor``,
-    or a dask ``scheduler``'s address; default local worker processes, see
+    or a dask ``scheduler``'s address; default this process, see
     :func:`cvtsim.solvers.executor.get_executor`). ``progress``, if given, is
     called with the number of designs finished so far. A design's figures are
     those of a sweep of the whole grid in one batch, to the last bits."""

@@ -189,8 +189,12 @@ def sweep_command(vehicle, sets, ratios, vary, scheduler, distance, time_step, s
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
     check_csv(csv_path, force, as_json)
     bar, update = _progress(len(grid), enabled=not as_json)
+    from cvtsim.solvers.exact.batch import keep_freed_heap  # noqa: PLC0415
+    from cvtsim.solvers.executor import ProcessExecutor  # noqa: PLC0415
+
+    keep_freed_heap()  # (this command's own process: see keep_freed_heap)
     parts = sweep_grid(loaded.vehicle, grid, settings, solver, scheduler=scheduler,
-                       progress=update)
+                       executor=None if scheduler else ProcessExecutor(), progress=update)
     tally, kept, part = SweepTally(), [], None
     with bar if bar is not None else contextlib.nullcontext():
         if csv_path is None:

@@ -122,7 +122,7 @@ class Accuracy:
     #: Designs per block of a gripping pass: blocks of this size keep the
     #: (designs x nodes) arrays in cache.
     block: int = 2048
-    #: From this many designs on, a batch is shared out to worker processes
+    #: From this many designs on, a batch is shared out to worker processes, where they are asked for
     #: (below it, the handover costs more than the second core gains).
     process_min: int = 2048
     #: The most designs solved at once in one process: bounds the memory of

@@ -13,6 +13,7 @@ import csv
 import io
 import json
 import math
+import re
 from typing import Callable, NamedTuple
 
 import numpy as np
@@ -34,6 +35,90 @@ def json_ready(value):
         value = float(value)
         return value if math.isfinite(value) else None
     return value
+
+
+def json_text(data: dict, indent: int | None = 2, *, rows: str | None = None) -> str:
+    """``json.dumps(data, indent=indent)``, the same text, except that with
+    ``rows`` (a key of ``data`` whose value is a list of flat objects: numbers,
+    booleans, null and plain words) that list is written one object a line,
+    each object as ``json.dumps`` writes it without ``indent``:
+
+    >>> print(json_text({"solver": "exact", "runs": [{"t": 5.0, "slip": False},
+    ...                  {"t": None, "slip": True}]}, rows="runs"))
+    {
+      "solver": "exact",
+      "runs": [
+        {"t": 5.0, "slip": false},
+        {"t": null, "slip": true}
+      ]
+    }
+    >>> json_text({"runs": [{"t": 1e-05}]}, None, rows="runs")
+    '{"runs": [{"t": 1e-05}]}'
+
+    The rows go through orjson (tens of times faster than json for a sweep of
+    10,000 designs) wherever its text is sure to be json's, else through
+    json."""
+    if rows is None:
+        return json.dumps(data, indent=indent)
+    pad = "" if indent is None else " " * indent
+    between = "}, {" if indent is None else "},\n" + pad * 2 + "{"
+    parts = []
+    for key, value in data.items():
+        if key != rows:
+            text = json.dumps(value, indent=indent).replace("\n", "\n" + pad)
+        elif value:
+            text = "[" + _rows_text(list(value), between) + "]"
+            if indent is not None:
+                text = f"[\n{pad * 2}{text[1:-1]}\n{pad}]"
+        else:
+            text = "[]"
+        parts.append(f"{pad}{json.dumps(key)}: {text}")
+    if indent is None:
+        return "{" + ", ".join(parts) + "}"
+    return "{\n" + ",\n".join(parts) + "\n}" if parts else "{}"
+
+
+#: An exponent of one digit, which orjson writes otherwise than json (1e-07
+#: as 1e-7; json writes 1e-05 as orjson writes 0.00001, a value after ':').
+_SHORT_EXPONENT = re.compile(r"e-\d(?!\d)")
+
+
+def _rows_text(rows: list, between: str) -> str:
+    """The flat objects of ``rows`` as ``json.dumps(rows)[1:-1]`` writes
+    them, with ``between`` for the ``}, {`` between two of them."""
+    fast = _orjson_rows(rows, between)
+    return json.dumps(rows)[1:-1].replace("}, {", between) if fast is None else fast
+
+
+def _orjson_rows(rows: list, between: str) -> str | None:
+    """:func:`_rows_text` through orjson, or None where its text could
+    differ from json's: a NaN or infinity (null in orjson), a value that is
+    not a number, a boolean, null or a word, a word that is not printable
+    ASCII or holds a quote, a backslash or a bracket, a float written
+    otherwise (a short exponent), an integer beyond 64 bits, or orjson not
+    installed."""
+    try:
+        import orjson  # noqa: PLC0415
+    except ImportError:
+        return None
+    isfinite = math.isfinite
+    for row in rows:
+        if type(row) is not dict:
+            return None
+        for value in row.values():
+            if value.__class__ is float and not isfinite(value):
+                return None
+    try:
+        text = orjson.dumps(rows).decode()[1:-1]
+    except TypeError:  # (orjson's JSONEncodeError)
+        return None
+    # No quote in a word (so '":' only ends a key and ',"' only starts one),
+    # one '{' a row and no '[' (no nested value, no bracket in a word).
+    if (not text.isascii() or "\\" in text or "\x7f" in text or "[" in text
+            or text.count("{") != len(rows) or ":0.0000" in text or ":-0.0000" in text
+            or ("e-" in text and _SHORT_EXPONENT.search(text))):
+        return None
+    return text.replace(',"', ', "').replace('":', '": ').replace("},{", between)
 
 
 def number_cell(value) -> str:
@@ -121,26 +206,6 @@ def csv_text(columns) -> str:
     return buffer.getvalue()
 
 
-def json_text(data: dict, indent: int | None = 2, rows: str | None = None) -> str:
-    """``data`` (JSON-ready) as one JSON object. With ``indent`` and ``rows``,
-    the list ``data[rows]`` is written one item a line, each item compactly
-    (one encoder call for the whole list: a long list is fast to write). The
-    items must be flat objects of numbers, flags, null and fixed words, so
-    that ``}, {`` only ever separates two of them."""
-    if indent is None or rows is None or not data:
-        return json.dumps(data, indent=indent)
-    pad = " " * indent
-    lines = []
-    for key, value in data.items():
-        if key == rows:
-            items = json.dumps(value)[1:-1].replace("}, {", "},\n" + pad * 2 + "{")
-            text = f"[\n{pad * 2}{items}\n{pad}]" if value else "[]"
-        else:
-            text = json.dumps(value, indent=indent).replace("\n", "\n" + pad)
-        lines.append(f"{pad}{json.dumps(key)}: {text}")
-    return "{\n" + ",\n".join(lines) + "\n}"
-
-
 def _values(values):
     return values.tolist() if isinstance(values, np.ndarray) else values
 
@@ -167,7 +232,7 @@ class Exportable:
         rows = self.json_rows
         data = {key: value if key == rows else json_ready(value)
                 for key, value in self.json_data().items()}
-        return json_text(data, indent, rows)
+        return json_text(data, indent, rows=rows)
 
     def to_csv(self, path=None, *, overwrite: bool = False) -> str | None:
         """The result's table as CSV, header ``name [unit]``. Returns the text

@@ -54,8 +54,8 @@ def summarize_model(model: Model, settings: RunSettings | None = None,
                     executor=None) -> BatchSummary:
     """Summary figures of every design of ``model`` (a batch). A large batch
     is shared out through ``executor`` (see
-    :func:`cvtsim.solvers.executor.get_executor`: None for local worker processes,
-    ``workers`` of them, default the CPUs; a dask scheduler's address or
+    :func:`cvtsim.solvers.executor.get_executor`: None for this process, or
+    ``workers`` local worker processes; a dask scheduler's address or
     client; an :class:`cvtsim.solvers.executor.Executor`)."""
     settings = settings or RunSettings()
     if len(model) < accuracy.process_min and executor is None:
