@@ -57,24 +57,51 @@ def check_efficiency(obj, name):
 MIN_WHEEL_INERTIA_SHARE = 1e-3
 
 
+#: The inputs that must be greater than zero (``wheel_inertia`` too).
+POSITIVE_INPUTS = ("mass", "wheelbase", "cg_height", "tyre_radius", "static_friction",
+                   "kinetic_friction", "gearbox_ratio", "final_drive_ratio",
+                   "cvt_low_ratio", "cvt_high_ratio", "idle_speed", "engagement_speed",
+                   "shift_speed", "governed_speed", "idle_clutch_torque")
+#: The inputs that must be zero or greater (``hitch_force_growth`` too).
+NON_NEGATIVE_INPUTS = ("aero_center_height", "rolling_resistance_coefficient",
+                       "drag_coefficient", "frontal_area", "air_density", "primary_inertia",
+                       "transmission_inertia", "driveshaft_inertia",
+                       "hitch_height", "hitch_to_rear_axle")
+#: The inputs that are fractions in (0, 1].
+FRACTION_INPUTS = ("gearbox_efficiency", "cv_joint_efficiency", "cvt_efficiency_fixed",
+                   "cvt_efficiency_shifting")
+
+
+def allowed_range(name: str) -> tuple[float, float, str]:
+    """The interval an input's own check allows, ``(low, high, words)``
+    (the ends themselves may be refused: zero for an input that must be
+    greater than zero), before any check between inputs.
+
+    >>> allowed_range("mass"), allowed_range("gearbox_efficiency")[:2]
+    ((0.0, inf, 'greater than zero'), (0.0, 1.0))
+    """
+    if name in POSITIVE_INPUTS or name == "wheel_inertia":
+        return 0.0, math.inf, "greater than zero"
+    if name in NON_NEGATIVE_INPUTS or name == "hitch_force_growth":
+        return 0.0, math.inf, "zero or greater"
+    if name in FRACTION_INPUTS:
+        return 0.0, 1.0, "a fraction in (0, 1]"
+    if name == "grade":
+        return -math.pi / 2, math.pi / 2, "an angle between -90 and 90 degrees"
+    return -math.inf, math.inf, "a finite number"
+
+
 def validate_vehicle(v) -> float:
     """Refuse an invalid vehicle ``v`` (a :class:`~cvtsim.params.vehicle.Vehicle`
     being built); return its peak engine torque [N m]."""
-    for name in ("mass", "wheelbase", "cg_height", "tyre_radius", "static_friction",
-                 "kinetic_friction", "gearbox_ratio", "final_drive_ratio",
-                 "cvt_low_ratio", "cvt_high_ratio", "idle_speed", "engagement_speed",
-                 "shift_speed", "governed_speed", "idle_clutch_torque"):
+    for name in POSITIVE_INPUTS:
         check_positive(v, name)
     # Eq 29 divides by the rotating inertia, so the wheels must have some.
     check_positive(v, "wheel_inertia", "must be greater than zero (eq 29 divides by the "
                    "rotating inertia; wheels and axle shafts are never weightless)")
-    for name in ("aero_center_height", "rolling_resistance_coefficient",
-                 "drag_coefficient", "frontal_area", "air_density", "primary_inertia",
-                 "transmission_inertia", "driveshaft_inertia",
-                 "hitch_height", "hitch_to_rear_axle"):
+    for name in NON_NEGATIVE_INPUTS:
         check_non_negative(v, name)
-    for name in ("gearbox_efficiency", "cv_joint_efficiency", "cvt_efficiency_fixed",
-                 "cvt_efficiency_shifting"):
+    for name in FRACTION_INPUTS:
         check_efficiency(v, name)
     for name in ("hitch_force_longitudinal", "hitch_force_vertical"):
         check_finite(v, name)
