@@ -121,7 +121,7 @@ def format_tune(result) -> str:
         lines.append(f"the current design is not feasible: {result.violation[cur]}")
     if best is None:
         lines.append("no design is feasible: " + _why_none(result))
-        return "\n".join(lines)
+        return "\n".join(lines + robust_lines(result))
 
     weighted = [e for e in s.events if e.weight > 0]
     front = sorted(result.pareto, key=lambda k: -result.score[k])
@@ -137,7 +137,56 @@ def format_tune(result) -> str:
         cells += [cli.fixed(result.metrics[e.kind][k], 4) for e in weighted]
         cells.append(cli.fixed(result.score[k], 2) + ("  <- best" if k == best else ""))
         lines.append("  ".join(f"{c:>{w}}" for c, w in zip(cells, widths)))
-    return "\n".join(lines)
+    return "\n".join(lines + robust_lines(result))
+
+
+def robust_lines(result) -> list[str]:
+    """A study's robust choice beside its nominal best, if it has an
+    ``[uncertain]`` table: the slip probabilities, the events' figures
+    reached on NN % of days, the objective, and what to measure first."""
+    from cvtsim.analysis.uncertainty.result import percent  # noqa: PLC0415
+    from cvtsim.analysis.uncertainty.stats import level_name  # noqa: PLC0415
+    from cvtsim.params.fields import field_info  # noqa: PLC0415
+
+    r = result.robust
+    if r is None:
+        return []
+    u, s = r.uncertainty, result.study
+    limits = ", ".join(f"{k} at most {percent(p)}" for k, p in r.limits) or "none"
+    lines = ["", f"Under uncertainty: {u.samples} samples ({u.sampling}, seed {u.seed}) of "
+             f"{', '.join(u.names)}; objective: {u.objective}; slip limits: {limits}"]
+    rows = (r.nominal_best, r.best)
+    width = 34
+    lines.append(f"{'':<{width}} {'nominal best':>12} {'robust best':>12}")
+
+    def row(label, fn):
+        lines.append(f"{label:<{width}} " + " ".join(
+            f"{'-' if k is None else fn(k):>12}" for k in rows))
+
+    for name in r.inputs:
+        row(f"{name} [{field_info(name).unit}]", lambda k: cli.fixed(r.inputs[name][k],
+                                                                      _digits(name)))
+    c = r.stats.columns
+    for e in s.events:
+        row(f"{e.kind}: slip probability", lambda k: percent(c[f"{e.kind}_slip_probability"][k]))
+        for q in u.quantiles:
+            key = f"{e.kind}_{level_name(q)}"
+            row(f"  {e.metric.replace('_', ' ')} {level_name(q)} [{e.unit}]",
+                lambda k: cli.fixed(c[key][k], 4))
+        row("  did not finish", lambda k: percent(c[f"{e.kind}_not_completed"][k]))
+    row("score, expected", lambda k: cli.fixed(c["score_expected"][k], 2))
+    for q in u.quantiles:
+        row(f"score {level_name(q)}", lambda k: cli.fixed(c[f"score_{level_name(q)}"][k], 2))
+    if r.best is None:
+        lines.append("no design meets the slip limits")
+    limited = next((s.event(k) for k, _ in r.limits), s.events[0])
+    headline = r.headline(limited)
+    if headline:
+        lines.append(headline)
+    first = r.measure_first()
+    if first:
+        lines.append("measure first: " + ", then ".join(first))
+    return lines
 
 
 def _why_none(result) -> str:

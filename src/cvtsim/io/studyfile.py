@@ -17,6 +17,7 @@ The format (``examples/tune-*.toml`` are complete, commented examples)::
     no_wheel_slip = ["acceleration"]     # events whose run must not spin the tyres
     engagement_above_idle = "200 rpm"    # engagement_speed >= idle_speed + this
     shift_below_governed = "0 rpm"       # shift_speed <= governed_speed - this
+    max_slip_probability = 0.05          # over the [uncertain] samples (cvtsim.io.uncertainfile)
 
     [events.acceleration]                # metric: the traversal time (less is better)
     weight = 75
@@ -38,6 +39,8 @@ The format (``examples/tune-*.toml`` are complete, commented examples)::
     normalisation = "best"               # or "range"
     [refine]
     cells = 3                            # the best grid designs refined (0: none)
+    [uncertain]                          # inputs not known exactly (cvtsim.io.uncertainfile)
+    static_friction = {normal = [0.9, 0.05]}
 
 Values take units exactly as a vehicle file's (:func:`cvtsim.io.vehiclefile.parse_input`).
 Every problem is a :class:`StudyFileError`, one line
@@ -54,6 +57,7 @@ from pathlib import Path
 
 from cvtsim.errors import ParameterError, StudyFileError, VehicleFileError
 from cvtsim.io.tomlfile import decode_text, parse_toml, read_file_bytes
+from cvtsim.io.uncertainfile import Uncertainty, parse_slip_limits, parse_uncertain
 from cvtsim.io.vehiclefile import load_vehicle, parse_input
 from cvtsim.params.fields import field_info
 from cvtsim.params.vehicle import RunSettings, Vehicle
@@ -79,8 +83,10 @@ NORMALISATIONS = {
     "range": "each event's metric placed between the worst feasible design (0) and "
              "the best (the whole weight)",
 }
-TOP_KEYS = ("name", "vehicle", "inputs", "constraints", "events", "score", "refine")
-CONSTRAINT_KEYS = ("no_wheel_slip", "engagement_above_idle", "shift_below_governed")
+TOP_KEYS = ("name", "vehicle", "inputs", "constraints", "events", "score", "refine",
+            "uncertain")
+CONSTRAINT_KEYS = ("no_wheel_slip", "engagement_above_idle", "shift_below_governed",
+                   "max_slip_probability")
 #: Inputs a study may not vary: they are the events' roads, or not numbers.
 NOT_DESIGN_INPUTS = ("grade", "hitch_force_longitudinal", "hitch_force_growth",
                      "torque_polynomial", "traction_check", "inertia_model")
@@ -153,6 +159,9 @@ class Constraints:
     no_wheel_slip: tuple[str, ...] = ()
     engagement_above_idle: float | None = None
     shift_below_governed: float | None = None
+    #: ``((event, p), ...)``: the most probable a slip may be there over the
+    #: ``[uncertain]`` samples (:mod:`cvtsim.io.uncertainfile`)
+    max_slip_probability: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -171,6 +180,7 @@ class Study:
     name: str = "study"
     source: str = "<study>"
     vehicle_source: str = ""  #: the built-in's name or the vehicle file's path
+    uncertain: Uncertainty | None = None  #: the ``[uncertain]`` table, if any
 
     def event(self, kind: str) -> Event | None:
         return next((e for e in self.events if e.kind == kind), None)
@@ -258,8 +268,18 @@ def parse_study(data: dict, source: str = "<study>", *, base: Path | None = None
     cells = refine.get("cells", 3)
     if isinstance(cells, bool) or not isinstance(cells, int) or not 0 <= cells <= 100:
         raise fail("refine.cells", cells, "must be a whole number from 0 (no refinement) to 100")
+    uncertain = None
+    if "uncertain" in data:
+        uncertain = parse_uncertain(data["uncertain"], vehicle, source)
+        both = [i.name for i in inputs if i.name in uncertain.names]
+        if both:
+            raise fail(f"uncertain.{both[0]}", "{...}", "is a design input too; an input is "
+                       "either chosen ([inputs]) or uncertain, not both")
+    if constraints.max_slip_probability and uncertain is None:
+        raise fail("constraints.max_slip_probability", constraints.max_slip_probability[0][1],
+                   "needs an [uncertain] table: the samples the probability is over")
     study = Study(vehicle, loaded.settings, loaded.name, inputs, events, constraints,
-                  normalisation, cells, name.strip(), source, vehicle_source)
+                  normalisation, cells, name.strip(), source, vehicle_source, uncertain)
     if study.grid_size > MAX_DESIGNS:
         raise fail("inputs", f"{study.grid_size} designs",
                    f"the grid may hold at most {MAX_DESIGNS:,} designs; take fewer values")
@@ -469,6 +489,9 @@ def _constraints(table, events, fail) -> Constraints:
                 raise fail(location, value, f"must be a list of the study's events "
                            f"({', '.join(kinds)})")
             values[key] = tuple(value)
+        elif key == "max_slip_probability":
+            values[key] = parse_slip_limits(value, [e.kind for e in events],
+                                            table.get("no_wheel_slip"), location, fail)
         else:
             gap = _number("idle_speed", value, location, fail)
             if gap < 0:

@@ -36,8 +36,10 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from pathlib import Path
 
-from cvtsim.errors import ParameterError, StudyFileError
+from cvtsim.errors import ParameterError, StudyFileError, VehicleFileError
+from cvtsim.io.tomlfile import decode_text, parse_toml, read_file_bytes
 from cvtsim.io.vehiclefile import parse_input
 from cvtsim.params.fields import field_info
 from cvtsim.params.validation import allowed_range
@@ -129,6 +131,21 @@ class Uncertainty:
 
 
 # -- reading -------------------------------------------------------------------------
+
+def load_uncertain(path, vehicle: Vehicle) -> Uncertainty:
+    """The ``[uncertain]`` table of a TOML file (a study file, or a file
+    holding that table alone), each input checked against ``vehicle``."""
+    source = str(path)
+    try:
+        data = parse_toml(decode_text(read_file_bytes(Path(path), source), source), source)
+    except VehicleFileError as error:  # worded for a vehicle file
+        raise StudyFileError(error.source, error.location,
+                             allowed=error.allowed.replace("vehicle file", "file")) from None
+    if "uncertain" not in data:
+        raise StudyFileError(source, "[uncertain]", allowed="missing; the file needs an "
+                             "[uncertain] table of the inputs not known exactly")
+    return parse_uncertain(data["uncertain"], vehicle, source)
+
 
 def parse_uncertain(table, vehicle: Vehicle, source: str = "<uncertain>",
                     location: str = "uncertain") -> Uncertainty:
@@ -266,6 +283,27 @@ def _setting(key, value, where, fail):
     return tuple(out)
 
 
+def parse_slip_limits(value, kinds, no_wheel_slip, where: str, fail) -> tuple:
+    """``max_slip_probability`` of ``[constraints]``: a probability for the
+    events ``no_wheel_slip`` lists (every event without it), or a table
+    ``{event = probability}``; as ``((event, p), ...)``."""
+    def probability(p, at):
+        if not _is_number(p) or not 0 <= p <= 1:
+            raise fail(at, p, "must be a probability from 0 to 1, e.g. 0.05")
+        return float(p)
+
+    if isinstance(value, dict):
+        for kind in value:
+            if kind not in kinds:
+                raise fail(f"{where}.{kind}", value[kind], f"is not an event of the study "
+                           f"({', '.join(kinds)})")
+        return tuple((kind, probability(p, f"{where}.{kind}")) for kind, p in value.items())
+    p = probability(value, where)
+    chosen = [k for k in kinds if isinstance(no_wheel_slip, list) and k in no_wheel_slip] \
+        or list(kinds)
+    return tuple((kind, p) for kind in chosen)
+
+
 def check_objective(value, where: str, fail) -> str:
     """``"expected"``, ``"nominal"`` or ``"pNN"`` (NN a percent), else an error."""
     if isinstance(value, str) and (value in ("expected", "nominal")
@@ -309,4 +347,4 @@ def _plain(text: str):
 
 
 __all__ = ["DISTRIBUTIONS", "INTERVALS", "SAMPLINGS", "UncertainInput", "Uncertainty",
-           "parse_distribution_text", "parse_uncertain"]
+           "load_uncertain", "parse_distribution_text", "parse_slip_limits", "parse_uncertain"]

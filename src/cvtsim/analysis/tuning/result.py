@@ -27,6 +27,9 @@ from cvtsim.params.fields import field_info
 from cvtsim.params.vehicle import ParameterError
 from cvtsim.results.run import json_ready, write_or_return
 
+#: The figures of a study's robust choice (see :meth:`TuneResult.robust_figure`).
+ROBUST_FIGURES = ("slip_map", "robust_times", "sensitivity")
+
 
 @dataclass(frozen=True)
 class TuneResult:
@@ -55,6 +58,9 @@ class TuneResult:
     references: dict
     extras: dict = field(default_factory=dict)
     steepest_grades: dict = field(default_factory=dict)
+    #: the robust choice (:class:`cvtsim.analysis.tuning.robust.RobustResult`)
+    #: of a study with an ``[uncertain]`` table, else None
+    robust: object = None
 
     @classmethod
     def of(cls, study: Study, ev: Evaluation, origin, current: int) -> "TuneResult":
@@ -180,7 +186,7 @@ class TuneResult:
             "current": self.row_summary(self.current),
             "steepest_grade": self.steepest_grades or None,
             "pareto_front": [self.row_summary(int(r)) for r in self.pareto],
-        })
+        } | ({} if self.robust is None else {"robust": self.robust.summary()}))
 
     def to_json(self, indent: int | None = 2) -> str:
         return json.dumps(self.summary(), indent=indent, allow_nan=False)
@@ -273,7 +279,67 @@ class TuneResult:
             return plots.figure_of(plots.plot_tune_pareto(self.pareto_data(**kwargs)))
         if kind == "runs":
             return plots.figure_of(plots.plot_tune_runs(self.event_runs()))
-        raise ParameterError("kind", kind, "must be one of map, pareto, runs")
+        if kind in ROBUST_FIGURES and self.robust is not None:
+            return self.robust_figure(kind)
+        raise ParameterError("kind", kind, "must be one of map, pareto, runs (and, with an "
+                             f"[uncertain] table, {', '.join(ROBUST_FIGURES)})")
+
+    def robust_figure(self, kind: str):
+        """The robust choice's figures: ``"slip_map"``, ``"robust_times"`` or
+        ``"sensitivity"`` (drawn by :mod:`cvtsim.viz.uncertainty_plots`)."""
+        from cvtsim.analysis.uncertainty.result import sensitivity_data  # noqa: PLC0415
+        from cvtsim.viz import uncertainty_plots  # noqa: PLC0415
+
+        r = self.robust
+        if kind == "slip_map":
+            return uncertainty_plots.plot_slip_map(self.slip_map_data())
+        if kind == "robust_times":
+            return uncertainty_plots.plot_time_distributions(
+                r.distribution_data(self.study.events[0]))
+        if kind == "sensitivity" and r.sensitivity:
+            label = "robust_best" if "robust_best" in r.sensitivity else "nominal_best"
+            return uncertainty_plots.plot_sensitivity(sensitivity_data(r.sensitivity[label]))
+        raise ParameterError("kind", kind, "no Sobol' indices were asked for "
+                             "([uncertain] sensitivity = 0)")
+
+    def slip_map_data(self) -> dict:
+        """The slip probability over the grid's designs (the first limited
+        event), the other inputs at the robust best's grid values: over the
+        first two ranged inputs, or the first alone."""
+        r = self.robust
+        kind, limit = (r.limits[0] if r.limits else (self.study.events[0].kind, None))
+        ranged = [i for i in self.study.inputs if len(i.values) > 1] or list(self.study.inputs)
+        x = ranged[0]
+        y = ranged[1] if len(ranged) > 1 else None
+        grid = r.origin == "grid"
+        p = r.stats.columns[f"{kind}_slip_probability"]
+        anchor = r.best if r.best is not None else 0
+        keep = grid.copy()
+        for i in self.study.inputs:
+            if i.name not in (x.name, getattr(y, "name", None)):
+                values = np.asarray(i.values)
+                keep &= r.inputs[i.name] == values[np.argmin(np.abs(values - r.inputs[i.name]
+                                                                    [anchor]))]
+        xs = np.asarray(x.values)
+        ys = None if y is None else np.asarray(y.values)
+        out = np.full(xs.size if y is None else (ys.size, xs.size), np.nan)
+        ix = np.searchsorted(xs, r.inputs[x.name][keep])
+        if y is None:
+            out[ix] = p[keep]
+        else:
+            out[np.searchsorted(ys, r.inputs[y.name][keep]), ix] = p[keep]
+
+        def at(row):
+            if row is None:
+                return None
+            return ((r.inputs[x.name][row], p[row]) if y is None
+                    else (r.inputs[x.name][row], r.inputs[y.name][row]))
+        return {"x": xs, "y": ys, "x_name": f"{x.name} [{field_info(x.name).unit}]",
+                "y_name": None if y is None else f"{y.name} [{field_info(y.name).unit}]",
+                "probability": out, "limit": limit, "nominal": at(r.nominal_best),
+                "robust": at(r.best),
+                "title": f"{kind.replace('_', ' ')}: slip probability over "
+                         f"{r.uncertainty.samples} samples"}
 
     def pareto_data(self, events=None) -> dict:
         """Two events' metrics over the feasible designs, the front's rows
