@@ -310,7 +310,11 @@ def _with_study(page: str, result, folder: Path) -> str:
     """Write a tuning study's files into ``folder`` and return ``page`` with
     its section, before the vehicle's inputs."""
     figures = {}
-    for name, kind in (("tune_map", "map"), ("tune_pareto", "pareto"), ("tune_runs", "runs")):
+    kinds = [("tune_map", "map"), ("tune_pareto", "pareto"), ("tune_runs", "runs")]
+    if result.robust is not None:
+        kinds += [("tune_slip_map", "slip_map"), ("tune_robust_times", "robust_times"),
+                  ("tune_sensitivity", "sensitivity")]
+    for name, kind in kinds:
         try:
             figures[name] = result.plot(kind)
         except ParameterError:  # no map of one input, no front of one event

@@ -39,6 +39,14 @@ STUDY_FIGURES = {
                    "the events joined",
     "tune_runs": "Speed against distance in each event: the best design (solid) against "
                  "the current one (dashed)",
+    "tune_slip_map": "The slip probability over the samples of the uncertain inputs, "
+                     "across the design grid, with the slip limit (the 5 % contour or line), "
+                     "the nominal best crossed and the robust best starred",
+    "tune_robust_times": "The first event's time over the samples: the nominal best "
+                         "against the robust best, the quantiles dashed",
+    "tune_sensitivity": "Sobol' indices at the robust best: total (wide bars, with their "
+                        "intervals) and first order (narrow) of each event's time and slip "
+                        "to each uncertain input",
 }
 
 
@@ -167,6 +175,39 @@ def study_section(result, embedded) -> str:
     return f"""<h2>Tuning study: {esc(s.name)}</h2>
 <p>Study file: <code>{esc(s.source)}</code>; vehicle: {esc(s.vehicle_name)}. {esc(counts)}</p>
 {html_table(["", "best design", "current design"], rows)}
+{robust_section(result)}
 {figures}
 
+"""
+
+
+def robust_section(result) -> str:
+    """A study's robust choice beside its nominal best (empty without an
+    ``[uncertain]`` table): slip probabilities, times and scores reached on
+    NN % of days, and what to measure first."""
+    from cvtsim.analysis.uncertainty.result import percent  # noqa: PLC0415
+    from cvtsim.analysis.uncertainty.stats import level_name  # noqa: PLC0415
+
+    r = result.robust
+    if r is None:
+        return ""
+    u, c, ks = r.uncertainty, r.stats.columns, (r.nominal_best, r.best)
+    rows = [[f"{name}"] + [cell(None if k is None else r.inputs[name][k], 4) for k in ks]
+            for name in r.inputs]
+    for e in result.study.events:
+        rows.append([f"{e.kind}: slip probability"] + [
+            "-" if k is None else percent(c[f"{e.kind}_slip_probability"][k]) for k in ks])
+        rows += [[f"{e.kind}: {e.metric} {level_name(q)} [{e.unit}]"] + [
+            cell(None if k is None else c[f"{e.kind}_{level_name(q)}"][k], 4) for k in ks]
+            for q in u.quantiles]
+    rows.append(["score, expected"] + [cell(None if k is None else c["score_expected"][k], 2)
+                                       for k in ks])
+    limited = next((result.study.event(k) for k, _ in r.limits), result.study.events[0])
+    words = r.headline(limited) or ""
+    first = ", then ".join(r.measure_first())
+    return f"""<h3>Under uncertainty</h3>
+<p>{u.samples} samples ({u.sampling}, seed {u.seed}) of {html.escape(", ".join(u.names))};
+objective: {html.escape(u.objective)}. {html.escape(words)}.</p>
+{html_table(["", "nominal best", "robust best"], rows)}
+<p>Measure first: {html.escape(first or "-")}.</p>
 """
