@@ -43,6 +43,7 @@ nav:
       - CVT parts and the shift curve: cvt-parts.md
       - Events (hill, sled): events.md
       - Tuning for the events: tuning.md
+      - Under uncertainty: uncertainty.md
       - Calibrating to a logged run: calibration.md
       - Solvers: solvers.md
       - Python API: python-api.md

@@ -44,7 +44,7 @@ pytestmark = pytest.mark.skipif(not README.is_file() or not DOCS.is_dir(),
 #: Pages whose examples take more than a few seconds (reports, fits, tuning
 #: studies, hill climbs).
 SLOW_PAGES = {"calibration.md", "events.md", "getting-started.md", "python-api.md",
-              "tuning.md"}
+              "tuning.md", "uncertainty.md"}
 
 #: The top-level names of ``import cvtsim`` that the examples are written
 #: against.
