@@ -10,6 +10,7 @@ import click
 from cvtsim.cli._common import (
     CliError,
     check_csv,
+    csv_options,
     emit,
     fixed,
     json_option,
@@ -40,10 +41,7 @@ BAR = 40
               help="The samples' seed (default: the file's, else 0).")
 @click.option("--sensitivity", type=click.IntRange(0, 65536), default=None, metavar="N",
               help="Base samples of the Sobol' indices (0: none; default: the file's, else 128).")
-@click.option("--csv", "csv_path", metavar="FILE", default=None,
-              help="Write one row a sample (its inputs, time, slip flag) to FILE. '-' prints "
-                   "it instead of the text.")
-@click.option("--force", is_flag=True, help="Overwrite the --csv file if it exists.")
+@csv_options("Write one row a sample (its inputs, time, slip flag) to FILE.")
 @click.option("--workers", type=click.IntRange(1, 256), default=None,
               help="Worker processes for large batches (default: one per CPU).")
 @click.option("--scheduler", default=None, metavar="ADDRESS",

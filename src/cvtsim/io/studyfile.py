@@ -55,8 +55,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from cvtsim.errors import ParameterError, StudyFileError, VehicleFileError
-from cvtsim.io.tomlfile import decode_text, parse_toml, read_file_bytes
+from cvtsim.errors import ParameterError, StudyFileError
+from cvtsim.io.tomlfile import read_toml
 from cvtsim.io.uncertainfile import Uncertainty, parse_slip_limits, parse_uncertain
 from cvtsim.io.vehiclefile import load_vehicle, parse_input
 from cvtsim.params.fields import field_info
@@ -214,12 +214,7 @@ def load_study(path, *, overrides: dict | None = None, vehicle=None) -> Study:
     """Read a study file; ``overrides`` (SI values by vehicle input, as
     ``--set`` gives them) change the vehicle it names; ``vehicle`` (a built-in's
     name or a vehicle file's path, from the current folder) replaces it."""
-    source = str(path)
-    try:
-        data = parse_toml(decode_text(read_file_bytes(Path(path), source), source), source)
-    except VehicleFileError as error:  # worded for a vehicle file
-        raise StudyFileError(error.source, error.location,
-                             allowed=error.allowed.replace("vehicle file", "study file")) from None
+    data, source = read_toml(path, "study file")
     if vehicle is not None:
         from cvtsim.io import builtins  # noqa: PLC0415
 

@@ -12,7 +12,7 @@ import stat
 import tomllib
 from pathlib import Path
 
-from cvtsim.errors import VehicleFileError
+from cvtsim.errors import StudyFileError, VehicleFileError
 from cvtsim.units import split_quantity
 
 #: The largest vehicle file read [bytes]: a complete file is a few kB, and a
@@ -113,3 +113,17 @@ def _syntax_hint(line: str) -> str:
         return ""
     key, value = match.group("key"), match.group("value").strip()
     return f"; put a value with a unit in quotes: {key} = \"{value}\""
+
+
+def read_toml(path, word: str = "file") -> tuple[dict, str]:
+    """The parsed TOML file at ``path`` and its name as messages give it; a
+    problem reading it is a :class:`~cvtsim.errors.StudyFileError` that
+    calls it a ``word`` (``"study file"``)."""
+    source = str(path)
+    try:
+        return parse_toml(decode_text(read_file_bytes(Path(path), source), source), source), \
+            source
+    except VehicleFileError as error:  # worded for a vehicle file
+        raise StudyFileError(error.source, error.location,
+                             allowed=error.allowed.replace("vehicle file", word)) from None
+

@@ -36,10 +36,9 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from pathlib import Path
 
-from cvtsim.errors import ParameterError, StudyFileError, VehicleFileError
-from cvtsim.io.tomlfile import decode_text, parse_toml, read_file_bytes
+from cvtsim.errors import ParameterError, StudyFileError
+from cvtsim.io.tomlfile import read_toml
 from cvtsim.io.vehiclefile import parse_input
 from cvtsim.params.fields import field_info
 from cvtsim.params.validation import allowed_range
@@ -135,12 +134,7 @@ class Uncertainty:
 def load_uncertain(path, vehicle: Vehicle) -> Uncertainty:
     """The ``[uncertain]`` table of a TOML file (a study file, or a file
     holding that table alone), each input checked against ``vehicle``."""
-    source = str(path)
-    try:
-        data = parse_toml(decode_text(read_file_bytes(Path(path), source), source), source)
-    except VehicleFileError as error:  # worded for a vehicle file
-        raise StudyFileError(error.source, error.location,
-                             allowed=error.allowed.replace("vehicle file", "file")) from None
+    data, source = read_toml(path)
     if "uncertain" not in data:
         raise StudyFileError(source, "[uncertain]", allowed="missing; the file needs an "
                              "[uncertain] table of the inputs not known exactly")

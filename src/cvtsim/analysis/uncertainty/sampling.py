@@ -5,7 +5,7 @@ Conover, 1982), and mapped through each input's truncated inverse CDF.
 
 >>> from cvtsim.io.uncertainfile import UncertainInput
 >>> mu = UncertainInput("static_friction", "uniform", (0.8, 1.0), 0.0, 10.0)
->>> float(inverse_cdf(mu, np.array([0.25]))[0])
+>>> round(float(inverse_cdf(mu, np.array([0.25]))[0]), 12)
 0.85
 """
 
