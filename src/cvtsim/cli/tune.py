@@ -67,16 +67,21 @@ def tune_command(study_path, csv_path, force, workers, as_json, vehicle, sets):
     cli.emit(result, as_json, lambda: format_tune(result), csv_path, "designs")
 
 
-def _digits(name: str) -> int:
-    from cvtsim.params.fields import field_info  # noqa: PLC0415
+def _cell(name: str, value) -> str:
+    """A design input's value in the text: a catalogue's entry by its name,
+    an engine speed to the rpm, the others to 4 decimals."""
+    from cvtsim.io.studyparts import input_unit, shown_value  # noqa: PLC0415
 
-    return 0 if field_info(name).unit == "rpm" else 4
+    shown = shown_value(name, value)
+    if isinstance(shown, str):
+        return shown
+    return cli.fixed(shown, 0 if input_unit(name) == "rpm" else 4)
 
 
 def format_tune(result) -> str:
     """The best design beside the current one, event by event, and the Pareto front."""
     from cvtsim.analysis.tuning.scoring import above_weight, metric_name  # noqa: PLC0415
-    from cvtsim.params.fields import field_info  # noqa: PLC0415
+    from cvtsim.io.studyparts import input_unit  # noqa: PLC0415
 
     s = result.study
     n_grid = int((result.origin == "grid").sum())
@@ -95,10 +100,9 @@ def format_tune(result) -> str:
         return "-" if k is None else fn(k)
 
     for name in result.inputs:
-        d = _digits(name)
-        row(f"{name} [{field_info(name).unit}]",
-            value(best, lambda k: cli.fixed(result.inputs[name][k], d)),
-            cli.fixed(result.inputs[name][cur], d))
+        row(f"{name} [{input_unit(name)}]",
+            value(best, lambda k: _cell(name, result.inputs[name][k])),
+            _cell(name, result.inputs[name][cur]))
     for e in s.events:
         m = result.metrics[e.kind]
         row(f"{e.kind}: {e.metric.replace('_', ' ')} [{e.unit}]",
@@ -132,12 +136,12 @@ def format_tune(result) -> str:
     lines += ["", f"Pareto front between {', '.join(e.kind for e in weighted)}: "
               f"{len(front)} designs" + (f" (the {PARETO_SHOWN} best shown; all in --csv "
                                          "and --json)" if len(front) > PARETO_SHOWN else "")]
-    heads = [f"{n} [{field_info(n).unit}]" for n in result.inputs]
+    heads = [f"{n} [{input_unit(n)}]" for n in result.inputs]
     heads += [f"{metric_name(e)} [{e.unit}]" for e in weighted] + ["score"]
     widths = [max(10, len(h)) for h in heads]
     lines.append("  ".join(f"{h:>{w}}" for h, w in zip(heads, widths)))
     for k in front[:PARETO_SHOWN]:
-        cells = [cli.fixed(result.inputs[n][k], _digits(n)) for n in result.inputs]
+        cells = [_cell(n, result.inputs[n][k]) for n in result.inputs]
         cells += [cli.fixed(result.metrics[e.kind][k], 4) for e in weighted]
         cells.append(cli.fixed(result.score[k], 2) + ("  <- best" if k == best else ""))
         lines.append("  ".join(f"{c:>{w}}" for c, w in zip(cells, widths)))

@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import functools
+import re
 from importlib import resources
 from typing import NamedTuple
 
@@ -182,6 +183,27 @@ def catalogue_fields(key: str, entry: str) -> dict:
     """The part fields the catalogue ``key``'s ``entry`` gives, read (SI)."""
     return {name: read_value(name, item, f"{catalogue_source(key)} [{entry}] {name}")
             for name, item in catalogue(key)[entry].items()}
+
+
+def written_out(lines: list[str], names) -> list[str]:
+    """A vehicle file's ``lines`` with each ``[cvt.parts]`` line naming a
+    catalogue's entry that gives one of the fields ``names`` written out as
+    that entry's fields, so that one of them may be rewritten alone."""
+    out, section = [], None
+    for line in lines:
+        head = re.match(r"^\s*\[\s*([A-Za-z0-9_.\- ]+?)\s*\]", line)
+        if head:
+            section = head.group(1).strip()
+        entry = re.match(r"^\s*(\w+)\s*=\s*\"([^\"]*)\"", line) if section == SECTION else None
+        if entry and entry.group(1) in CATALOGUES and \
+                set(names) & set(CATALOGUES[entry.group(1)].fields):
+            key, name = entry.groups()
+            for field, value in catalogue(key)[name].items():
+                shown = f'"{value}"' if isinstance(value, str) else repr(value)
+                out.append(f"{field} = {shown}  # {key} = \"{name}\" ({catalogue_source(key)})")
+            continue
+        out.append(line)
+    return out
 
 
 def apply_part_inputs(parts: CvtParts | None, inputs: dict) -> CvtParts:

@@ -12,6 +12,9 @@ The format (``examples/tune-*.toml`` are complete, commented examples)::
     shift_speed = {start = "3000 rpm", stop = "3800 rpm", step = "100 rpm", resolution = "5 rpm"}
     cvt_low_ratio = [3.5, 3.9]           # a list: hardware options, not refined
                                          # (also {values = [...]}, or "START:STOP:STEP")
+    helix_angle = ["28 deg", "38 deg"]   # a part's input (the vehicle's [cvt.parts])
+    flyweights = ["gx9-56g", "gx9-67g"]  # a part catalogue's entries, by name
+    cvt_model = "parts"                  # a choice: one reading for every design
 
     [constraints]                        # all optional
     no_wheel_slip = ["acceleration"]     # events whose run must not spin the tyres
@@ -53,9 +56,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cvtsim.errors import ParameterError, StudyFileError, VehicleFileError
+from cvtsim.io import studyparts
+from cvtsim.io.partsfile import CATALOGUES
 from cvtsim.io.tomlfile import decode_text, parse_toml, read_file_bytes
 from cvtsim.io.vehiclefile import load_vehicle, parse_input
 from cvtsim.params.fields import field_info
+from cvtsim.params.metadata import PROFILE
 from cvtsim.params.vehicle import RunSettings, Vehicle
 
 #: The events a study may score, and each one's metric: (name, unit, larger is better).
@@ -83,7 +89,7 @@ TOP_KEYS = ("name", "vehicle", "inputs", "constraints", "events", "score", "refi
 CONSTRAINT_KEYS = ("no_wheel_slip", "engagement_above_idle", "shift_below_governed")
 #: Inputs a study may not vary: they are the events' roads, or not numbers.
 NOT_DESIGN_INPUTS = ("grade", "hitch_force_longitudinal", "hitch_force_growth",
-                     "torque_polynomial", "traction_check", "inertia_model")
+                     "torque_polynomial", "traction_check", "inertia_model", "cvt_model")
 #: The most designs a study's grid may hold.
 MAX_DESIGNS = 10_000_000
 
@@ -91,8 +97,9 @@ MAX_DESIGNS = 10_000_000
 @dataclass(frozen=True)
 class DesignInput:
     """A design input: its grid ``values`` (in the vehicle file's units: SI,
-    rpm), its bounds, and the ``resolution`` it is refined to (None: a list
-    of options, never refined)."""
+    rpm; a part catalogue's entries by their index in it,
+    :func:`~cvtsim.io.studyparts.catalogue_names`), its bounds, and the
+    ``resolution`` it is refined to (None: a list of options, never refined)."""
 
     name: str
     values: tuple[float, ...]
@@ -237,8 +244,9 @@ def parse_study(data: dict, source: str = "<study>", *, base: Path | None = None
                    "or a vehicle file's path")
     own = Path(source) if base is not None and Path(source).is_file() else None
     loaded, vehicle_source = _vehicle(data["vehicle"], base, overrides, fail, own)
-    vehicle = loaded.vehicle
-    inputs = _inputs(_section(data, "inputs", fail, required=True), vehicle, fail)
+    vehicle, table = studyparts.choice_readings(_section(data, "inputs", fail, required=True),
+                                                loaded.vehicle, fail)
+    inputs = _inputs(table, vehicle, fail)
     events = _events(_section(data, "events", fail, required=True), vehicle, loaded.settings,
                      fail)
     constraints = _constraints(_section(data, "constraints", fail), events, fail)
@@ -322,13 +330,19 @@ def _number(key, value, location, fail):
 
 def _inputs(table, vehicle, fail) -> tuple[DesignInput, ...]:
     out = []
+    if not table:
+        raise fail("[inputs]", allowed="gives no design input; name at least one")
     for key, spec in table.items():
         location = f"inputs.{key}"
+        if key in CATALOGUES:
+            out.append(DesignInput(key, studyparts.catalogue_values(key, spec, location, fail,
+                                                                    vehicle)))
+            continue
         try:
             info = field_info(key)
         except ParameterError as error:
             raise fail(location, _shown(spec), error.allowed) from None
-        if key in NOT_DESIGN_INPUTS or info.owner is not Vehicle:
+        if key in NOT_DESIGN_INPUTS or info.owner is RunSettings or info.kind == PROFILE:
             why = ("set by the events (each event's road)" if key in NOT_DESIGN_INPUTS[:3]
                    else "not a number a design can vary")
             raise fail(location, _shown(spec), f"cannot be a design input: {why}")
@@ -378,6 +392,7 @@ def _inputs(table, vehicle, fail) -> tuple[DesignInput, ...]:
                     raise fail(location, _shown(spec), f"{_number_text(v)} {error.allowed}") \
                         from None
         out.append(DesignInput(key, tuple(values), resolution))
+    studyparts.check_part_inputs(table, vehicle, fail)
     return tuple(out)
 
 

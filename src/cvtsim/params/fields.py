@@ -1,8 +1,8 @@
 """The inputs by name: each one's unit, kind of quantity, symbol, section and
 source (:class:`FieldInfo`), read from the metadata of the
 :class:`~cvtsim.params.vehicle.Vehicle` and
-:class:`~cvtsim.params.vehicle.RunSettings` fields, and the error for a name
-that is none of them.
+:class:`~cvtsim.params.vehicle.RunSettings` fields and of the CVT's parts
+(:mod:`cvtsim.params.parts`), and the error for a name that is none of them.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from typing import NamedTuple
 
 from cvtsim.errors import ParameterError
 from cvtsim.params.metadata import ENGINE_SPEED_FIELDS, PARTS
+from cvtsim.params.parts import PARTS as PART_CLASSES
 from cvtsim.params.vehicle import RunSettings, Vehicle
 
 
@@ -26,7 +27,7 @@ class FieldInfo(NamedTuple):
     section: str  #: the vehicle file's section
     source: str  #: the equations that use it; where a default comes from
     default: object  #: the default value, or ``None`` if the input is required
-    owner: type  #: :class:`Vehicle` or :class:`RunSettings`
+    owner: type  #: :class:`Vehicle`, :class:`RunSettings` or the part's class
 
     @property
     def required(self) -> bool:
@@ -53,20 +54,31 @@ FIELDS: dict[str, FieldInfo] = {
 }
 
 
+#: Every field of the CVT's parts, by name (``cvt.parts`` their section; the
+#: owner the part's class): the part inputs of ``--set``, a batch and a study.
+PART_FIELDS: dict[str, FieldInfo] = {
+    f.name: _info(f, cls) for cls in PART_CLASSES.values() for f in dataclasses.fields(cls)
+}
+
+
 def field_info(name: str) -> FieldInfo:
     """The unit, kind, symbol, section and source of the input ``name`` (a
-    :class:`Vehicle` or :class:`RunSettings` field; an engine speed may be
-    named with the ``_rpm`` suffix of :meth:`Vehicle.to_dict`). Raises
-    :class:`ParameterError` for an unknown name, suggesting the nearest.
+    :class:`Vehicle` or :class:`RunSettings` field, or a part's; an engine
+    speed may be named with the ``_rpm`` suffix of :meth:`Vehicle.to_dict`).
+    Raises :class:`ParameterError` for an unknown name, suggesting the nearest.
 
     >>> info = field_info("tyre_radius")
     >>> info.unit, info.symbol, info.location, info.kind
     ('m', 'r', 'tyres.tyre_radius', 'length')
     >>> field_info("idle_speed_rpm").unit
     'rpm'
+    >>> field_info("helix_angle").location, field_info("helix_angle").owner.__name__
+    ('cvt.parts.helix_angle', 'SecondaryClutch')
     """
     if name in FIELDS:
         return FIELDS[name]
+    if name in PART_FIELDS:
+        return PART_FIELDS[name]
     if isinstance(name, str) and name.endswith("_rpm") and name[:-4] in ENGINE_SPEED_FIELDS:
         return FIELDS[name[:-4]]
     raise unknown_input(name)

@@ -181,6 +181,13 @@ class Vehicle:
             changes["cvt_parts"] = base.replace(**parts)
         return dataclasses.replace(self, **changes)
 
+    def input_value(self, name: str):
+        """The value of the input ``name``: a field of the vehicle, or of its
+        CVT's parts (``helix_angle``, ...)."""
+        if name in PART_INPUTS and self.cvt_parts is not None:
+            return self.cvt_parts.to_dict()[name]
+        return getattr(self, name)
+
     def to_dict(self) -> dict:
         """Every input by its nomenclature name, SI; engine speeds keyed ``_rpm``
         (the CVT's parts are not among them: ``cvt_parts.to_dict()`` has theirs;

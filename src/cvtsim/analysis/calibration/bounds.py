@@ -1,5 +1,6 @@
-"""The free inputs of a fit and their bounds: which vehicle inputs may be
-fitted, and the range each may take so that every trial vehicle is valid."""
+"""The free inputs of a fit and their bounds: which vehicle inputs (a
+part's among them: ``helix_angle``, ``belt_friction``, ...) may be fitted,
+and the range each may take so that every trial vehicle is valid."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ import dataclasses
 import difflib
 
 from cvtsim.errors import FitError
+from cvtsim.params.fields import PART_FIELDS
+from cvtsim.params.metadata import PROFILE
 from cvtsim.params.vehicle import Vehicle
 
 #: Default bounds of the inputs the fit knows best, as factors of the start
@@ -28,6 +31,13 @@ _INERTIA_UPPER = 0.05
 
 
 _NUMERIC_FIELDS = tuple(f.name for f in dataclasses.fields(Vehicle) if f.name != "torque_polynomial")
+#: The part inputs a fit may free: every number of the parts but the
+#: flyweights' count (a whole number) and the ramp's tables.
+PART_FREE = tuple(name for name, info in PART_FIELDS.items()
+                  if info.kind != PROFILE and name != "flyweight_count")
+#: Angles of the parts, bounded below these [rad] (half a degree short of
+#: what the parts allow: the helix's 90 deg, the flanks' 45 deg).
+ANGLE_LIMITS = {"helix_angle": 1.562, "sheave_half_angle": 0.777}
 
 
 def check_free(free) -> tuple[str, ...]:
@@ -37,8 +47,8 @@ def check_free(free) -> tuple[str, ...]:
         if name == "torque_polynomial":
             raise FitError("free", name, "the torque curve is not fitted; measure it on a "
                            "dynamometer, or fit the inputs that are single numbers")
-        if name not in _NUMERIC_FIELDS:
-            close = difflib.get_close_matches(name, _NUMERIC_FIELDS, n=1)
+        if name not in _NUMERIC_FIELDS + PART_FREE:
+            close = difflib.get_close_matches(name, _NUMERIC_FIELDS + PART_FREE, n=1)
             hint = f"; did you mean {close[0]}?" if close else \
                 "; the inputs are the vehicle file's keys, e.g. engagement_speed, tyre_radius"
             raise FitError("free", name, f"unknown vehicle input{hint}")
@@ -55,7 +65,7 @@ def default_bounds(vehicle: Vehicle, name: str, free=()) -> tuple[float, float]:
     about its start value (0.5 to 2 times by default; see the module's
     table), cut to what the vehicle allows (engine speeds in their order,
     efficiencies in (0, 1], ...). Two free engine speeds meet half-way."""
-    x0 = getattr(vehicle, name)
+    x0 = vehicle.input_value(name)
     lo_f, hi_f = _BOUND_FACTORS.get(name, (0.5, 2.0))
     lo, hi = sorted((x0 * lo_f, x0 * hi_f))  # a negative input (a hitch force) too
     if x0 == 0:
@@ -85,6 +95,8 @@ def default_bounds(vehicle: Vehicle, name: str, free=()) -> tuple[float, float]:
                 hi = min(hi, limit)  # shift_speed may equal governed_speed
             else:
                 hi = min(hi, limit - margin)
+    if name in ANGLE_LIMITS:
+        hi = min(hi, ANGLE_LIMITS[name])
     if name == "kinetic_friction":
         hi = min(hi, vehicle.static_friction)
     if name == "cvt_high_ratio":

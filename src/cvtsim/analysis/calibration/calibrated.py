@@ -13,7 +13,8 @@ from pathlib import Path
 from cvtsim.analysis.calibration.fitting import FitResult
 from cvtsim.errors import FitError
 from cvtsim.io.files import write_new_file
-from cvtsim.io.vehiclefile import FIELD_SECTION, field_unit, parse_vehicle
+from cvtsim.io.partsfile import written_out
+from cvtsim.io.vehiclefile import FIELD_SECTION, field_location, field_unit, parse_vehicle
 
 _SECTION = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\- ]+?)\s*\]\s*(#.*)?$")
 
@@ -23,7 +24,7 @@ def calibrated_vehicle_text(result: FitResult, source_text: str, source_name: st
     replaced (or added to their section), each with a comment giving its
     standard error and the value it replaced, a header naming the logs, and
     ", calibrated" after its ``name``."""
-    lines = source_text.splitlines()
+    lines = written_out(source_text.splitlines(), result.free)  # a part's catalogue entry
     header = [
         f"# Calibrated with cvtsim fit: {', '.join(result.free)} fitted to the log(s) "
         f"{', '.join(result.sources)}",
@@ -32,7 +33,7 @@ def calibrated_vehicle_text(result: FitResult, source_text: str, source_name: st
         "",
     ]
     for name, value, se in zip(result.free, result.values, result.standard_errors):
-        section = FIELD_SECTION[name]
+        section = FIELD_SECTION.get(name) or field_location(name).rsplit(".", 1)[0]
         number = f"{value:.9g}"
         comment = f"# fitted, standard error {se:.3g} {field_unit(name)}"
         current = None
@@ -70,7 +71,7 @@ def calibrated_vehicle_text(result: FitResult, source_text: str, source_name: st
     # The file must read back to the fitted values.
     loaded = parse_vehicle(tomllib.loads(text), source="calibrated vehicle")
     for name, value in zip(result.free, result.values):
-        got = getattr(loaded.vehicle, name)
+        got = loaded.vehicle.input_value(name)
         if not math.isclose(got, value, rel_tol=1e-8, abs_tol=1e-12):  # pragma: no cover
             raise FitError(name, got, f"the calibrated file does not read back to {value:.9g}")
     return text

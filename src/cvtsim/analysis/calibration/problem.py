@@ -62,7 +62,7 @@ class Problem:
             if not prep:
                 raise FitError("channels", ",".join(channels),
                                f"{log.source} has no samples of any of them in its run")
-        self.initial = [getattr(vehicle, n) for n in free]
+        self.initial = [vehicle.input_value(n) for n in free]
         self.scales = [max(abs(x0), (hi - lo) / 10.0) or 1.0
                        for x0, (lo, hi) in zip(self.initial, bounds)]
         self.duration = max(max(float(np.max(c.time)) for c in prep) - log.start_time

@@ -23,7 +23,7 @@ from cvtsim.analysis.tuning.scoring import (
     score,
 )
 from cvtsim.io.studyfile import Event, Study
-from cvtsim.params.fields import field_info
+from cvtsim.io.studyparts import design_vehicle, input_unit, shown_column, shown_value
 from cvtsim.params.vehicle import ParameterError
 from cvtsim.results.run import json_ready, write_or_return
 
@@ -79,15 +79,13 @@ class TuneResult:
 
     def vehicle_of(self, row: int, event: Event | None = None):
         """The vehicle of design ``row`` (on ``event``'s road if given)."""
-        changes = self.design(row)
-        if event is not None:
-            changes.update(event.road)
-        return self.study.vehicle.replace(**changes)
+        return design_vehicle(self.study.vehicle, self.design(row),
+                              **(event.road if event is not None else {}))
 
     def row_summary(self, row: int) -> dict:
         """Design ``row``: its inputs, each event's metric, slip flag and points, its score."""
         return {
-            "inputs": self.design(row),
+            "inputs": {k: shown_value(k, v) for k, v in self.design(row).items()},
             "events": {e.kind: {e.metric: self.metrics[e.kind][row],
                                 "wheel_slip": bool(self.wheel_slip[e.kind][row]),
                                 "completed": bool(self.completed[e.kind][row]),
@@ -115,8 +113,8 @@ class TuneResult:
                 continue
             design = self.design(row)
             ratio = design.pop("gearbox_ratio", None)
-            car = self.study.vehicle.replace(**design, grade=0.0, hitch_force_longitudinal=0.0,
-                                             hitch_force_growth=0.0)
+            car = design_vehicle(self.study.vehicle, design, grade=0.0,
+                                 hitch_force_longitudinal=0.0, hitch_force_growth=0.0)
             climb = steepest_grade(car, ratio, event_settings(self.study, hill))
             out[label] = climb.grade
         return out
@@ -124,7 +122,8 @@ class TuneResult:
     # -- export --------------------------------------------------------------------------
     def columns(self) -> list[tuple[str, np.ndarray]]:
         """Every per-design column, ``(header, values)``, header ``name [unit]``."""
-        cols = [(f"{name} [{field_info(name).unit}]", v) for name, v in self.inputs.items()]
+        cols = [(f"{name} [{input_unit(name)}]", shown_column(name, v))
+                for name, v in self.inputs.items()]
         for e in self.study.events:
             cols.append((f"{metric_name(e)} [{e.unit}]", self.metrics[e.kind]))
             cols.append((f"{e.kind}_wheel_slip [-]", self.wheel_slip[e.kind]))
@@ -164,7 +163,7 @@ class TuneResult:
             "study": s.name, "source": s.source, "vehicle": s.vehicle_name,
             "normalisation": s.normalisation,
             "inputs": {i.name: {"low": i.low, "high": i.high, "values": len(i.values),
-                                "resolution": i.resolution, "unit": field_info(i.name).unit}
+                                "resolution": i.resolution, "unit": input_unit(i.name)}
                        for i in s.inputs},
             "events": {e.kind: {"weight": e.weight, "metric": e.metric, "unit": e.unit,
                                 "distance": e.distance, "grade": e.grade,
@@ -218,8 +217,8 @@ class TuneResult:
             out[iy, ix] = np.asarray(values)[keep]
             return out
         return {
-            "x": xs, "y": ys, "x_name": f"{x} [{field_info(x).unit}]",
-            "y_name": f"{y} [{field_info(y).unit}]",
+            "x": xs, "y": ys, "x_name": f"{x} [{input_unit(x)}]",
+            "y_name": f"{y} [{input_unit(y)}]",
             "metric": {e.kind: grid_of(self.metrics[e.kind], np.nan) for e in self.study.events},
             "slip": {e.kind: grid_of(self.wheel_slip[e.kind], False) for e in self.study.events},
             "feasible": grid_of(self.feasible, False),
@@ -244,7 +243,7 @@ class TuneResult:
                     continue
                 design = self.design(row)
                 ratio = design.pop("gearbox_ratio", None)
-                car = self.study.vehicle.replace(**design, **e.road)
+                car = design_vehicle(self.study.vehicle, design, **e.road)
                 settings = event_settings(self.study, e)
                 if e.kind == "sled_pull":
                     runs.append((label, sled_pull(car, ratio, settings)))

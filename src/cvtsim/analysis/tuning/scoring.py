@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cvtsim.io import studyparts
 from cvtsim.io.studyfile import Event, Study
 from cvtsim.params.vehicle import ParameterError
 
@@ -109,7 +110,11 @@ def _check_share(vehicle, names, roads, rows) -> list:
         message = ""
         for road in roads:
             try:
-                vehicle.replace(**values, **road)
+                car = vehicle.replace(**values, **road)
+                if studyparts.uses_parts(car):  # this design's shift curve (fold_shift)
+                    from cvtsim.model.model import Model  # noqa: PLC0415
+
+                    Model.of(car)
             except ParameterError as error:
                 message = f"invalid: {error}"
                 break
@@ -165,6 +170,7 @@ def evaluate(study: Study, inputs: dict, progress=None, workers=None,
 
     columns = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in inputs.items()}
     n = len(next(iter(columns.values())))
+    study_columns, columns = columns, studyparts.vehicle_columns(study.vehicle, columns)
     why = _valid_rows(study, columns, n, workers, executor)
     screened = {}
     if screen:
@@ -230,7 +236,7 @@ def evaluate(study: Study, inputs: dict, progress=None, workers=None,
         metrics[event.kind], slips[event.kind], completed[event.kind] = metric, slip, finished
     for kind in (k for k in study.constraints.no_wheel_slip if k in slips):
         why[(why == "") & slips[kind]] = f"wheel slip in {kind}"
-    return Evaluation(columns, metrics, slips, completed, extras, why == "", why)
+    return Evaluation(study_columns, metrics, slips, completed, extras, why == "", why)
 
 
 # -- scoring ------------------------------------------------------------------------------
@@ -333,7 +339,9 @@ def grid_inputs(study: Study) -> dict:
 
 
 def current_inputs(study: Study) -> dict:
-    """The vehicle's own values of the design inputs, as one design."""
-    return {i.name: np.array([float(getattr(study.vehicle, i.name))]) for i in study.inputs}
+    """The vehicle's own values of the design inputs, as one design
+    (:func:`~cvtsim.io.studyparts.current_value`)."""
+    return {i.name: np.array([studyparts.current_value(i.name, study.vehicle)])
+            for i in study.inputs}
 
 
