@@ -64,7 +64,7 @@ def test_the_vehicles_own_entry_is_the_current_design():
     ({"cvt_model": "parts", "helix": ["gx9-28"], "helix_angle": ["30 deg"]},
      "inputs.helix_angle", "is given by inputs.helix"),
     ({"cvt_model": ["paper", "parts"], "gearbox_ratio": [7, 8]}, "inputs.cvt_model",
-     "one reading for every design"),
+     "cannot be a design input"),
     ({"cvt_model": "gears", "gearbox_ratio": [7, 8]}, "inputs.cvt_model", "must be one of"),
     ({"cvt_model": "parts"}, "[inputs]", "no design input"),
     ({"cvt_model": "parts", "ramp_angle": ["13 deg"]}, "inputs.ramp_angle",

@@ -167,13 +167,9 @@ def choice_readings(table: dict, vehicle, fail):
             kind = field_info(key).kind
         except ParameterError:
             kind = None
-        if kind != CHOICE:
+        if kind != CHOICE or not isinstance(spec, str):  # (a list: no design input)
             rest[key] = spec
             continue
-        if not isinstance(spec, str):
-            raise fail(f"inputs.{key}", spec, f"a choice is one reading for every design of "
-                       f"a study: give one, e.g. {key} = \"{getattr(vehicle, key)}\" "
-                       "(a study for each reading to compare them)")
         readings[key] = spec
     if readings:
         try:

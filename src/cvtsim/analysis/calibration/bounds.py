@@ -35,6 +35,12 @@ _NUMERIC_FIELDS = tuple(f.name for f in dataclasses.fields(Vehicle) if f.name !=
 #: flyweights' count (a whole number) and the ramp's tables.
 PART_FREE = tuple(name for name, info in PART_FIELDS.items()
                   if info.kind != PROFILE and name != "flyweight_count")
+#: Default bounds of the part inputs, as factors of the start value: the
+#: parts' geometry closes the belt and their shift curve must stay below the
+#: governed speed only near the start (0.8 to 1.25; the belt's length and the
+#: flyweights' mass, whose shift curve climbs fastest, 0.9 to 1.1).
+PART_BOUND_FACTORS = {"belt_length": (0.9, 1.1), "flyweight_mass": (0.9, 1.1)}
+PART_BOUND_FACTOR = (0.8, 1.25)
 #: Angles of the parts, bounded below these [rad] (half a degree short of
 #: what the parts allow: the helix's 90 deg, the flanks' 45 deg).
 ANGLE_LIMITS = {"helix_angle": 1.562, "sheave_half_angle": 0.777}
@@ -66,7 +72,8 @@ def default_bounds(vehicle: Vehicle, name: str, free=()) -> tuple[float, float]:
     table), cut to what the vehicle allows (engine speeds in their order,
     efficiencies in (0, 1], ...). Two free engine speeds meet half-way."""
     x0 = vehicle.input_value(name)
-    lo_f, hi_f = _BOUND_FACTORS.get(name, (0.5, 2.0))
+    lo_f, hi_f = (PART_BOUND_FACTORS.get(name, PART_BOUND_FACTOR) if name in PART_FREE
+                  else _BOUND_FACTORS.get(name, (0.5, 2.0)))
     lo, hi = sorted((x0 * lo_f, x0 * hi_f))  # a negative input (a hitch force) too
     if x0 == 0:
         lo, hi = 0.0, 1.0
