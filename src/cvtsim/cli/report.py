@@ -89,10 +89,12 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
         report_module.check_out_dir(out_dir)
     except ParameterError as error:
         raise CliError(f"--out = {out_dir!r}: {error.allowed}") from None
-    every = report_module.planned_files(logs=True, fit=True) + report_module.study_files()
+    every = report_module.planned_files(logs=True, fit=True, parts=True) + \
+        report_module.study_files()
     _check_not_a_stranger(out_dir, every, page=report_module.planned_files()[-1])
-    existing = [name for name in report_module.planned_files(logs is not None,
-                                                             fit_free is not None)
+    existing = [name for name in report_module.planned_files(
+                    logs is not None, fit_free is not None,
+                    parts=loaded.vehicle.cvt_parts is not None)
                 + (report_module.study_files() if study else [])
                 if os.path.exists(os.path.join(out_dir, name))]
     if existing and not force:

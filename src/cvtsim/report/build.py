@@ -16,6 +16,9 @@ Files (in ``out_dir``):
 * ``optimum.json`` - what ``cvtsim optimize --json`` prints;
 * ``report.html`` - all of the above on one page, figures embedded as base64
   PNG, so it can be mailed on its own;
+* where the vehicle has the CVT's parts, the section of
+  :mod:`cvtsim.report.cvt`: the shift curve (``shift_curve`` figure,
+  ``shift_curve.csv``);
 * with logged runs (``logs``), the section of :mod:`cvtsim.report.logs`: the
   logs against the model (``log_*`` figures, ``log_comparison.json``) and,
   with ``fit_free``, the fit's table (``fit.json``); the report is then of
@@ -38,6 +41,7 @@ from cvtsim.analysis.sweep import sweep
 from cvtsim.analysis.traction_curves import traction_curves
 from cvtsim.io.files import write_new_file
 from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.report import cvt as report_cvt
 from cvtsim.report.folder import save_figure, write_folder
 from cvtsim.report.page import FIGURES, STUDY_FIGURES, html_page, study_section
 from cvtsim.report.tables import distance_heading, table_csv, table_markdown, table_row
@@ -81,11 +85,13 @@ class ReportResult:
         return {name: plots.figure_of(ax) for name, ax in axes.items()}
 
 
-def planned_files(logs: bool = False, fit: bool = False) -> list[str]:
+def planned_files(logs: bool = False, fit: bool = False, parts: bool = False) -> list[str]:
     """The names of every file a report writes, in writing order (``logs``:
-    with logged runs; ``fit``: with inputs fitted to them)."""
+    with logged runs; ``fit``: with inputs fitted to them; ``parts``: of a
+    vehicle with the CVT's parts)."""
     names = ["table1.md", "table1.csv", "sweep.csv", "optimum.json"]
-    names += [f"{fig}.{ext}" for fig in _figure_names(logs) for ext in FIGURE_FORMATS]
+    names += report_cvt.planned_files() if parts else []
+    names += [f"{fig}.{ext}" for fig in _figure_names(logs, parts) for ext in FIGURE_FORMATS]
     if logs:
         from cvtsim.report.logs import planned_files as log_files  # noqa: PLC0415
 
@@ -93,12 +99,13 @@ def planned_files(logs: bool = False, fit: bool = False) -> list[str]:
     return names + ["report.html"]
 
 
-def _figure_names(logs: bool) -> tuple[str, ...]:
+def _figure_names(logs: bool, parts: bool = False) -> tuple[str, ...]:
+    names = FIGURES + (tuple(report_cvt.CVT_FIGURES) if parts else ())
     if not logs:
-        return FIGURES
+        return names
     from cvtsim.report.logs import LOG_FIGURES  # noqa: PLC0415
 
-    return FIGURES + LOG_FIGURES
+    return names + LOG_FIGURES
 
 
 def check_out_dir(out_dir) -> Path:
@@ -168,7 +175,8 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
 
         log_inputs = (report_log.as_logs(logs), report_log.check_fit_free(fit_free))
     out = check_out_dir(out_dir)
-    names = (planned_files(logs=log_inputs is not None, fit=fit_free is not None)
+    parts = report_cvt.has_parts(vehicle)
+    names = (planned_files(logs=log_inputs is not None, fit=fit_free is not None, parts=parts)
              + (study_files() if study is not None else []))
     paths = {name: out / name for name in names}
     if not overwrite:
@@ -177,7 +185,7 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
                 raise FileExistsError(
                     f"{paths[name]} already exists; pass overwrite=True (cvtsim report "
                     "--force) to replace the report's files, or choose another out_dir")
-    figure_names = _figure_names(log_inputs is not None)
+    figure_names = _figure_names(log_inputs is not None, parts)
     total = (2 + SWEEP_STEPS + len(extra) + len(figure_names) * len(FIGURE_FORMATS) + 1
              + (log_inputs is not None))
     done = [0]
@@ -216,6 +224,9 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
         vehicle, [run.gearbox_ratio for run in runs], labels=labels))
     if section is not None:
         axes.update(section.figures())
+    cvt_section = report_cvt.CvtSection.of(vehicle) if parts else None
+    if cvt_section is not None:
+        axes.update(cvt_section.figures())
     step()
 
     def write(staging):
@@ -224,8 +235,9 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
         write_new_file(staged["table1.csv"], table_csv(rows))
         write_new_file(staged["sweep.csv"], ratio_sweep.to_csv())
         write_new_file(staged["optimum.json"], optimum.to_json() + "\n")
-        for name, text in ({} if section is None else section.texts()).items():
-            write_new_file(staged[name], text)
+        for part in (section, cvt_section):
+            for name, text in ({} if part is None else part.texts()).items():
+                write_new_file(staged[name], text)
         embedded = {}
         for name in figure_names:
             png = save_figure(plots.figure_of(axes[name]), staging, name, FIGURE_FORMATS,
@@ -234,7 +246,8 @@ def write_report(vehicle: Vehicle, settings: RunSettings | None = None, ratios=N
                 embedded[name] = png
         page = html_page(title or "cvtsim report: gearbox ratio", vehicle, settings, solver,
                          optimum, rows, heading, embedded, source,
-                         log_section="" if section is None else section.html(embedded))
+                         log_section="" if section is None else section.html(embedded),
+                         cvt_section="" if cvt_section is None else cvt_section.html(embedded))
         written = names
         if study is not None:
             page = _with_study(page, study, staging)

@@ -70,10 +70,11 @@ def input_rows(vehicle, settings, solver) -> list[list[str]]:
 
 
 def html_page(title, vehicle, settings, solver, optimum, rows, heading, embedded,
-               source=None, log_section: str = "") -> str:
+               source=None, log_section: str = "", cvt_section: str = "") -> str:
     """The page: the optimum, Table I (``rows``, its time column headed
     ``heading``), the figures (``embedded``: name -> base64 PNG), the inputs
-    and, where given, the logs' section (``log_section``, HTML)."""
+    and, where given, the logs' section (``log_section``, HTML) and the
+    CVT's parts' (``cvt_section``, before the inputs)."""
     esc = html.escape
     o = optimum
     optimum_rows = [
@@ -126,7 +127,7 @@ Made by cvtsim {esc(__version__)} with the {esc(solver)} solver on {esc(made)}.
 
 <h2>Figures</h2>
 {figures}
-
+{cvt_section}
 <h2>Vehicle inputs</h2>
 {html_table(["input", "value", "unit"], inputs)}
 </body>
@@ -137,15 +138,19 @@ Made by cvtsim {esc(__version__)} with the {esc(solver)} solver on {esc(made)}.
 def study_section(result, embedded) -> str:
     """A tuning study's section of the page: its best design beside the
     current one, and its figures (``embedded``: name -> base64 PNG)."""
-    from cvtsim.params.fields import field_info  # noqa: PLC0415
+    from cvtsim.io.studyparts import input_unit, shown_value  # noqa: PLC0415
+
+    def shown(name, value):  # a catalogue's entry by its name
+        value = shown_value(name, value)
+        return value if isinstance(value, str) else f"{value:.6g}"
 
     esc = html.escape
     s = result.study
     rows = []
     for name in result.inputs:
-        unit = field_info(name).unit
-        best = "-" if result.best is None else f"{result.inputs[name][result.best]:.6g}"
-        rows.append([f"{name} [{unit}]", best, f"{result.inputs[name][result.current]:.6g}"])
+        best = "-" if result.best is None else shown(name, result.inputs[name][result.best])
+        rows.append([f"{name} [{input_unit(name)}]", best,
+                     shown(name, result.inputs[name][result.current])])
     for e in s.events:
         for label, values, digits in ((f"{e.kind}: {e.metric} [{e.unit}]",
                                        result.metrics[e.kind], 4),
