@@ -103,7 +103,8 @@ def parse_vary(texts) -> dict:
         key, spec = key_value(text, "--vary", "KEY=START:STOP:STEP or KEY=V1,V2,..., "
                               "e.g. shift_speed=3200:3800:100")
         info = field_info(key)
-        if info.kind in ("coefficients", "choice") or info.owner.__name__ != "Vehicle":
+        if info.kind in ("coefficients", "choice", "profile") or info.owner.__name__ == \
+                "RunSettings":  # (a part's number may vary: helix_angle, ...)
             raise CliError(f"--vary = {text}: {key} cannot vary from design to design "
                            "(a vehicle input that is a number can)")
         if key in out:
