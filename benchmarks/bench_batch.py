@@ -11,8 +11,9 @@ the intercept of a least-squares line through the medians of small batches
 per design beyond it is (time - fixed cost) / designs at 1e4, 1e5 and 1e6
 designs (``--quick``: without 1e6, about half a minute less). Medians of
 ``--repeats`` runs, each after one untimed run of the same batch (up to 1e5
-designs; 1e6 runs once); the machine's other load shows in them. ``--full`` runs the stepping sweep over 10,000 ratios (ten
-times the default 1,000, which take most of the time without it).
+designs; 1e6 runs once); the machine's other load shows in them. ``--full``
+runs the stepping sweep over 10,000 ratios (ten times the default 1,000,
+which take most of the time without it).
 """
 
 from __future__ import annotations

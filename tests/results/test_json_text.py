@@ -60,3 +60,14 @@ def test_a_sweep_s_rows(reference):
 def test_floats_as_json_writes_them(value):
     data = {"runs": [{"a": value, "b": 1.0}, {"b": value}]}
     assert json_text(data, None, rows="runs") == json.dumps(data)
+
+
+@pytest.mark.parametrize("word", [",", ", ", "a:b", "}{", "[", "]"])
+@pytest.mark.parametrize("indent", [None, 2])
+def test_a_word_holding_a_separator_is_written_as_json_writes_it(word, indent):
+    # A fuzz find: {"a": ","} came out as {"a": ", "} when orjson's separators
+    # were replaced inside a word.
+    data = {"solver": "exact", "runs": [{"a": word}, {"a": 1.0}], "after": {"x": [1, 2]}}
+    assert json.loads(json_text(data, indent, rows="runs")) == data
+    if indent is None:
+        assert json_text(data, indent, rows="runs") == json.dumps(data)

@@ -91,7 +91,8 @@ def _load_vehicle(path):
 def _read_logs(paths, channel, unit, window):
     from cvtsim.io.logs import read_log  # noqa: PLC0415
 
-    channels, units, win = _channel_pairs(channel, "--channel", "COLUMN"), _channel_pairs(unit, "--unit", "UNIT"), _window(window)
+    channels = _channel_pairs(channel, "--channel", "COLUMN")
+    units, win = _channel_pairs(unit, "--unit", "UNIT"), _window(window)
     logs = []
     for k, path in enumerate(paths):
         if path in paths[:k]:
@@ -298,7 +299,7 @@ def fit_command(vehicle, logs, free, bound, use, channel, unit, window, out_path
     \b
     Examples:
       cvtsim fit my_car.toml run3.csv --free engagement_speed,shift_speed
-      cvtsim fit my_car.toml run3.csv run4.csv --free shift_speed,rolling_resistance_coefficient,tyre_radius --out calibrated.toml
+      cvtsim fit my_car.toml run3.csv run4.csv --free shift_speed,tyre_radius --out calibrated.toml
     """
     from cvtsim.analysis.calibration.bounds import check_free  # noqa: PLC0415
     from cvtsim.analysis.calibration.calibrated import write_calibrated_vehicle  # noqa: PLC0415

@@ -81,6 +81,9 @@ def json_text(data: dict, indent: int | None = 2, *, rows: str | None = None) ->
 #: An exponent of one digit, which orjson writes otherwise than json (1e-07
 #: as 1e-7; json writes 1e-05 as orjson writes 0.00001, a value after ':').
 _SHORT_EXPONENT = re.compile(r"e-\d(?!\d)")
+#: What a word in a row may not hold for orjson's text to be made json's by
+#: replacing its separators.
+_SEPARATORS = re.compile(r'[,:{}\[\]"\\]')
 
 
 def _rows_text(rows: list, between: str) -> str:
@@ -95,8 +98,8 @@ def _orjson_rows(rows: list, between: str) -> str | None:
     differ from json's: a NaN or infinity (null in orjson), a value that is
     not a number, a boolean, null or a word, a word that is not printable
     ASCII or holds a quote, a backslash or a bracket, a float written
-    otherwise (a short exponent), an integer beyond 64 bits, or orjson not
-    installed."""
+    otherwise (a short exponent), a word holding a separator, an integer
+    beyond 64 bits, or orjson not installed."""
     try:
         import orjson  # noqa: PLC0415
     except ImportError:
@@ -107,6 +110,10 @@ def _orjson_rows(rows: list, between: str) -> str | None:
             return None
         for value in row.values():
             if value.__class__ is float and not isfinite(value):
+                return None
+            # (a word with a separator in it would be read as two by the
+            # replacements below: such rows go through json)
+            if value.__class__ is str and _SEPARATORS.search(value):
                 return None
     try:
         text = orjson.dumps(rows).decode()[1:-1]

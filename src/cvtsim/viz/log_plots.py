@@ -1,7 +1,8 @@
 """Figures of logged runs against the model: the overlay of speed, distance,
 engine speed and wheel speed over time, and the shift curve (engine speed against
 vehicle speed) with the model's CVT phases. They draw
-:class:`cvtsim.analysis.calibration.overlay.LogComparison` and :class:`~cvtsim.analysis.calibration.fitting.FitResult`
+:class:`cvtsim.analysis.calibration.overlay.LogComparison` and
+:class:`~cvtsim.analysis.calibration.fitting.FitResult`
 objects and compute nothing.
 
 As :mod:`cvtsim.viz.plots`: Agg-backed figures, never ``pyplot``; each function

@@ -99,7 +99,8 @@ class Problem:
         except ParameterError as error:
             value = inputs.get(error.field, error.value)
             raise FitError(error.field, value,
-                           f"{error.allowed} (a trial value of the fit; narrow this input's bounds)") from None
+                           f"{error.allowed} (a trial value of the fit; "
+                           "narrow this input's bounds)") from None
 
     def trace(self, x_inputs) -> SimTrace:
         key = np.asarray(x_inputs, float).tobytes()
