@@ -46,6 +46,7 @@ class Header:
     format: str
     delimiter: str
     line: int
+    rates: tuple = ()  #: each column's rate [Hz] as a RaceCapture header gives it (else None)
 
 
 @dataclass
@@ -144,9 +145,19 @@ def read_header(stream, source: str, plain_cell, racecapture_cell) -> Header:
     cells = split_cells(line, delimiter)
     if cells[0].count("|") == 4:
         return Header([racecapture_cell(cell, source) for cell in cells], "racecapture",
-                      delimiter, line_number)
+                      delimiter, line_number, tuple(_rate(cell) for cell in cells))
     cells = next(csv.reader([line], delimiter=delimiter))
-    return Header([plain_cell(cell) for cell in cells], "csv", delimiter, line_number)
+    return Header([plain_cell(cell) for cell in cells], "csv", delimiter, line_number,
+                  (None,) * len(cells))
+
+
+def _rate(cell: str) -> float | None:
+    """A RaceCapture header cell's rate [Hz] (its last field), or None."""
+    try:
+        rate = float(cell.split("|")[-1].strip().strip('"'))
+    except ValueError:
+        return None
+    return rate if rate > 0 else None
 
 
 def split_cells(line: str, delimiter: str) -> list[str]:

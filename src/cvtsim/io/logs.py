@@ -38,9 +38,14 @@ channel's unit above (time in s).
 Cleaning (:mod:`cvtsim.io.logclean`) removes what is no measurement
 (sentinels, values no car can have, drop-outs, a GPS without a fix), each
 channel keeping its own sample times, and finds the step of a quantised
-channel; the run in the log is found by :mod:`cvtsim.io.logrun` (from where
-the wheels leave zero to the top speed before the driver lifts, or the
-caller's ``window``).
+channel; a GPS speed is used only while the GPS has a fix
+(:mod:`cvtsim.io.logtrust`: its status channels, ``GPSQual`` or ``GPSSats``,
+where the log has them, else a speed frozen while the wheels turn is
+dropped, with a note). A column may be mapped with a ratio,
+``channels={"wheel_speed_rpm": "RPM2*0.5"}`` (a sensor counting a secondary
+or a gear; ``/`` divides). The pulls in the log are found by
+:mod:`cvtsim.io.pulls` and the run among them by :mod:`cvtsim.io.logrun`
+(the first complete pull, the ``run``-th, or the caller's ``window``).
 
 >>> from io import StringIO
 >>> log = read_log(StringIO("time [ms],speed [mph]\\n0,0\\n500,0\\n1000,2\\n1500,5\\n2000,9\\n"),
@@ -53,6 +58,7 @@ caller's ``window``).
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import warnings
@@ -66,6 +72,7 @@ from cvtsim.errors import CvtsimWarning, LogError, ParameterError  # noqa: F401 
 from cvtsim.io.logclean import clean_channel, find_quantum
 from cvtsim.io.logrows import open_text, read_header, read_rows
 from cvtsim.io.logrun import find_run
+from cvtsim.io.logtrust import STATUS_ALIASES, STATUS_CHANNELS, clean_status, trust_speed
 from cvtsim.io.logunits import unit_factor
 
 #: Column names (lower case, spaces and punctuation as underscores) that are
@@ -107,6 +114,18 @@ class Log:
     start_source: str = "window"
     unreadable: dict = field(default_factory=dict)
     warnings: tuple = ()
+    #: the log's pulls and rolls (:class:`cvtsim.io.pulls.Pull`, and
+    #: ``(start, end, top speed)``), and which pull the run is (0 for the
+    #: first; None for a run given by a window's start)
+    pulls: tuple = ()
+    rolls: tuple = ()
+    pull: int | None = None
+    #: one line each: the channels or samples not trusted, and why
+    notes: tuple = ()
+    #: the rate each column's header gives [Hz] (a RaceCapture export's)
+    rates: dict = field(default_factory=dict)
+    #: the GPS status channels: channel -> (times, values)
+    status: dict = field(default_factory=dict)
 
     @property
     def channel_names(self) -> tuple[str, ...]:
@@ -133,6 +152,25 @@ class Log:
     def duration(self) -> float:
         """Length of the run [s]."""
         return self.end_time - self.start_time
+
+    @property
+    def idle_speed(self) -> float | None:
+        """The engine's idle before the run [rpm] (before the first pull for a
+        run given by a window; None without an engine speed)."""
+        if not self.pulls:
+            return None
+        return self.pulls[self.pull if self.pull is not None else 0].idle_speed
+
+    @property
+    def run_pull(self):
+        """The :class:`~cvtsim.io.pulls.Pull` the run is (None for a window's)."""
+        return None if self.pull is None else self.pulls[self.pull]
+
+    def select(self, k: int, source: str | None = None) -> "Log":
+        """The log with its run at pull ``k`` (0 for the first)."""
+        pull = self.pulls[k]
+        return dataclasses.replace(self, start_time=pull.start, end_time=pull.end, pull=k,
+                                   source=self.source if source is None else source)
 
     def speed_from_wheels(self, tyre_radius: float):
         """``(times, speed [m/s])`` from the wheel speed and a rolling radius [m]."""
@@ -166,7 +204,8 @@ MAX_UNREADABLE = 0.5
 
 
 def read_log(path, *, channels: dict | None = None, units: dict | None = None,
-             window: tuple | None = None, source: str | None = None) -> Log:
+             window: tuple | None = None, source: str | None = None,
+             run: int | None = None) -> Log:
     """Read a logged run (plain CSV or a RaceCapture export) from ``path``
     (a file name or a text stream), row by row (a log of any length in
     bounded memory).
@@ -175,7 +214,8 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
     (``{"wheel_speed_rpm": "RPM2"}``), for columns whose names cannot be
     guessed; ``units`` maps a channel to its unit where the header gives
     none or gives a wrong one (``{"speed": "mph"}``); ``window`` is the run's
-    ``(start, end)`` in the log's time [s], either end ``None`` to find it.
+    ``(start, end)`` in the log's time [s], either end ``None`` to find it;
+    ``run`` the pull to take (1 for the first; default the first complete).
     Raises :class:`LogError` (one line naming the file, the column and the
     value, or the line) for anything it cannot read; warns
     (:class:`~cvtsim.errors.CvtsimWarning`, also kept in ``Log.warnings``)
@@ -186,15 +226,16 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
     with open_text(path, source) as stream:
         header = read_header(stream, source, _plain_cell, _racecapture_cell)
         columns = header.columns
-        mapping = _map_channels([name for name, _ in columns], channels or {}, source)
+        mapping, ratios = _map_channels([name for name, _ in columns], channels or {}, source)
         if "time" not in mapping:
             names = ", ".join(repr(name) for name, _ in columns)
             raise LogError(source, "time", None,
                            f"no time column among {names}; map one with "
                            "time=COLUMN (--channel time=COLUMN)")
         log_units = _check_units_option(units or {}, source)
-        factors = {channel: unit_factor(channel, log_units.get(channel, columns[i][1]), source,
-                                        _label(*columns[i]))
+        factors = {channel: ratios.get(channel, 1.0) * (1.0 if channel in STATUS_CHANNELS else
+                   unit_factor(channel, log_units.get(channel, columns[i][1]), source,
+                               _label(*columns[i])))
                    for channel, i in mapping.items()}
         rows = read_rows(stream, header, sorted(set(mapping.values())), source)
     if len(rows.lines) == 0:
@@ -210,11 +251,14 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
     time_ok = np.isfinite(times_raw)
     _check_increasing(source, _label(*columns[mapping["time"]]), raw_times[time_ok],
                       rows.lines[time_ok], len(rows.lines))
-    data, times, removed, quantum = {}, {}, {}, {}
+    data, times, removed, quantum, status = {}, {}, {}, {}, {}
     for channel, index in mapping.items():
         if channel == "time":
             continue
         values = rows.columns.pop(index).numbers() * factors[channel]
+        if channel in STATUS_CHANNELS:
+            status[channel] = clean_status(times_raw, values, time_ok)
+            continue
         t, v, n_removed = clean_channel(channel, times_raw, values, time_ok)
         if len(v) == 0:
             continue
@@ -225,14 +269,37 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
         raise LogError(source, None, None,
                        "has a time column but no channel with a sample; the channels are "
                        + ", ".join(CHANNELS[1:]))
+    labels = {c: _label(*columns[i]) + _ratio_label(ratios.get(c)) for c, i in mapping.items()}
+    notes, dropped = trust_speed(times, data, status, labels)
+    if "speed" in removed:
+        removed["speed"] += dropped
+    if not data:
+        raise LogError(source, None, None, "has no channel left to read the run from: "
+                       + "; ".join(notes))
     t_valid = times_raw[time_ok]
-    start, end, found_in = find_run(source, times, data, window, float(t_valid[0]),
-                                    float(t_valid[-1]))
-    return Log(source=source, times=times, data=data, start_time=start, end_time=end,
-               start_source=found_in,
+    found = find_run(source, times, data, window, float(t_valid[0]), float(t_valid[-1]), run)
+    if found.warning is not None:
+        said.append(found.warning)
+        warnings.warn(found.warning, CvtsimWarning, stacklevel=2)
+    return Log(source=source, times=times, data=data, start_time=found.start,
+               end_time=found.end, start_source=found.found_in, pulls=found.pulls,
+               rolls=found.rolls, pull=found.pull, notes=tuple(notes), status=status,
+               rates={c: header.rates[i] for c, i in mapping.items() if header.rates[i]},
                quantum=quantum, removed=removed, unreadable=unreadable, warnings=tuple(said),
-               columns={c: _label(*columns[i]) for c, i in mapping.items()},
-               format=header.format)
+               columns=labels, format=header.format)
+
+
+def pull_logs(log: Log) -> list[Log]:
+    """Every complete pull of ``log`` (else its every pull) as a log of its
+    own, named ``SOURCE, pull N`` (``--run all``)."""
+    complete = [k for k, p in enumerate(log.pulls) if p.complete] or list(range(len(log.pulls)))
+    if not complete:
+        return [log]
+    return [log.select(k, f"{log.source}, pull {k + 1}") for k in complete]
+
+
+def _ratio_label(ratio) -> str:
+    return "" if ratio is None else f"*{ratio:g}"
 
 
 def _unreadable(source, rows, mapping, columns) -> tuple[list, dict]:
@@ -299,29 +366,47 @@ def _normalise(name: str) -> str:
     return re.sub(r"[^a-z0-9]+", "_", name.lower()).strip("_")
 
 
-def _map_channels(names: list[str], given: dict, source: str) -> dict:
-    """channel -> column index: the caller's mapping, then guesses by name."""
-    mapping = {}
+_RATIO = re.compile(r"^(.*?)\s*([*/])\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*$")
+
+
+def _find_column(names, column) -> list[int]:
+    return [i for i, n in enumerate(names) if n == column] or \
+        [i for i, n in enumerate(names) if n.lower() == str(column).lower()]
+
+
+def _map_channels(names: list[str], given: dict, source: str) -> tuple[dict, dict]:
+    """``(channel -> column index, channel -> ratio)``: the caller's mapping
+    (a column, or ``COLUMN*RATIO`` / ``COLUMN/DIVISOR``), then guesses by
+    name (the GPS status channels too)."""
+    mapping, ratios = {}, {}
+    known = CHANNELS + STATUS_CHANNELS
     for channel, column in given.items():
-        if channel not in CHANNELS:
+        if channel not in known:
             raise LogError(source, "channel", channel,
-                           f"unknown channel; the channels are {', '.join(CHANNELS)}")
-        matches = [i for i, n in enumerate(names) if n == column] or \
-                  [i for i, n in enumerate(names) if n.lower() == str(column).lower()]
+                           f"unknown channel; the channels are {', '.join(known)}")
+        matches = _find_column(names, column)
+        ratio = _RATIO.match(str(column)) if not matches else None
+        if ratio and _find_column(names, ratio.group(1)):
+            matches = _find_column(names, ratio.group(1))
+            factor = float(ratio.group(3))
+            if not factor > 0:
+                raise LogError(source, channel, column, "the ratio must be above 0")
+            ratios[channel] = factor if ratio.group(2) == "*" else 1.0 / factor
         if not matches:
             shown = ", ".join(repr(n) for n in names)
             raise LogError(source, channel, column, f"no such column; the columns are {shown}")
         mapping[channel] = matches[0]
     taken = set(mapping.values())
-    for channel in CHANNELS:
+    aliases = {**ALIASES, **STATUS_ALIASES}
+    for channel in known:
         if channel in mapping:
             continue
         for i, name in enumerate(names):
-            if i not in taken and _normalise(name) in ALIASES[channel]:
+            if i not in taken and _normalise(name) in aliases[channel]:
                 mapping[channel] = i
                 taken.add(i)
                 break
-    return mapping
+    return mapping, ratios
 
 
 def _check_units_option(units: dict, source: str) -> dict:
