@@ -71,7 +71,8 @@ COAST_SETTLE = 0.5
 COAST_IDLE_MARGIN = 400.0
 #: ... the speed above this [m/s], ...
 COAST_MIN_SPEED = 2.0
-#: ... falling no faster than this (over COAST_SMOOTH) [m/s^2], ...
+#: ... falling no faster than this (over the COAST_SMOOTH before; the coast
+#: ends that long before the first sample that falls faster) [m/s^2], ...
 COAST_MAX_DECELERATION = 1.5
 COAST_SMOOTH = 0.5
 #: ... and is kept when it lasts this long [s].
@@ -179,6 +180,9 @@ def _pull(t, v, begin, stop, t_last, engine, speed) -> Pull:
     top_speed = float(np.max(v[inside])) if inside.any() else 0.0
     ts, vs = speed
     keep = (ts >= start) & (ts <= end)
+    if not keep.any() or ts[keep][0] > start + 1.0 or ts[keep][-1] < end - 1.0:
+        ts, vs = t, v  # a speed without samples over the pull: the moving channel's
+        keep = (ts >= start) & (ts <= end)
     distance = float(np.sum(0.5 * (vs[keep][1:] + vs[keep][:-1]) * np.diff(ts[keep]))) \
         if keep.sum() > 1 else 0.0
     engine_top = None
@@ -188,7 +192,7 @@ def _pull(t, v, begin, stop, t_last, engine, speed) -> Pull:
         engine_top = float(np.percentile(n[keep], 95)) if keep.any() else None
     coast = None
     if ended_by != "end of log" and idle is not None:
-        coast = _coast(engine, speed, end, float(t[stop]), idle)
+        coast = _coast(engine, (t, v), end, float(t[stop]), idle)
     return Pull(start=start, end=float(end), complete=ended_by != "end of log",
                 top_speed=top_speed, distance=distance, idle_speed=idle, engine_top=engine_top,
                 coast=coast, ended_by=ended_by)
@@ -266,14 +270,17 @@ def _coast(engine, speed, lift, stop, idle) -> tuple | None:
     ok = v >= COAST_MIN_SPEED
     near_idle = np.interp(t, te, n) <= idle + COAST_IDLE_MARGIN
     ok &= near_idle
-    # the deceleration over COAST_SMOOTH: braking ends the coast
-    ahead = np.interp(t + COAST_SMOOTH, t, v)
-    decel = (v - ahead) / COAST_SMOOTH
-    ok &= (decel <= COAST_MAX_DECELERATION) | (t + COAST_SMOOTH > t[-1])
+    # the deceleration over the COAST_SMOOTH before: braking ends the coast
+    behind = np.interp(t - COAST_SMOOTH, t, v)
+    decel = (behind - v) / COAST_SMOOTH
+    braking = (decel > COAST_MAX_DECELERATION) & (t - COAST_SMOOTH >= t[0])
     if not ok[0]:
         return None
     bad = np.flatnonzero(~ok)
-    last = int(bad[0]) - 1 if len(bad) else len(t) - 1
-    if t[last] - t[0] < COAST_MIN_TIME:
+    end = float(t[bad[0] - 1]) if len(bad) else float(t[-1])
+    brake = np.flatnonzero(braking)
+    if len(brake):
+        end = min(end, float(t[brake[0]]) - COAST_SMOOTH)
+    if end - t[0] < COAST_MIN_TIME:
         return None
-    return float(t[0]), float(t[last])
+    return float(t[0]), end

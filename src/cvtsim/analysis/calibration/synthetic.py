@@ -41,6 +41,8 @@ _COLUMNS = {
     "wheel_speed_rpm": ("wheel_speed_rpm [rpm]", ('"RPM2"', '"rpm"', "0", "5000"), 1.0),
     "engine_speed_rpm": ("engine_speed_rpm [rpm]", ('"RPM"', '""', "0", "10000"), 1.0),
     "acceleration": ("acceleration [g]", ('"AccelX"', '"G"', "-3.0", "3.0"), 1 / STANDARD_GRAVITY),
+    "gps_quality": ("GPSQual", ('"GPSQual"', '""', "0", "5"), 1.0),
+    "gps_satellites": ("GPSSats", ('"GPSSats"', '""', "0", "20"), 1.0),
 }
 
 
