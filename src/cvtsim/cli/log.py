@@ -25,13 +25,17 @@ def _pairs(values, option: str, what: str) -> dict:
     return out
 
 
-def _channel_pairs(values, option: str, what: str) -> dict:
-    """``--channel``/``--unit`` pairs keyed by a known channel name."""
+def channel_pairs(values, option: str, what: str) -> dict:
+    """``--channel``/``--unit`` pairs keyed by a known channel name (for
+    ``--channel``, the GPS status channels too)."""
+    from cvtsim.io.logtrust import STATUS_CHANNELS  # noqa: PLC0415
+
     mapping = _pairs(values, option, what)
+    known = CHANNELS + (STATUS_CHANNELS if option == "--channel" else ())
     for name, value in mapping.items():
-        if name not in CHANNELS:
+        if name not in known:
             raise CliError(f"{option} = {name}={value}: unknown channel {name!r}; the channels "
-                           f"are {', '.join(CHANNELS)}")
+                           f"are {', '.join(known)}")
     return mapping
 
 
@@ -88,15 +92,38 @@ def _load_vehicle(path):
     return load(None if path == REFERENCE_WORD else path)
 
 
-def _read_logs(paths, channel, unit, window):
-    from cvtsim.io.logs import read_log  # noqa: PLC0415
+def run_option(text):
+    """``--run N`` (1 for the first pull) or ``all``; None for the default."""
+    if text is None:
+        return None
+    if text.strip().lower() == "all":
+        return "all"
+    try:
+        number = int(text)
+    except ValueError:
+        number = 0
+    if number < 1:
+        raise CliError(f"--run = {text}: must be a pull's number (1 for the first; cvtsim log LOG "
+                       "lists them) or all")
+    return number
 
-    channels, units, win = _channel_pairs(channel, "--channel", "COLUMN"), _channel_pairs(unit, "--unit", "UNIT"), _window(window)
+
+def read_logs(paths, channel, unit, window, run=None):
+    """The logs at ``paths``, read with the log options (``--run all``: each
+    log's every complete pull, as a log of its own)."""
+    from cvtsim.io.logs import pull_logs, read_log  # noqa: PLC0415
+
+    channels, units = channel_pairs(channel, "--channel", "COLUMN"), channel_pairs(unit, "--unit", "UNIT")
+    win, run = _window(window), run_option(run)
+    if run is not None and win is not None and win[0] is not None:
+        raise CliError(f"--run = {run}: a --window with a start sets the run; give one or the other")
     logs = []
     for k, path in enumerate(paths):
         if path in paths[:k]:
             raise CliError(f"LOG = {path}: given twice")
-        logs.append(read_log(path, channels=channels, units=units, window=win))
+        log = read_log(path, channels=channels, units=units, window=win,
+                       run=run if isinstance(run, int) else None)
+        logs += pull_logs(log) if run == "all" else [log]
     return logs
 
 
@@ -180,17 +207,27 @@ def format_fit(result) -> str:
 
 def _log_options(command):
     command = click.option(
+        "--run", "run", default=None, metavar="N|all",
+        help="Which pull of the log is the run (cvtsim log LOG lists them): its number, 1 for "
+             "the first, or all (every complete pull, fitted together); default: the first "
+             "complete pull.")(command)
+    command = click.option(
         "--window", default=None, metavar="START:END",
-        help="The run's time window on the log's clock, e.g. 12.5:19 (s); default: from where "
-             "the wheels leave zero to the top speed before the driver lifts (or the end of "
-             "the log).")(command)
+        help="The run's time window on the log's clock, e.g. 12.5:19 (s); default: the pull "
+             "(--run), from where the wheels leave zero to where the driver lifts.")(command)
+    return log_read_options(command)
+
+
+def log_read_options(command):
+    """The options that say how to read a log: ``--channel`` and ``--unit``."""
     command = click.option(
         "--unit", multiple=True, metavar="CHANNEL=UNIT",
         help="A channel's unit where the header gives none or a wrong one, e.g. speed=mph.")(command)
     return click.option(
         "--channel", multiple=True, metavar="CHANNEL=COLUMN",
-        help=f"Which column holds a channel ({', '.join(CHANNELS)}), e.g. "
-             "wheel_speed_rpm=RPM2.")(command)
+        help=f"Which column holds a channel ({', '.join(CHANNELS)}, gps_quality, "
+             "gps_satellites), e.g. wheel_speed_rpm=RPM2; a ratio for a sensor counting a "
+             "secondary or a gear, e.g. wheel_speed_rpm=RPM2*0.5.")(command)
 
 
 @click.command("compare-log")
@@ -207,7 +244,7 @@ def _log_options(command):
                    "(.png, .svg, .pdf).")
 @click.option("--force", is_flag=True, help="Overwrite the --csv and --plot files if they exist.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
-def compare_log_command(vehicle, logs, channel, unit, window, distance, csv_path, plot_path,
+def compare_log_command(vehicle, logs, channel, unit, window, run, distance, csv_path, plot_path,
                         force, as_json):
     """Overlay logged runs on the model's run of VEHICLE ('reference': the
     packaged car): speed and distance over time, and the shift curve (engine
@@ -225,7 +262,7 @@ def compare_log_command(vehicle, logs, channel, unit, window, distance, csv_path
     loaded = _load_vehicle(vehicle)
     length = loaded.settings.distance if distance is None else \
         QuantityParam("length").convert(distance, _param("--distance"), None)
-    parsed = _read_logs(logs, channel, unit, window)
+    parsed = read_logs(logs, channel, unit, window, run)
     _check_outputs(force, **{"--csv": csv_path, "--plot": plot_path})
     result = compare_log(loaded.vehicle, parsed, name=loaded.name, distance=length)
     if csv_path is not None:
@@ -287,7 +324,7 @@ def _bounds_map(values, free) -> dict:
               help="Draw the logs against the fitted model to FILE (.png, .svg, .pdf).")
 @click.option("--force", is_flag=True, help="Overwrite the --out and --plot files if they exist.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
-def fit_command(vehicle, logs, free, bound, use, channel, unit, window, out_path, plot_path,
+def fit_command(vehicle, logs, free, bound, use, channel, unit, window, run, out_path, plot_path,
                 force, as_json):
     """Fit vehicle inputs of VEHICLE ('reference': the packaged car) to one
     or more logged runs of that car by bounded least squares, on every
@@ -315,7 +352,7 @@ def fit_command(vehicle, logs, free, bound, use, channel, unit, window, out_path
     bounds = _bounds_map(bound, names)
     use_channels = _channels_option(use, "--use")
     loaded = _load_vehicle(vehicle)
-    parsed = _read_logs(logs, channel, unit, window)
+    parsed = read_logs(logs, channel, unit, window, run)
     _check_outputs(force, **{"--out": out_path, "--plot": plot_path})
     result = fit(loaded.vehicle, parsed, names, bounds=bounds, channels=use_channels,
                  name=loaded.name, distance=loaded.settings.distance)
@@ -351,14 +388,14 @@ def report_log_options(command):
              "it against the model, as compare-log does.")(command)
 
 
-def report_logs(logs, channel, unit, window, fit_free):
+def report_logs(logs, channel, unit, window, fit_free, run=None):
     """``(logs read, inputs to fit)`` for ``cvtsim report`` (None for either
     when not given); every problem a one-line CliError or LogError."""
     from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
 
     if not logs:
         for option, given in (("--channel", channel), ("--unit", unit), ("--window", window),
-                              ("--fit-free", fit_free)):
+                              ("--run", run), ("--fit-free", fit_free)):
             if given or isinstance(given, str):  # an empty --window or --fit-free too
                 shown = given if isinstance(given, str) else " ".join(given)
                 raise CliError(f"{option} = {shown}: applies to logged runs; give them with --log")
@@ -372,7 +409,7 @@ def report_logs(logs, channel, unit, window, fit_free):
         except ParameterError as error:
             which = "" if error.value == fit_free else f"{error.value}: "
             raise CliError(f"--fit-free = {fit_free}: {which}{error.allowed}") from None
-    return _read_logs(list(logs), channel, unit, window), free
+    return read_logs(list(logs), channel, unit, window, run), free
 
 
 def register(group) -> None:

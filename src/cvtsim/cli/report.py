@@ -47,7 +47,7 @@ from cvtsim.cli.log import report_log_options, report_logs
 @set_option
 @report_log_options
 def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, force,
-                   sweep_ratios, logs, channel, unit, window, fit_free, study_path=None):
+                   sweep_ratios, logs, channel, unit, window, run, fit_free, study_path=None):
     """Write a design-review report into DIR: the paper's Table I for the
     analytical and traction-limited ratios (and any in --ratios), its figures
     6-9, traversal time against ratio with the slip region shaded, each figure
@@ -82,7 +82,7 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
             vehicle = study.vehicle_source
     loaded = load(vehicle, sets=sets)
     settings = apply_run_options(loaded.settings, distance=distance, time_step=time_step)
-    logs, fit_free = report_logs(logs, channel, unit, window, fit_free)
+    logs, fit_free = report_logs(logs, channel, unit, window, fit_free, run)
     if os.path.exists(out_dir) and not os.path.isdir(out_dir):
         raise CliError(f"--out = {out_dir}: exists and is not a folder")
     try:
