@@ -183,8 +183,9 @@ def format_comparison(comparison) -> str:
 
 def format_fit(result) -> str:
     """The readable result of a :class:`~cvtsim.analysis.calibration.fitting.FitResult`."""
-    lines = [f"{result.comparison.name}: {', '.join(result.free)} fitted to "
-             f"{', '.join(result.sources)}", "", result.text_table(), ""]
+    lines = [f"warning: {result.lost}"] if result.lost else []
+    lines += [f"{result.comparison.name}: {', '.join(result.free)} fitted to "
+              f"{', '.join(result.sources)}", "", result.text_table(), ""]
     for name, stat in result.channels.items():
         lines.append(f"  {name:<18} {stat['samples']:>6} samples, noise {stat['noise']:.3g} "
                      f"{stat['unit']}, RMS residual {stat['rms_residual']:.3g} {stat['unit']}")
@@ -200,9 +201,25 @@ def format_fit(result) -> str:
                      f"model {_num(o.simulated_time_to_distance, '{:.3f}')} s")
     if not result.success:
         lines.append(f"the fit did not converge: {result.message}")
+    if result.idle_source != "file":
+        lines.append(f"idle speed {result.idle_speed:.0f} rpm, "
+                     + ("read from the log(s)" if result.idle_source == "log" else "given"))
     for w in result.warnings:
         lines.append(f"warning: {w}")
     return "\n".join(lines)
+
+
+def log_notes(logs) -> list[str]:
+    """One line each: what the reading of ``logs`` did not trust, and a run
+    cut by the end of its log."""
+    lines = []
+    for log in logs:
+        lines += [f"note: {log.source}: {note}" for note in log.notes]
+        pull = log.run_pull
+        if pull is not None and not pull.complete:
+            lines.append(f"note: {log.source}: the run (pull {log.pull + 1}) is cut by the end of "
+                         "the log: the driver had not lifted when the logger stopped")
+    return lines
 
 
 def _log_options(command):
@@ -273,6 +290,8 @@ def compare_log_command(vehicle, logs, channel, unit, window, run, distance, csv
         click.echo(result.to_json())
         return
     click.echo(format_comparison(result))
+    for line in log_notes(parsed):
+        click.echo(line)
     for what, path in (("samples", csv_path), ("figure", plot_path)):
         if path is not None:
             click.echo(f"{what} written to {path}")
@@ -368,6 +387,8 @@ def fit_command(vehicle, logs, free, bound, use, channel, unit, window, run, out
         click.echo(result.to_json())
         return
     click.echo(format_fit(result))
+    for line in log_notes(parsed):
+        click.echo(line)
     for what, path in (("calibrated vehicle", out_path), ("figure", plot_path)):
         if path is not None:
             click.echo(f"{what} written to {path}")

@@ -115,9 +115,10 @@ def _no_pull(source, channel, t, v, rolls, end) -> str:
                        "no run in the log: the car is already moving when it starts "
                        "(give the run's start with --window START:END)")
     top = max(r[2] for r in rolls)
-    return (f"{source}: no pull in the log: the car only rolls ({_count(len(rolls), 'roll')}, at "
-            f"most {top:.2f} m/s; a pull reaches {PULL_SPEED:g} m/s within {PULL_RISE:g} s of "
-            f"moving off); the run is its first motion (give the run's --window START:END)")
+    return (f"{source}: no pull in the log, only rolls: no stretch of motion reaches "
+            f"{PULL_SPEED:g} m/s within {PULL_RISE:g} s of moving off ({_count(len(rolls), 'roll')}, "
+            f"at most {top:.2f} m/s); the run is its first motion (give the run's --window "
+            "START:END)")
 
 
 def _end_from(times, data, start, end) -> float:

@@ -98,3 +98,26 @@ def default_bounds(vehicle: Vehicle, name: str, free=()) -> tuple[float, float]:
     if name == "cvt_low_ratio":
         lo = max(lo, vehicle.cvt_high_ratio * (1 + 1e-6))
     return float(lo), float(hi)
+
+
+#: The engine speeds whose default bounds the logs narrow (see :func:`log_bounds`).
+LOG_BOUNDED = ("engagement_speed", "shift_speed")
+
+
+def log_bounds(vehicle: Vehicle, name: str, logs, free=()) -> tuple[float, float]:
+    """Default bounds of a free input narrowed to what the logs show, where
+    they show it (:func:`default_bounds` otherwise, and always within it):
+    ``engagement_speed`` lies between the idle (the vehicle's, which the fit
+    reads from the logs) and the engine's top in the pulls; ``shift_speed``
+    within 0.7 to 1.1 times that top."""
+    lo, hi = default_bounds(vehicle, name, free)
+    tops = [log.run_pull.engine_top for log in logs
+            if getattr(log, "run_pull", None) is not None and log.run_pull.engine_top]
+    if name not in LOG_BOUNDED or not tops:
+        return lo, hi
+    top = min(tops)
+    if name == "engagement_speed":
+        new = (max(lo, vehicle.idle_speed + 1.0), min(hi, top))
+    else:
+        new = (max(lo, 0.7 * top), min(hi, 1.1 * top))
+    return (float(new[0]), float(new[1])) if new[0] < new[1] else (lo, hi)

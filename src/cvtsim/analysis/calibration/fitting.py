@@ -3,6 +3,14 @@ scipy's bounded ``least_squares`` (:func:`cvtsim.analysis.calibration.problem.so
 standard errors and correlations come from its Jacobian at the solution,
 scaled by the reduced chi-square (so a misjudged noise level does not make
 them wrong, only the relative weights of the channels).
+
+What the logs show is used: the idle speed read before each run (its mean
+over the logs) is the fit's idle speed unless given (or free), and so the
+lower bound of ``engagement_speed``; the default bounds of the engine
+speeds are narrowed to the logs' (:func:`~cvtsim.analysis.calibration.bounds.log_bounds`).
+A fit that is lost (a reduced chi-square above :data:`LOST_CHI_SQUARE`, or
+an input ending on its bound) says so first, in one line, with the likely
+reasons (:attr:`FitResult.lost`).
 """
 
 from __future__ import annotations
@@ -12,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cvtsim.analysis.calibration.bounds import check_free, default_bounds
+from cvtsim.analysis.calibration.bounds import check_free, log_bounds
 from cvtsim.analysis.calibration.channels import check_channels
 from cvtsim.analysis.calibration.overlay import LogComparison, comparison_at
 from cvtsim.analysis.calibration.problem import Problem, as_logs, solve
@@ -27,6 +35,8 @@ from cvtsim.results.export import Column, Exportable, significant_cell, text_cel
 CORRELATION_LIMIT = 0.95
 #: Singular values below this fraction of the largest: a singular Jacobian.
 SINGULAR_RCOND = 1e-8
+#: A fit whose reduced chi-square is above this is far from the logs: lost.
+LOST_CHI_SQUARE = 100.0
 
 
 @dataclass(frozen=True)
@@ -56,10 +66,30 @@ class FitResult(Exportable):
     message: str
     evaluations: int
     sources: tuple
+    idle_speed: float | None = None  #: the fit's idle speed [rpm]
+    idle_source: str = "file"  #: "log", "given" or "file"
 
     @property
     def rms_speed_error(self) -> float | None:
         return self.comparison.rms_speed_error
+
+    @property
+    def lost(self) -> str | None:
+        """One line saying the fit is lost, with the likely reasons; None
+        when it is not."""
+        why = []
+        if self.reduced_chi_square > LOST_CHI_SQUARE:
+            why.append(f"its reduced chi-square is {self.reduced_chi_square:.3g} (above "
+                       f"{LOST_CHI_SQUARE:g}: the model is far from the logs)")
+        at = [n for n, v, (lo, hi) in zip(self.free, self.values, self.bounds)
+              if min(v - lo, hi - v) <= 1e-6 * (hi - lo)]
+        if at:
+            why.append(f"{', '.join(at)} ended on {'its' if len(at) == 1 else 'their'} bound")
+        if not why:
+            return None
+        return ("the fit is lost: " + " and ".join(why) + "; likely a wrong run (check the "
+                "pull with cvtsim log LOG, then --run or --window), a wrong channel map "
+                "(--channel) or a channel in another unit (--unit)")
 
     def fitted(self) -> dict:
         return {n: {"value": v, "standard_error": e}
@@ -82,6 +112,7 @@ class FitResult(Exportable):
             "message": self.message,
             "evaluations": self.evaluations,
             "logs": [o.figures() for o in self.comparison.overlays],
+            "idle_speed": {"value": self.idle_speed, "source": self.idle_source},
         }
 
     def json_data(self) -> dict:
@@ -118,7 +149,7 @@ class FitResult(Exportable):
 
 def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=None,
         noise: dict | None = None, name: str = "vehicle", distance: float = BAJA_DISTANCE,
-        multistart: bool = True) -> FitResult:
+        multistart: bool = True, idle_speed: float | None = None) -> FitResult:
     """Fit the ``free`` inputs (names of :class:`Vehicle` fields) of
     ``vehicle`` to one or more logs (:class:`cvtsim.io.logs.Log`) of that car.
 
@@ -127,17 +158,19 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
     channels (default: all the logs have); ``noise`` gives a channel's noise
     (standard deviation, in its unit) instead of estimating it;
     ``multistart=False`` fits from the vehicle's values only (see
-    :func:`~cvtsim.analysis.calibration.problem.solve`).
+    :func:`~cvtsim.analysis.calibration.problem.solve`); ``idle_speed``
+    [rpm] is the fit's idle (default: read from the logs).
     """
     logs = as_logs(logs)
     free = check_free(free)
     if not free:
         raise FitError("free", "", "name at least one vehicle input to fit")
+    vehicle, idle_source, idle_warnings = _with_idle(vehicle, logs, free, idle_speed)
     all_bounds = []
     for n in free:
         b = (bounds or {}).get(n)
         if b is None:
-            b = default_bounds(vehicle, n, free)
+            b = log_bounds(vehicle, n, logs, free)
         lo, hi = float(b[0]), float(b[1])
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
             raise FitError(f"bounds.{n}", f"{lo:g}:{hi:g}", "must be finite with lower < upper")
@@ -218,8 +251,9 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
                         "rms_residual": math.sqrt(s["sum"] / s["samples"])}
                     for c, s in channel_stats.items()}
     comparison = comparison_at(problem, x, name, distance)
-    warnings += _slip_warnings(problem.trace(x[:k]).run, free)
+    warnings += _slip_warnings(problem.trace(x[:k]).run, free) + idle_warnings
     return FitResult(
+        idle_speed=vehicle.idle_speed, idle_source=idle_source,
         free=free, initial=tuple(float(v) for v in problem.initial),
         values=tuple(values[n] for n in free), standard_errors=tuple(float(e) for e in se),
         bounds=tuple(all_bounds), correlation=corr, start_times=tuple(problem.starts(x)),
@@ -227,6 +261,35 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
         reduced_chi_square=chi2, warnings=tuple(warnings), success=bool(solution.success),
         message=str(solution.message), evaluations=problem.evaluations,
         sources=tuple(log.source for log in logs))
+
+
+def _with_idle(vehicle: Vehicle, logs, free, given) -> tuple:
+    """``(vehicle, where its idle came from, warnings)``: the vehicle with
+    the idle ``given``, else the logs' (their mean), unless it is free or
+    the logs show none. A free ``engagement_speed`` at or below the logs'
+    idle starts half-way to the engine's top."""
+    if given is not None:
+        try:
+            return vehicle.replace(idle_speed=float(given)), "given", []
+        except ParameterError as error:
+            raise FitError("idle_speed", given, error.allowed) from None
+    idles = [log.idle_speed for log in logs if log.idle_speed is not None]
+    if "idle_speed" in free or not idles:
+        return vehicle, "file", []
+    idle = float(np.mean(idles))
+    changes = {"idle_speed": idle}
+    if vehicle.engagement_speed <= idle + 1.0 and "engagement_speed" in free:
+        tops = [log.run_pull.engine_top for log in logs
+                if log.run_pull is not None and log.run_pull.engine_top]
+        upper = min(tops + [vehicle.shift_speed])
+        changes["engagement_speed"] = 0.5 * (idle + upper)
+    try:
+        return vehicle.replace(**changes), "log", []
+    except ParameterError:
+        return vehicle, "file", [f"the logs idle at {idle:.0f} rpm, which the vehicle refuses "
+                                 f"({', '.join(f'{k} = {v:.0f}' for k, v in changes.items())}): "
+                                 f"its own idle_speed, {vehicle.idle_speed:.0f} rpm, is used "
+                                 "(free engagement_speed, or give the idle)"]
 
 
 #: Inputs that act only through the clutching phase's clutch torque (eqs
