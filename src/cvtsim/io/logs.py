@@ -259,6 +259,8 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
         if channel in STATUS_CHANNELS:
             status[channel] = clean_status(times_raw, values, time_ok)
             continue
+        if channel == "speed":
+            speed_times = times_raw[np.isfinite(values) & time_ok]
         t, v, n_removed = clean_channel(channel, times_raw, values, time_ok)
         if len(v) == 0:
             continue
@@ -270,7 +272,8 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
                        "has a time column but no channel with a sample; the channels are "
                        + ", ".join(CHANNELS[1:]))
     labels = {c: _label(*columns[i]) + _ratio_label(ratios.get(c)) for c, i in mapping.items()}
-    notes, dropped = trust_speed(times, data, status, labels)
+    notes, dropped = trust_speed(times, data, status, labels,
+                                 speed_times if "speed" in mapping else None)
     if "speed" in removed:
         removed["speed"] += dropped
     if not data:

@@ -45,28 +45,37 @@ def clean_status(times: np.ndarray, values: np.ndarray, time_ok: np.ndarray):
     return times[ok], values[ok]
 
 
-def trust_speed(times: dict, data: dict, status: dict, labels: dict) -> tuple[list, int]:
+def trust_speed(times: dict, data: dict, status: dict, labels: dict,
+                raw_times: np.ndarray | None = None) -> tuple[list, int]:
     """Drop the speed samples taken without a fix, in place (``times`` and
     ``data``; the speed left out if none is left). ``status`` maps a status
-    channel to ``(times, values)``, ``labels`` a channel to its column.
-    Returns ``(notes, how many samples were dropped)``."""
+    channel to ``(times, values)``, ``labels`` a channel to its column;
+    ``raw_times`` are the speed's sample times before cleaning (which may
+    have taken out a GPS's zeros before its fix already: they are counted
+    in the note). Returns ``(notes, how many samples were dropped)``."""
     if "speed" not in data:
         return [], 0
     t, v = times["speed"], data["speed"]
+    counted = len(v)
     if status:
         keep, why = _with_fix(t, status, labels)
+        if raw_times is not None:
+            counted = len(raw_times)
+            without = int(np.sum(~_with_fix(raw_times, status, labels)[0]))
     elif "wheel_speed_rpm" in data:
         keep, why = _not_frozen(t, v, times["wheel_speed_rpm"], data["wheel_speed_rpm"])
     else:
         return [], 0
     dropped = int(np.sum(~keep))
-    if dropped == 0:
+    if not (status and raw_times is not None):
+        without = dropped
+    if without == 0:
         return [], 0
     if not keep.any():
         del times["speed"], data["speed"]
         return [f"speed: {why}, not used"], dropped
     times["speed"], data["speed"] = t[keep], v[keep]
-    return [f"speed: {dropped} of {len(v)} samples dropped ({why}); used from "
+    return [f"speed: {without} of {counted} samples dropped ({why}); used from "
             f"{t[keep][0]:g} s"], dropped
 
 
@@ -82,9 +91,9 @@ def _with_fix(t, status, labels):
             continue
         at = vs[np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(ts) - 1)]
         fix = at > 0 if channel == "gps_quality" else at >= MIN_SATELLITES
-        if not fix.all():
-            lowest = float(np.min(at[~fix]))
-            said.append(f"{labels.get(channel, channel)} {lowest:g}")
+        bad = vs[(vs <= 0) if channel == "gps_quality" else (vs < MIN_SATELLITES)]
+        if len(bad):
+            said.append(f"{labels.get(channel, channel)} {float(np.min(bad)):g}")
         keep &= fix
     return keep, "GPS without a fix (" + ", ".join(said) + ")"
 

@@ -1,0 +1,176 @@
+"""Pulls found as a person reading the log would find them (issue 19, items
+1-4): several pulls in a session with idling, a roll and stops between them;
+a GPS trusted only with a fix; a wheel sensor mapped with a ratio; the idle
+read from the log; bad or ambiguous logs named in one line."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from cvtsim.analysis.calibration.inspection import inspect_log
+from cvtsim.errors import CvtsimWarning
+from tests.support.logs import RACECAPTURE_MAP, error_of, read, session_log, team_car
+
+
+@pytest.fixture(scope="module")
+def car(reference):
+    return team_car(reference)
+
+
+@pytest.fixture(scope="module")
+def plain(car):
+    return session_log(car, seed=1)
+
+
+def _check_pulls(log, samples):
+    assert len(log.pulls) == len(samples["pulls"])
+    for pull, (start, lift) in zip(log.pulls, samples["pulls"]):
+        assert abs(pull.start - start) <= 0.1 and abs(pull.end - lift) <= 0.1
+        assert pull.complete and pull.ended_by == "engine"
+    # the roll at walking pace is no pull
+    assert len(log.rolls) == len(samples["rolls"])
+    for (a, b, top), (start, end) in zip(log.rolls, samples["rolls"]):
+        assert start - 0.1 <= a and b <= end + 0.1 and top < 2.0
+
+
+def test_every_pull_of_a_session_is_found_within_a_tenth_of_a_second(plain):
+    text, samples = plain
+    log = read(text)
+    _check_pulls(log, samples)
+    # the run is the first complete pull, ending where the driver lifts
+    assert log.pull == 0
+    assert (log.start_time, log.end_time) == (log.pulls[0].start, log.pulls[0].end)
+    assert log.notes == ()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("gps, extra", [("fix", {}), ("never", {}),
+                                        ("later", {"gps_fix_time": 40.0})])
+def test_racecapture_sessions_at_1_50_and_200_hz(car, gps, extra):
+    text, samples = session_log(car, racecapture=True, gps=gps, seed=2, **extra)
+    log = read(text, channels=RACECAPTURE_MAP)
+    _check_pulls(log, samples)
+    assert log.rates["speed"] == 1 and log.rates["engine_speed_rpm"] == 50
+    assert log.rates["acceleration"] == 200
+    assert log.quantum["engine_speed_rpm"] == 60.0
+
+
+def test_a_run_is_picked_by_its_number(plain):
+    text, samples = plain
+    log = read(text, run=2)
+    assert log.pull == 1 and abs(log.start_time - samples["pulls"][1][0]) <= 0.1
+    assert log.select(0).start_time == log.pulls[0].start
+    message = error_of(text, run=3)
+    assert message == "run.csv: run = 3: the log has 2 pulls (cvtsim log LOG lists them)"
+
+
+def test_the_idle_before_the_pull_is_read(plain, car):
+    log = read(plain[0])
+    assert abs(log.idle_speed - car.idle_speed) <= 15  # 40 rpm of scatter in 60 rpm steps
+    assert all(abs(p.idle_speed - car.idle_speed) <= 15 for p in log.pulls)
+    assert abs(log.pulls[0].engine_top - car.shift_speed) <= 100
+
+
+def test_the_coast_after_the_lift_is_found(plain):
+    log = read(plain[0])
+    for pull, (start, end) in zip(log.pulls, plain[1]["coasts"]):
+        assert pull.coast is not None
+        assert start <= pull.coast[0] <= start + 0.6 and end - 0.6 <= pull.coast[1] <= end
+
+
+# -- the GPS trusted only with a fix --------------------------------------------------
+
+def test_a_gps_that_never_has_a_fix_is_never_used(car):
+    text, _ = session_log(car, gps="never", seed=3)
+    log = read(text)
+    assert "speed" not in log.channel_names
+    assert log.notes == ("speed: GPS without a fix (GPSQual 0, GPSSats 0), not used",)
+    shown = inspect_log(log).text()
+    assert "note: speed: GPS without a fix (GPSQual 0, GPSSats 0), not used" in shown
+    # without its status channels: a speed at zero while the wheels turn
+    lines = [",".join(c for k, c in enumerate(line.split(",")) if k < 5)
+             for line in text.splitlines()]
+    log = read("\n".join(lines) + "\n")
+    assert "speed" not in log.channel_names
+    assert log.notes == ("speed: reads 0 m/s while the wheels turn: a GPS without a fix?, "
+                         "not used",)
+
+
+def test_a_gps_that_gets_a_fix_mid_log_is_used_from_its_fix(car):
+    text, samples = session_log(car, gps="later", gps_fix_time=40.0, seed=4)
+    log = read(text)
+    assert log.time("speed")[0] >= 40.0
+    assert log.notes[0].startswith("speed: ") and "GPS without a fix (GPSQual 0" in log.notes[0]
+    _check_pulls(log, samples)
+
+
+def test_a_wheel_sensor_on_a_secondary_is_mapped_with_a_ratio(plain):
+    text, _ = plain
+    doubled = text.splitlines()
+    header = doubled[0].split(",")
+    k = header.index("wheel_speed_rpm [rpm]")
+    header[k] = "RPM2 [rpm]"
+    rows = [",".join(header)]
+    for line in doubled[1:]:
+        cells = line.split(",")
+        cells[k] = f"{2 * float(cells[k]):.6g}"
+        rows.append(",".join(cells))
+    twice = "\n".join(rows) + "\n"
+    log = read(twice, channels={"wheel_speed_rpm": "RPM2"})
+    assert any("disagree" in n and "RPM2*0.5" in n for n in inspect_log(log).notes)
+    mapped = read(twice, channels={"wheel_speed_rpm": "RPM2*0.5"})
+    np.testing.assert_allclose(mapped.values("wheel_speed_rpm"),
+                               read(text).values("wheel_speed_rpm"))
+    assert mapped.columns["wheel_speed_rpm"] == "RPM2 [rpm]*0.5"
+    assert not any("disagree" in n for n in inspect_log(mapped).notes)
+    assert read(twice, channels={"wheel_speed_rpm": "RPM2/2"}).columns["wheel_speed_rpm"] \
+        == "RPM2 [rpm]*0.5"
+
+
+# -- bad or ambiguous logs: one line naming the problem ----------------------------------
+
+def test_a_log_with_only_rolls_says_so_in_one_line(car):
+    text, _ = session_log(car, [("idle", 3.0), ("roll", 2.0, 1.2), ("idle", 3.0)], seed=5)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        log = read(text)
+    said = [str(w.message) for w in caught if issubclass(w.category, CvtsimWarning)]
+    assert len(said) == 1 and "\n" not in said[0]
+    assert said[0].startswith("run.csv: no pull in the log, only rolls: no stretch of motion "
+                              "reaches 3 m/s within 3 s of moving off (1 roll, at most 1.")
+    assert log.pulls == () and log.warnings == tuple(said)
+
+
+def test_a_log_without_motion_is_refused_in_one_line(car):
+    text, _ = session_log(car, [("idle", 5.0)], seed=6)
+    assert error_of(text) == ("run.csv: wheel_speed_rpm = 'at most 0 rpm': no run in the log: it "
+                              "never leaves zero (give a --window)")
+
+
+def test_a_pull_cut_by_the_end_of_the_log_is_named(car):
+    text, samples = session_log(car, [("idle", 4.0), ("pull", 3.0, None)], seed=7)
+    log = read(text)
+    assert len(log.pulls) == 1 and not log.pulls[0].complete
+    assert log.pulls[0].ended_by == "end of log"
+    assert abs(log.start_time - samples["pulls"][0][0]) <= 0.1
+    assert ("the run (pull 1) is cut by the end of the log: the driver had not lifted when the "
+            "logger stopped") in inspect_log(log).notes
+    # a later complete pull is the run
+    text, samples = session_log(car, [("idle", 4.0), ("pull", 3.0, 0.0), ("idle", 3.0),
+                                      ("pull", 3.0, None)], seed=8)
+    log = read(text)
+    assert [p.complete for p in log.pulls] == [True, False] and log.pull == 0
+
+
+def test_the_inspection_exports(plain):
+    result = inspect_log(read(plain[0]))
+    data = result.json_data()
+    assert [p["number"] for p in data["pulls"]] == [1, 2] and data["run"] == 1
+    assert {c["channel"] for c in data["channels"]} >= {"speed", "wheel_speed_rpm",
+                                                        "engine_speed_rpm", "gps_quality"}
+    assert result.to_csv().splitlines()[0] == ("pull,start [s],end [s],duration [s],"
+                                                "top_speed [m/s],distance [m],complete,"
+                                                "idle_speed [rpm]")
