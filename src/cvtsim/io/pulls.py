@@ -25,7 +25,8 @@ The rule, in words:
   of the log*: it is still a run, but not a complete pull.
 - **The idle** before a pull is the mean engine speed over the car's rest
   before it (at most :data:`IDLE_SPAN`, the last :data:`IDLE_GUARD` left
-  out); the log's idle that of its first pull.
+  out, and samples beyond three scatters of the median); the log's idle
+  that of its run.
 - **The coast** after a lift: from :data:`COAST_SETTLE` after it, while the
   engine stays within :data:`COAST_IDLE_MARGIN` of idle (the clutch out),
   the speed stays above :data:`COAST_MIN_SPEED` and falls no faster than
@@ -216,7 +217,7 @@ def _idle_before(engine, start, t_rest, v_rest) -> float | None:
             return None
     values = n[keep]
     centre = float(np.median(values))
-    scatter = 1.4826 * float(np.median(np.abs(values - centre))) or 1.0
+    scatter = max(1.4826 * float(np.median(np.abs(values - centre))), float(np.std(values)), 1.0)
     values = values[np.abs(values - centre) <= 3 * scatter + 1e-9]
     return float(np.mean(values))
 
