@@ -337,14 +337,17 @@ def _bounds_map(values, free) -> dict:
               help="Fit to these channels only, e.g. speed,engine_speed_rpm (default: all the "
                    "logs have).")
 @_log_options
+@click.option("--idle-speed", "idle_speed", default=None, metavar="SPEED",
+              help="The fit's idle speed, e.g. 1900 (rpm) or '1900 rpm' (default: read from "
+                   "the logs before the run).")
 @click.option("--out", "out_path", default=None, metavar="FILE",
               help="Write the calibrated vehicle file (TOML) to FILE.")
 @click.option("--plot", "plot_path", default=None, metavar="FILE",
               help="Draw the logs against the fitted model to FILE (.png, .svg, .pdf).")
 @click.option("--force", is_flag=True, help="Overwrite the --out and --plot files if they exist.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
-def fit_command(vehicle, logs, free, bound, use, channel, unit, window, run, out_path, plot_path,
-                force, as_json):
+def fit_command(vehicle, logs, free, bound, use, channel, unit, window, run, idle_speed, out_path,
+                plot_path, force, as_json):
     """Fit vehicle inputs of VEHICLE ('reference': the packaged car) to one
     or more logged runs of that car by bounded least squares, on every
     channel the logs have, weighted by each channel's noise. Prints each
@@ -369,12 +372,14 @@ def fit_command(vehicle, logs, free, bound, use, channel, unit, window, run, out
         raise CliError(f"--free = {free}: {getattr(error, 'value', '')}: "
                        f"{getattr(error, 'allowed', error)}") from None
     bounds = _bounds_map(bound, names)
+    if idle_speed is not None:
+        idle_speed = QuantityParam("engine_speed").convert(idle_speed, _param("--idle-speed"), None)
     use_channels = _channels_option(use, "--use")
     loaded = _load_vehicle(vehicle)
     parsed = read_logs(logs, channel, unit, window, run)
     _check_outputs(force, **{"--out": out_path, "--plot": plot_path})
     result = fit(loaded.vehicle, parsed, names, bounds=bounds, channels=use_channels,
-                 name=loaded.name, distance=loaded.settings.distance)
+                 name=loaded.name, distance=loaded.settings.distance, idle_speed=idle_speed)
     if out_path is not None:
         try:
             write_calibrated_vehicle(result, out_path,
