@@ -29,8 +29,9 @@ import time
 
 import numpy as np
 
+from cvtsim.constants import GRAVITY
 from cvtsim.io.vehiclefile import reference_vehicle
-from cvtsim.params.vehicle import GRAVITY, RunSettings
+from cvtsim.params.vehicle import RunSettings
 from cvtsim.solvers.exact import Accuracy, simulate_exact, summarize_exact
 from cvtsim.solvers.executor import available_cpus
 from cvtsim.solvers.stepping import simulate_stepping

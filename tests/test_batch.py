@@ -6,7 +6,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.errors import ParameterError
+from cvtsim.params.vehicle import RunSettings
 from cvtsim.simulate import designs_of, simulate, simulate_batch
 from tests.support.strategies import vehicles
 

@@ -5,8 +5,8 @@ is the single run with those parts, to 1e-9 s."""
 import numpy as np
 import pytest
 
+from cvtsim.errors import ParameterError
 from cvtsim.io.vehiclefile import load_vehicle
-from cvtsim.params.vehicle import ParameterError
 from cvtsim.simulate import simulate, simulate_batch
 
 LOADED = load_vehicle("baja2025")

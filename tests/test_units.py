@@ -2,8 +2,9 @@ import math
 
 import pytest
 
-from cvtsim.params.vehicle import ParameterError
-from cvtsim.units import KINDS, STANDARD_GRAVITY, UnitError, format_quantity, parse_quantity
+from cvtsim.constants import STANDARD_GRAVITY
+from cvtsim.errors import ParameterError, UnitError
+from cvtsim.units import KINDS, format_quantity, parse_quantity
 
 INCH = 0.0254  # m, exact by definition (1959)
 POUND = 0.45359237  # kg, exact by definition (1959)

@@ -5,7 +5,8 @@ import itertools
 import pytest
 
 from cvtsim import units
-from cvtsim.units import COMMON_UNITS, KINDS, UnitError, parse_quantity
+from cvtsim.errors import UnitError
+from cvtsim.units import COMMON_UNITS, KINDS, parse_quantity
 
 VALUES = [1, 0.5, 11.5, 23, 150, 500, 226.8, 0.001, 3.7e-5, 1234.5678, 9.87654321e10,
           -3, 1e-90, 7.123456789012345]

@@ -13,12 +13,12 @@ import warnings
 
 import numpy as np
 
-from cvtsim.errors import CvtsimWarning
+from cvtsim.errors import CvtsimWarning, ParameterError
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
 from cvtsim.model.model import CHOICE_INPUTS, INPUTS, Model
 from cvtsim.params.checks import check_gearbox_ratio, check_settings, check_vehicle
 from cvtsim.params.parts import PART_INPUTS
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.results.run import BatchSummary, RunResult
 from cvtsim.solvers.exact import simulate_exact, summarize_model
 from cvtsim.solvers.stepping import simulate_stepping

@@ -24,7 +24,7 @@ import math
 import re
 from dataclasses import dataclass
 
-from cvtsim.constants import (  # noqa: F401 - STANDARD_GRAVITY re-exported: defined there
+from cvtsim.constants import (
     FOOT,
     INCH,
     POUND,
@@ -32,7 +32,7 @@ from cvtsim.constants import (  # noqa: F401 - STANDARD_GRAVITY re-exported: def
     RAD_S_PER_RPM,
     STANDARD_GRAVITY,
 )
-from cvtsim.errors import ParameterError, UnitError  # noqa: F401 - re-exported: defined there
+from cvtsim.errors import UnitError
 
 
 @functools.lru_cache(maxsize=1)

@@ -7,7 +7,8 @@ import pytest
 
 from cvtsim.analysis.events import hill, sled
 from cvtsim.analysis.events.pulling import STALL_SPEED
-from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.errors import ParameterError
+from cvtsim.params.vehicle import RunSettings
 from cvtsim.simulate import simulate
 
 SHORT = RunSettings(distance=10.0, max_time=30.0)

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from cvtsim.analysis.events import sled, sled_batch
-from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.errors import ParameterError
+from cvtsim.params.vehicle import RunSettings
 from cvtsim.simulate import simulate
 from tests.support import sled_reference
 

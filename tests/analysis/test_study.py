@@ -35,9 +35,11 @@ from cvtsim.analysis.traction_limit import (
     ratio_tolerance,
     traction_limited_ratio,
 )
+from cvtsim.constants import GRAVITY
+from cvtsim.errors import ParameterError
 from cvtsim.model.limits import slip_onset
 from cvtsim.model.model import Model
-from cvtsim.params.vehicle import GRAVITY, ParameterError, RunSettings
+from cvtsim.params.vehicle import RunSettings
 from cvtsim.physics.engine import engine_torque
 from cvtsim.simulate import BatchSummary, simulate, simulate_batch
 

@@ -11,8 +11,8 @@ import pytest
 from cvtsim.analysis.events import sled
 from cvtsim.analysis.tuning import scoring, tune
 from cvtsim.cli.main import main
+from cvtsim.errors import ParameterError
 from cvtsim.io.studyfile import load_study, parse_study
-from cvtsim.params.vehicle import ParameterError
 from cvtsim.simulate import simulate
 from tests.support.paths import ROOT
 

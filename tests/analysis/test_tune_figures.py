@@ -6,8 +6,8 @@ import pytest
 
 from cvtsim.analysis.tuning import tune
 from cvtsim.cli.main import main
+from cvtsim.errors import ParameterError
 from cvtsim.io.studyfile import parse_study
-from cvtsim.params.vehicle import ParameterError
 
 
 @pytest.fixture(scope="module")

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from cvtsim.cli import vehicles as cli_vehicles
+from cvtsim.errors import VehicleFileError
 from cvtsim.io import builtins
-from cvtsim.io.vehiclefile import VehicleFileError, load_vehicle
+from cvtsim.io.vehiclefile import load_vehicle
 from cvtsim.simulate import simulate
 from tests.support.cli import invoke, user_error
 from tests.support.paths import ROOT

@@ -10,6 +10,7 @@ import warnings
 import pytest
 
 from cvtsim.cli.main import main
+from cvtsim.errors import ParameterError
 from cvtsim.io.tomlfile import MAX_FILE_SIZE
 from cvtsim.io.vehiclefile import (
     SCHEMA,
@@ -21,7 +22,6 @@ from cvtsim.io.vehiclefile import (
     reference,
 )
 from cvtsim.params.fields import FIELDS
-from cvtsim.params.vehicle import ParameterError
 from cvtsim.units import parse_quantity, split_quantity
 from tests.support.vehiclefiles import REFERENCE_TEXT, error_of, variant, with_table
 

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from cvtsim.analysis.calibration.synthetic import format_log, synthetic_samples
+from cvtsim.errors import LogError
 from cvtsim.io.logclean import SENTINELS
-from cvtsim.io.logs import LogError, read_log
+from cvtsim.io.logs import read_log
 from tests.support.logs import error_of, read
 
 MPH = 0.44704

@@ -5,8 +5,8 @@ import math
 import pytest
 
 from cvtsim.cli.main import main
-from cvtsim.io.studyfile import StudyFileError, load_study
-from cvtsim.io.vehiclefile import VehicleFileError
+from cvtsim.errors import StudyFileError, VehicleFileError
+from cvtsim.io.studyfile import load_study
 from tests.support.paths import ROOT
 
 EXAMPLES = ROOT / "examples"

@@ -4,16 +4,16 @@ import tomllib
 import numpy as np
 import pytest
 
+from cvtsim.errors import ParameterError, VehicleFileError
 from cvtsim.io.vehiclefile import (
     FIELD_SECTION,
     SCHEMA,
-    VehicleFileError,
     load_vehicle,
     parse_vehicle,
     reference,
     reference_vehicle,
 )
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.physics.engine import PAPER_TORQUE_POLYNOMIAL, engine_torque
 from cvtsim.units import parse_quantity
 from tests.support.paths import ROOT

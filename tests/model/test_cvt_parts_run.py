@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from scipy import integrate, optimize
 
+from cvtsim.errors import ParameterError
 from cvtsim.io.vehiclefile import load_vehicle
 from cvtsim.model import cvt_parts, phases
 from cvtsim.model.model import Model
-from cvtsim.params.vehicle import ParameterError
 from cvtsim.physics.cvt import SHIFTING
 from cvtsim.physics.parts import shift
 from cvtsim.physics.parts.shift_fit import fit_shift_curve, fitted_engine_speed, flat_shift_fit

@@ -11,8 +11,9 @@ from hypothesis import strategies as st
 
 from cvtsim.analysis.optimum import optimize
 from cvtsim.analysis.traction_limit import traction_limited_ratio
+from cvtsim.errors import ParameterError
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
-from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.params.vehicle import RunSettings
 from cvtsim.physics import cvt
 from cvtsim.simulate import simulate
 from tests.support.strategies import vehicles

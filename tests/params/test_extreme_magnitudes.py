@@ -11,9 +11,10 @@ import warnings
 import pytest
 from hypothesis import HealthCheck, given, settings
 
+from cvtsim.errors import ParameterError
 from cvtsim.io.vehiclefile import reference_vehicle
 from cvtsim.params.magnitudes import MIN_DRAG_SPEED
-from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.params.vehicle import RunSettings
 from cvtsim.simulate import simulate
 from tests.support.alarm import with_guard
 from tests.support.cli import user_error

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from cvtsim import constants
+from cvtsim.errors import CvtsimWarning, ParameterError
 from cvtsim.io.vehiclefile import reference_vehicle
 from cvtsim.params import metadata, validation, vehicle
 from cvtsim.params.checks import (
@@ -18,7 +19,7 @@ from cvtsim.params.checks import (
     check_vehicle,
 )
 from cvtsim.params.fields import FIELDS, field_info
-from cvtsim.params.vehicle import CvtsimWarning, ParameterError, RunSettings, Vehicle
+from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.physics import cvt, traction
 from cvtsim.units import KINDS
 

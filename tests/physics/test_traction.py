@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from cvtsim.params.vehicle import GRAVITY
+from cvtsim.constants import GRAVITY
 from cvtsim.physics import traction
 from cvtsim.physics.traction import (
     available_tractive_force,

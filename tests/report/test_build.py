@@ -13,7 +13,8 @@ import re
 
 import pytest
 
-from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.errors import ParameterError
+from cvtsim.params.vehicle import RunSettings
 from cvtsim.report import build as report
 
 SOLVER = "exact"  # the report's structure is the same for both; exact is quick

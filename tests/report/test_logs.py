@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from cvtsim.analysis.calibration.synthetic import format_log, synthetic_samples
-from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.errors import ParameterError
+from cvtsim.params.vehicle import RunSettings
 from cvtsim.report import build as report
 from cvtsim.report import logs as report_log
 from cvtsim.viz import log_plots as plots_log

@@ -14,7 +14,8 @@ import pytest
 
 from cvtsim.analysis.optimum import optimize
 from cvtsim.analysis.ratios import SWEEP_POINTS, parse_sweep_ratios, sweep_ratios
-from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.errors import ParameterError
+from cvtsim.params.vehicle import RunSettings
 from cvtsim.report import build as report
 from cvtsim.viz import plots
 

@@ -6,7 +6,7 @@ import os
 import pytest
 
 from cvtsim.analysis import sweep as sweeps
-from cvtsim.results.run import write_new_file
+from cvtsim.io.files import write_new_file
 from cvtsim.simulate import simulate
 
 

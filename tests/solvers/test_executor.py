@@ -13,7 +13,7 @@ import time
 import numpy as np
 import pytest
 
-from cvtsim.params.vehicle import ParameterError
+from cvtsim.errors import ParameterError
 from cvtsim.simulate import simulate_batch
 from cvtsim.solvers import executor as ex
 from cvtsim.solvers.executor import (

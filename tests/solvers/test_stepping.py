@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
+from cvtsim.errors import ParameterError
 from cvtsim.model.limits import slip_onset, top_speed
 from cvtsim.model.model import Model
-from cvtsim.params.vehicle import ParameterError, RunSettings
+from cvtsim.params.vehicle import RunSettings
 from cvtsim.physics import cvt
 from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
 from cvtsim.solvers.stepping import simulate_stepping
@@ -271,7 +272,7 @@ def test_a_step_that_skips_a_phase_is_warned_of(reference):
     # Issue 10, item 7: at 1 s the reference run's low phase (shorter than that)
     # has no step, so its equations are never evaluated: one warning naming
     # time_step and the phase. At 0.1 s every phase has a step: no warning.
-    from cvtsim.params.vehicle import CvtsimWarning
+    from cvtsim.errors import CvtsimWarning
 
     with pytest.warns(CvtsimWarning, match=r"^time_step = 1 s: no step falls in the low phase"):
         run = simulate_stepping(reference, 8.0314, RunSettings(time_step=1.0))

@@ -3,7 +3,8 @@
 from hypothesis import assume
 from hypothesis import strategies as st
 
-from cvtsim.params.vehicle import ParameterError, Vehicle
+from cvtsim.errors import ParameterError
+from cvtsim.params.vehicle import Vehicle
 
 
 @st.composite

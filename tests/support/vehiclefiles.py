@@ -6,7 +6,8 @@ from importlib import resources
 
 import pytest
 
-from cvtsim.io.vehiclefile import VehicleFileError, load_vehicle
+from cvtsim.errors import VehicleFileError
+from cvtsim.io.vehiclefile import load_vehicle
 
 REFERENCE_TEXT = resources.files("cvtsim").joinpath("data", "reference.toml").read_text()
 

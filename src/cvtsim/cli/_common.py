@@ -50,7 +50,8 @@ class QuantityParam(click.ParamType):
     def convert(self, value, param, ctx):
         if isinstance(value, float):
             return value
-        from cvtsim.units import KINDS, UnitError, parse_quantity  # noqa: PLC0415
+        from cvtsim.errors import UnitError  # noqa: PLC0415
+        from cvtsim.units import KINDS, parse_quantity  # noqa: PLC0415
 
         option = option_name(param)
         try:
@@ -194,7 +195,7 @@ RUN_OPTIONS = {"distance": ("--distance", "length"), "time_step": ("--dt", "time
 def apply_run_options(settings, **options):
     """``settings`` (a :class:`~cvtsim.params.vehicle.RunSettings`) with the options
     that were given (None: keep the file's)."""
-    from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
+    from cvtsim.errors import ParameterError  # noqa: PLC0415
     from cvtsim.units import KINDS  # noqa: PLC0415
 
     changes = {k: v for k, v in options.items() if v is not None}
@@ -295,7 +296,7 @@ def fixed(value, decimals: int) -> str:
 
 def parse_ratios_option(text: str, option: str = "--ratios"):
     from cvtsim.analysis.ratios import parse_ratios  # noqa: PLC0415
-    from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
+    from cvtsim.errors import ParameterError  # noqa: PLC0415
 
     try:
         return parse_ratios(text)

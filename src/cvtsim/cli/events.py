@@ -54,7 +54,7 @@ def with_max_time(settings, max_time):
         return settings
     import dataclasses  # noqa: PLC0415
 
-    from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
+    from cvtsim.errors import ParameterError  # noqa: PLC0415
 
     try:
         return dataclasses.replace(settings, max_time=max_time)

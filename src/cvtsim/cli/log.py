@@ -41,7 +41,8 @@ def channel_pairs(values, option: str, what: str) -> dict:
 
 def _window(text):
     """``START:END`` in the log's time [s] (either may be empty)."""
-    from cvtsim.units import UnitError, parse_quantity  # noqa: PLC0415
+    from cvtsim.errors import UnitError  # noqa: PLC0415
+    from cvtsim.units import parse_quantity  # noqa: PLC0415
 
     if text is None:
         return None
@@ -303,8 +304,9 @@ def _param(name):
 
 
 def _bounds_map(values, free) -> dict:
+    from cvtsim.errors import UnitError  # noqa: PLC0415
     from cvtsim.io.vehiclefile import FIELD_SECTION, SCHEMA  # noqa: PLC0415
-    from cvtsim.units import UnitError, parse_quantity  # noqa: PLC0415
+    from cvtsim.units import parse_quantity  # noqa: PLC0415
 
     out = {}
     for name, text in _pairs(values, "--bound", "LOWER:UPPER").items():
@@ -418,7 +420,7 @@ def report_log_options(command):
 def report_logs(logs, channel, unit, window, fit_free, run=None):
     """``(logs read, inputs to fit)`` for ``cvtsim report`` (None for either
     when not given); every problem a one-line CliError or LogError."""
-    from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
+    from cvtsim.errors import ParameterError  # noqa: PLC0415
 
     if not logs:
         for option, given in (("--channel", channel), ("--unit", unit), ("--window", window),

@@ -76,8 +76,10 @@ def _main(argv):
 def _is_user_error(error: BaseException) -> bool:
     """Whether ``error`` is cvtsim's report of bad input (imported here, not at
     start-up: whoever raised it has loaded these modules already)."""
-    from cvtsim.io.vehiclefile import VehicleFileError  # noqa: PLC0415
-    from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
+    from cvtsim.errors import (
+        ParameterError,  # noqa: PLC0415
+        VehicleFileError,  # noqa: PLC0415
+    )
 
     return isinstance(error, (ParameterError, VehicleFileError))
 

@@ -94,9 +94,9 @@ def parse_vary(texts) -> dict:
     of any sign: what the input allows is checked with the vehicle). A key
     given twice is refused."""
     from cvtsim.analysis.ratios import value_range  # noqa: PLC0415
+    from cvtsim.errors import ParameterError  # noqa: PLC0415
     from cvtsim.io.vehiclefile import parse_input  # noqa: PLC0415
     from cvtsim.params.fields import field_info  # noqa: PLC0415
-    from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
 
     out, given = {}, {}
     for text in texts or ():
@@ -129,7 +129,7 @@ def _sweep_grid(ratios, vary):
     """The grid of ``--ratios`` and ``--vary`` (the ratios first, varying
     slowest), refused in one line past :data:`cvtsim.analysis.grid.MAX_DESIGNS`."""
     from cvtsim.analysis.grid import DesignGrid  # noqa: PLC0415
-    from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
+    from cvtsim.errors import ParameterError  # noqa: PLC0415
 
     axes = parse_vary(vary)
     if ratios is not None:

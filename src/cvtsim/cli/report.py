@@ -61,7 +61,7 @@ def report_command(vehicle, sets, ratios, out_dir, distance, time_step, solver, 
       cvtsim report my_car.toml --log run3.csv --out review
       cvtsim report my_car.toml --log run3.csv --fit-free engagement_speed,shift_speed
     """
-    from cvtsim.params.vehicle import ParameterError  # noqa: PLC0415
+    from cvtsim.errors import ParameterError  # noqa: PLC0415
     from cvtsim.report import build as report_module  # noqa: PLC0415 - matplotlib: only here
 
     solver = check_solver(solver)

@@ -68,7 +68,7 @@ import numpy as np
 
 from cvtsim.constants import LOG_CHANNELS as CHANNELS
 from cvtsim.constants import road_speed_from_wheel_rpm
-from cvtsim.errors import CvtsimWarning, LogError, ParameterError  # noqa: F401 - re-exported: defined there
+from cvtsim.errors import CvtsimWarning, LogError
 from cvtsim.io.logclean import clean_channel, find_quantum
 from cvtsim.io.logrows import open_text, read_header, read_rows
 from cvtsim.io.logrun import find_run

@@ -52,7 +52,7 @@ import warnings
 from pathlib import Path
 from typing import NamedTuple
 
-from cvtsim.errors import NOTHING, CvtsimWarning, ParameterError, UnitError, VehicleFileError, show_value  # noqa: F401 - re-exported: defined there
+from cvtsim.errors import NOTHING, CvtsimWarning, ParameterError, UnitError, VehicleFileError, show_value
 from cvtsim.io import builtins
 from cvtsim.io.partsfile import apply_part_inputs, parse_part_input, parse_parts, part_key
 from cvtsim.io.tomlfile import decode_text, parse_toml, read_file_bytes

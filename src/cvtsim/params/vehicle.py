@@ -11,8 +11,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from cvtsim.constants import BAJA_DISTANCE, GRAVITY  # noqa: F401 - re-exported: defined there
-from cvtsim.errors import CvtsimWarning, ParameterError  # noqa: F401 - re-exported: defined there
+from cvtsim.constants import BAJA_DISTANCE, GRAVITY
+from cvtsim.errors import ParameterError
 from cvtsim.params.metadata import (
     CHOICES,
     COEFFICIENTS,

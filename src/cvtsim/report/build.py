@@ -39,13 +39,14 @@ from cvtsim.analysis.optimum import OptimumResult, optimize
 from cvtsim.analysis.ratios import as_ratios, parse_sweep_ratios, sweep_ratios
 from cvtsim.analysis.sweep import sweep
 from cvtsim.analysis.traction_curves import traction_curves
+from cvtsim.errors import ParameterError
 from cvtsim.io.files import write_new_file
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.report import cvt as report_cvt
 from cvtsim.report.folder import save_figure, write_folder
 from cvtsim.report.page import FIGURES, STUDY_FIGURES, html_page, study_section
 from cvtsim.report.tables import distance_heading, table_csv, table_markdown, table_row
-from cvtsim.results.run import json_ready
+from cvtsim.results.export import json_ready
 from cvtsim.simulate import default_solver, simulate
 from cvtsim.viz import plots
 

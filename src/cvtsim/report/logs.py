@@ -24,9 +24,10 @@ from pathlib import Path
 from cvtsim.analysis.calibration.bounds import check_free
 from cvtsim.analysis.calibration.fitting import FitResult, fit
 from cvtsim.analysis.calibration.overlay import LogComparison, compare_log
+from cvtsim.errors import ParameterError
 from cvtsim.io.logs import Log, read_log
 from cvtsim.io.vehiclefile import field_unit
-from cvtsim.params.vehicle import ParameterError, Vehicle
+from cvtsim.params.vehicle import Vehicle
 from cvtsim.report.page import figure_html
 from cvtsim.report.tables import html_table
 from cvtsim.viz import log_plots as plots_log

@@ -11,9 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cvtsim.io.files import write_new_file, write_or_return  # noqa: F401 - re-exported: defined there
 from cvtsim.params.vehicle import RunSettings, Vehicle
-from cvtsim.results.export import Column, Exportable, flag_cell, json_ready, require_pandas, text_cell  # noqa: F401
+from cvtsim.results.export import Column, Exportable, flag_cell, text_cell
 
 #: Time-series columns: nomenclature name and unit, in CSV order.
 SERIES_COLUMNS = (

@@ -11,7 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from cvtsim.analysis.events.pulling import pull
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.errors import ParameterError
+from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.results.export import Exportable, json_ready
 from cvtsim.results.run import RunResult
 from cvtsim.simulate import check_constant_hitch, simulate

@@ -22,10 +22,11 @@ from cvtsim.analysis.tuning.scoring import (
     references,
     score,
 )
+from cvtsim.errors import ParameterError
+from cvtsim.io.files import write_or_return
 from cvtsim.io.studyfile import Event, Study
 from cvtsim.io.studyparts import design_vehicle, input_unit, shown_column, shown_value
-from cvtsim.params.vehicle import ParameterError
-from cvtsim.results.run import json_ready, write_or_return
+from cvtsim.results.export import json_ready
 
 #: The figures of a study's robust choice (see :meth:`TuneResult.robust_figure`).
 ROBUST_FIGURES = ("slip_map", "robust_times", "sensitivity")

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cvtsim.errors import ParameterError
 from cvtsim.io import studyparts
 from cvtsim.io.studyfile import Event, Study
-from cvtsim.params.vehicle import ParameterError
 
 # -- evaluating designs -----------------------------------------------------------------
 

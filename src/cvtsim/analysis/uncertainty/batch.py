@@ -18,7 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cvtsim.analysis.uncertainty.stats import reduce_rows
-from cvtsim.params.vehicle import ParameterError, RunSettings, Vehicle
+from cvtsim.errors import ParameterError
+from cvtsim.params.vehicle import RunSettings, Vehicle
 
 #: The most runs (designs x samples) of one chunk: its tables' memory.
 CHUNK_RUNS = 20_000

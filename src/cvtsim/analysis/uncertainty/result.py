@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cvtsim.analysis.uncertainty.stats import level_name
+from cvtsim.errors import ParameterError
 from cvtsim.params.fields import field_info
-from cvtsim.params.vehicle import ParameterError
 from cvtsim.results.export import Column, Exportable, flag_cell
 
 
