@@ -288,6 +288,13 @@ def test_the_host_has_its_threads_after_a_batch(workers, reference, request):
     # time, the count is taken in a fresh process.)
     if threading.active_count() > 1 and not forks_here(request):
         return
+    # numpy's BLAS keeps a pool of native threads for the process, started or
+    # resized on first use (a fresh process's first batch may start them): the
+    # Python threads are counted around the first batch, and the native ones
+    # around a second, so that no batch leaves a thread behind it.
+    python_threads = threading.active_count()
+    simulate_batch(reference, np.linspace(7.0, 8.0, 2048), workers=workers)
+    assert threading.active_count() == python_threads
     before = threading.active_count(), _os_threads()
     simulate_batch(reference, np.linspace(7.0, 8.0, 2048), workers=workers)
     assert (threading.active_count(), _os_threads()) == before
