@@ -4,10 +4,12 @@ root scanner, shared by both solvers, the studies and the figures.
 A gripping run visits every speed from where it starts to its top speed, so
 its top speed is the first zero of eq 15 (or the governed speed, or a phase
 change where eq 15 jumps to zero or below: the car is held there), and it
-slips exactly where eq 15 first exceeds eq 28 below that. Both are found for
-a whole batch of designs at once: every (design, phase) pair the run passes
-through is sampled, and the first sign change is polished by the Illinois
-method. Everything goes through :func:`cvtsim.model.phases.grip`.
+slips exactly where eq 15 first exceeds eq 28 below that; its front wheels
+lift where eq 1's front axle load at eq 15's acceleration first falls to
+zero below both (:func:`cvtsim.model.lift.grip_front_load`). All are found
+for a whole batch of designs at once: every (design, phase) pair the run
+passes through is sampled, and the first sign change is polished by the
+Illinois method. Everything goes through :func:`cvtsim.model.phases.grip`.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from enum import IntEnum
 import numpy as np
 
 from cvtsim.model import phases
+from cvtsim.model.lift import grip_front_load
 from cvtsim.model.accuracy import DEFAULT_ACCURACY, Accuracy
 from cvtsim.model.model import INPUTS, Model
 from cvtsim.physics.cvt import GOVERNED, PHASES
@@ -32,6 +35,7 @@ class Stop(IntEnum):
     NONE = 3  #: eq 15 not positive at rest: the car cannot start
     ONSET = 4  #: the tyres begin to slip
     DECEL = 5  #: eq 15 <= 0 where the stretch starts (above its top speed)
+    LIFT = 6  #: the front wheels lift (eq 1's front axle load falls to zero)
 
 
 #: What each way of ending names as the top speed's limit.
@@ -39,7 +43,7 @@ LIMIT_NAMES = {Stop.GOVERNOR: "governor", Stop.RESISTANCE: "resistance",
                Stop.HOLD: "phase_boundary", Stop.NONE: "none", Stop.DECEL: "resistance"}
 
 #: The same as plain ints (fast to compare and to store in arrays).
-GOVERNOR, RESISTANCE, HOLD, NONE, ONSET, DECEL = (int(k) for k in Stop)
+GOVERNOR, RESISTANCE, HOLD, NONE, ONSET, DECEL, LIFT = (int(k) for k in Stop)
 
 
 def is_one_of(kind, *kinds):
@@ -121,19 +125,23 @@ def slip_margin(model, v, phase):
 
 
 def polish(model, phase, which, xl, xr, shift=0.0, acc: Accuracy = DEFAULT_ACCURACY):
-    """Root of eq 15 (``which`` = 0) or of the slip margin (1) minus ``shift``
-    in [xl, xr], where it changes sign, for designs all in ``phase``."""
+    """Root of eq 15 (``which`` = 0) or of the slip margin (1), or of
+    ``which(model, phase, v)`` (a function of the speed in a phase), minus
+    ``shift`` in [xl, xr], where it changes sign, for designs all in ``phase``."""
     width = xr - xl
 
     def g(x):
-        return phases.grip(model, phase, xl + x * width)[which] - shift
+        v = xl + x * width
+        return (which(model, phase, v) if callable(which)
+                else phases.grip(model, phase, v)[which]) - shift
 
     x = illinois(g, g(np.zeros_like(xl)), g(np.ones_like(xl)), acc)
     return xl + x * width
 
 
 def polish_in_phases(model, which, phase, xl, xr, shift=None, acc=DEFAULT_ACCURACY):
-    """:func:`polish` for roots each in its own phase (one a design of ``model``)."""
+    """:func:`polish` for roots each in its own phase (one a design of ``model``;
+    ``which`` as there)."""
     root = np.empty(len(xl))
     shift = np.zeros(len(xl)) if shift is None else shift
     for p in np.unique(phase):
@@ -224,46 +232,50 @@ def _refine_peaks(pairs, x, a, margin, phase, threshold, iterations: int = 40):
 
 
 def scan(model, v_from, acc: Accuracy = DEFAULT_ACCURACY):
-    """Where gripping runs from ``v_from`` (one a design) stop accelerating
-    and where they first slip: :func:`scan_at` with ``acc.coarse_samples``
-    per phase, and again with ``acc.samples`` for the designs where the
-    coarse samples cannot rule out a sign change between them. Batches of
-    fewer than ``acc.coarse_min`` designs are sampled at ``acc.samples`` at
-    once. Returns ``(top, kind, onset)`` (see :func:`scan_at`)."""
+    """Where gripping runs from ``v_from`` (one a design) stop accelerating,
+    where they first slip and where their front wheels lift:
+    :func:`scan_at` with ``acc.coarse_samples`` per phase, and again with
+    ``acc.samples`` for the designs where the coarse samples cannot rule out
+    a sign change between them. Batches of fewer than ``acc.coarse_min``
+    designs are sampled at ``acc.samples`` at once. Returns ``(top, kind,
+    onset, lift)`` (see :func:`scan_at`)."""
     bounds = model.bounds()
     if acc.coarse_samples >= acc.samples or len(model) < acc.coarse_min:
-        return scan_at(model, bounds, v_from, acc, acc.samples)[:3]
-    top, kind, onset, unsure = scan_at(model, bounds, v_from, acc, acc.coarse_samples,
-                                       check=True)
+        return scan_at(model, bounds, v_from, acc, acc.samples)[:4]
+    top, kind, onset, lift, unsure = scan_at(model, bounds, v_from, acc, acc.coarse_samples,
+                                             check=True)
     if unsure.any():
         k = np.nonzero(unsure)[0]
-        top[k], kind[k], onset[k] = scan_at(model.take(k), bounds[k], v_from[k], acc,
-                                            acc.samples)[:3]
-    return top, kind, onset
+        top[k], kind[k], onset[k], lift[k] = scan_at(model.take(k), bounds[k], v_from[k], acc,
+                                                     acc.samples)[:4]
+    return top, kind, onset, lift
 
 
 def scan_at(model, bounds, v_from, acc, samples, check=False):
     """Where gripping runs from ``v_from`` stop accelerating and where they
     first slip, sampling each phase at ``samples`` points.
 
-    Returns ``(top, kind, onset)``: the top speed and how it is reached (a
-    :class:`Stop`: the governor, a root of eq 15, held at a phase change
-    where eq 15 jumps to <= 0, cannot start, or eq 15 already <= 0 at
-    ``v_from``), and the first speed at which eq 15 exceeds eq 28 (NaN if
-    none below the top speed). With ``check``, also which designs have a
-    pair whose samples of eq 15 or of the margin may hide a sign change
-    (:func:`may_hide_a_root`).
+    Returns ``(top, kind, onset, lift, unsure)``: the top speed and how it
+    is reached (a :class:`Stop`: the governor, a root of eq 15, held at a
+    phase change where eq 15 jumps to <= 0, cannot start, or eq 15 already
+    <= 0 at ``v_from``), the first speed at which eq 15 exceeds eq 28 (NaN
+    if none below the top speed), and the first at which eq 1's front axle
+    load at eq 15's acceleration is at most zero (NaN if none below the top
+    speed and the onset: :func:`lift_scan`). With ``check``, ``unsure`` says
+    which designs have a pair whose samples of eq 15, of the margin or of
+    the front load may hide a sign change (:func:`may_hide_a_root`).
     """
     n = len(model)
     top = bounds[:, 4].copy()
     kind = np.full(n, int(GOVERNOR))
     onset = np.full(n, np.nan)
+    lift = np.full(n, np.nan)
     unsure = np.zeros(n, dtype=bool)
     lo = np.maximum(bounds[:, :4], v_from[:, None])
     hi = bounds[:, 1:]
     phase, row = np.nonzero((hi > lo).T)  # the pairs, by phase (each phase a slice)
     if row.size == 0:
-        return top, kind, onset, unsure
+        return top, kind, onset, lift, unsure
     lo, hi = lo[row, phase], hi[row, phase]
     x = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, samples)
     pairs = model.take(row)
@@ -332,16 +344,54 @@ def scan_at(model, bounds, v_from, acc, samples, check=False):
             a_slide = phases.slide(sub, 0, np.zeros(k.size), np.zeros(k.size))[0]
             k = k[a_slide <= 0.0]
             onset[k], top[k], kind[k] = np.nan, 0.0, NONE
+    front = lift_scan(model, pairs, row, phase, x, a, top, kind, onset, top_phase, lift, acc)
     if check:
         # Only the pairs up to the one holding the top speed, and for the
-        # onset up to the one where the margin first exceeds zero, matter.
+        # onset and the front lift (which ends a stretch only before the
+        # onset) up to the one where the margin first exceeds zero, matter.
         onset_phase = top_phase.copy()
         if j.size:
             onset_phase[row[j]] = phase[j]
         matters = ((hides_top & (phase <= top_phase[row]))
-                   | (hides_onset & (phase <= onset_phase[row])))
+                   | ((hides_onset | may_hide_a_root(front)) & (phase <= onset_phase[row])))
         unsure[row[matters]] = True
-    return top, kind, onset, unsure
+    return top, kind, onset, lift, unsure
+
+
+def lift_scan(model, pairs, row, phase, x, a, top, kind, onset, top_phase, lift, acc):
+    """Where the front wheels of gripping runs first lift: the first sample
+    of each design's pairs (speeds ``x``, eq 15 ``a``, the pairs' designs
+    ``pairs`` of rows ``row`` of ``model``) at which eq 1's front axle load
+    (:func:`cvtsim.model.phases.front_load`) is at most zero, polished to
+    its root (:func:`cvtsim.model.lift.grip_front_load`), put into ``lift``
+    (in place) where it comes below the top speed and not after the slip
+    onset. Returns the front loads sampled up to the onset, each held
+    beyond it at its last value there (past the onset the tyres slide, and
+    eq 15 no longer moves the car)."""
+    front = phases.front_load(pairs.take(slice(None), column=True), x, a)
+    # The samples up to the onset, and the first beyond it (a root between
+    # them may lie below it).
+    before = ~(x > onset[row][:, None])
+    upto = before.copy()
+    upto[:, 1:] |= before[:, :-1]
+    low = (front <= 0.0) & upto
+    j = first_per_row(row, low.any(axis=1) & (phase <= top_phase[row]))
+    if j.size:
+        k = np.argmax(low[j], axis=1)
+        at = x[j, k].copy()
+        inexact = (k > 0) & (front[j, k] != 0.0)
+        if inexact.any():
+            js, ks = j[inexact], k[inexact]
+            at[inexact] = polish_in_phases(model.take(row[js]), grip_front_load, phase[js],
+                                           x[js, ks - 1], x[js, ks], acc=acc)
+        i = row[j]
+        first = ((at < np.where(phase[j] == top_phase[i], top[i], np.inf))
+                 & ~(at > onset[i]) & (kind[i] != NONE))
+        lift[i[first]] = at[first]
+    if before.all():
+        return front
+    last = np.maximum.accumulate(np.where(before, np.arange(x.shape[1]), 0), axis=1)
+    return np.take_along_axis(front, last, axis=1)
 
 
 # -- one run ------------------------------------------------------------------------
@@ -367,7 +417,7 @@ def top_speed(model, acc: Accuracy = DEFAULT_ACCURACY):
     when eq 15 is not positive even at rest); ``finite`` says whether the
     speed is reached in finite time (not where eq 15 falls smoothly to zero).
     """
-    top, kind, _ = scan(batch_of_one(model), np.zeros(1), acc)
+    top, kind = scan(batch_of_one(model), np.zeros(1), acc)[:2]
     stop = Stop(int(kind[0]))
     return float(top[0]), LIMIT_NAMES[stop], stop in (GOVERNOR, HOLD)
 
@@ -377,6 +427,15 @@ def slip_onset(model, acc: Accuracy = DEFAULT_ACCURACY):
     or ``None``."""
     onset = scan(batch_of_one(model), np.zeros(1), acc)[2][0]
     return None if np.isnan(onset) else float(onset)
+
+
+def front_lift(model, acc: Accuracy = DEFAULT_ACCURACY):
+    """The vehicle speed at which the front wheels of a gripping run of one
+    design from rest first lift (eq 1's front axle load at eq 15's
+    acceleration falls to zero, below the top speed and the slip onset), or
+    ``None``."""
+    lift = scan(batch_of_one(model), np.zeros(1), acc)[3][0]
+    return None if np.isnan(lift) else float(lift)
 
 
 def onset_phase(model, speed) -> str:

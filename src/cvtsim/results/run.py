@@ -40,6 +40,8 @@ SERIES_COLUMNS = (
 COMPLETED = "completed"
 CANNOT_START = "cannot_start"
 DISTANCE_NOT_COVERED = "distance_not_covered"
+#: The run ended where the front wheels lift (eq 1's front axle load at zero).
+FRONT_LIFT = "front_lift"
 
 
 @dataclass(frozen=True)
@@ -72,7 +74,9 @@ class RunResult(Exportable):
     """One simulated run. Times [s], distances [m], speeds [m/s].
 
     ``traversal_time`` and ``speed_at_distance`` are ``None`` when the run
-    did not cover ``settings.distance`` (``status`` and ``message`` say why);
+    did not cover ``settings.distance`` (``status`` and ``message`` say why:
+    ``"cannot_start"``, ``"distance_not_covered"`` within ``max_time``, or
+    ``"front_lift"``, the run ended where the front wheels lift);
     ``time_to_top_speed`` and ``distance_to_top_speed`` are ``None`` when the
     top speed is only approached (the resistances balance the drive there).
     """

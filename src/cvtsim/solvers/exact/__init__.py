@@ -25,12 +25,14 @@ import numpy as np
 
 from cvtsim.model import phases
 from cvtsim.model.accuracy import DEFAULT_ACCURACY, Accuracy
+from cvtsim.model.lift import front_lift_message
 from cvtsim.model.limits import LIMIT_NAMES, Stop, cannot_start_message
 from cvtsim.model.model import Model
 from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.results.run import (
     CANNOT_START,
     DISTANCE_NOT_COVERED,
+    FRONT_LIFT,
     BatchSummary,
     PhaseSpan,
     RunResult,
@@ -115,6 +117,16 @@ def _spins_at_rest(model, status):
     return out
 
 
+def _lift_message(model, lift):
+    """Where a single run's front wheels lifted (``lift``, the
+    :class:`cvtsim.solvers.exact.batch.Lifts` of a batch of one)."""
+    v, w, sliding = float(lift.speed[0]), float(lift.surface_speed[0]), bool(lift.sliding[0])
+    phase = int(phases.phase_at(model, w))
+    a = (phases.slide(model, phase, v, w)[0] if sliding
+         else phases.grip(model, phase, v, margin=False))
+    return front_lift_message(model, v, float(a), phase, sliding)
+
+
 def _opt(x):
     x = float(x)
     return None if math.isnan(x) else x
@@ -163,7 +175,8 @@ def simulate_exact(vehicle: Vehicle, gearbox_ratio: float | None = None,
     return RunResult(
         vehicle=vehicle, gearbox_ratio=ratio, settings=settings, solver="exact",
         status=status,
-        message=cannot_start_message(model) if status == CANNOT_START else (
+        message=cannot_start_message(model) if status == CANNOT_START else
+        _lift_message(model, out.lift) if status == FRONT_LIFT else (
             f"the tyres slipped and gripped again more than {accuracy.max_slides} times; "
             "the run was stopped there" if out.unresolved[0] else
             f"the run did not cover {settings.distance:.6g} m within max_time = "

@@ -1,7 +1,8 @@
 """The exact solver's whole run, for a batch of designs: gripping stretches
 (:mod:`.quadrature`), slides (:mod:`.sliding`) and, rarely, a slowdown from
 above the top speed (:mod:`.decel`), in turn until no design slips on; and
-the split of a large batch over an executor."""
+the split of a large batch over an executor. A run whose front wheels lift
+(in any of them) ends there."""
 
 from __future__ import annotations
 
@@ -10,8 +11,8 @@ from functools import partial
 
 import numpy as np
 
-from cvtsim.model.limits import DECEL, GOVERNOR, HOLD, NONE, ONSET, is_one_of
-from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED
+from cvtsim.model.limits import DECEL, GOVERNOR, HOLD, LIFT, NONE, ONSET, is_one_of
+from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, FRONT_LIFT
 from cvtsim.solvers.exact.decel import decel
 from cvtsim.solvers.exact.quadrature import Segment, grip, grip_blocks
 from cvtsim.solvers.exact.sliding import slide_batch
@@ -35,6 +36,31 @@ class Outcome:
     first: Segment
     #: runs stopped by ``Accuracy.max_slides``
     unresolved: np.ndarray
+    #: where the front wheels lift (NaN: they do not, within the run): the
+    #: time, the vehicle speed and the tyre surface speed [s, m/s], and
+    #: whether the tyres were sliding then
+    lift: "Lifts"
+
+
+@dataclass
+class Lifts:
+    """Where each design's front wheels lift, as the run's pieces find it."""
+
+    time: np.ndarray
+    speed: np.ndarray
+    surface_speed: np.ndarray
+    sliding: np.ndarray
+
+    @classmethod
+    def none(cls, n):
+        """No design's front wheels lift (yet)."""
+        return cls(np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan),
+                   np.zeros(n, dtype=bool))
+
+    def found(self, rows, time, speed, surface_speed, sliding=False):
+        """The designs ``rows`` lift at ``time``, ``speed`` and ``surface_speed``."""
+        self.time[rows], self.speed[rows] = time, speed
+        self.surface_speed[rows], self.sliding[rows] = surface_speed, sliding
 
 
 def solve(model, settings, acc, record=False) -> Outcome:
@@ -49,6 +75,9 @@ def solve(model, settings, acc, record=False) -> Outcome:
     seg = grip_pass(model, zeros, zeros, zeros, distance, acc)
     traversal = seg.traversal.copy()
     v_dist = seg.speed_at_distance.copy()
+    lifts = Lifts.none(n)
+    k = np.nonzero(seg.kind == LIFT)[0]
+    lifts.found(k, seg.t_end[k], seg.top[k], seg.top[k])
     finite = is_one_of(seg.kind, GOVERNOR, HOLD)
     t_top = np.where(finite, seg.t_end, np.nan)
     s_top = np.where(finite, seg.s_end, np.nan)
@@ -88,7 +117,9 @@ def solve(model, settings, acc, record=False) -> Outcome:
                     float(t[j]), float(s[j]), float(v[j]), float(run.t_end[j]),
                     float(run.s_end[j]), float(run.v_end[j]), run.steps[j],
                     bool(run.timed_out[j]))))
-        keep = ~run.timed_out
+        k = np.nonzero(run.lifted)[0]
+        lifts.found(idx[k], run.t_end[k], run.v_end[k], run.w_end[k], True)
+        keep = ~run.timed_out & ~run.lifted
         idx, run_t, run_s, run_v = idx[keep], run.t_end[keep], run.s_end[keep], run.v_end[keep]
         if idx.size == 0:
             break
@@ -104,11 +135,15 @@ def solve(model, settings, acc, record=False) -> Outcome:
                 traversal[i], v_dist[i] = dec.traversal, dec.speed_at_distance
             if dec.t_top is not None:
                 t_top[i], s_top[i] = dec.t_top, dec.s_top
+            if dec.lifted:
+                lifts.found(i, dec.t_end, dec.v_end, dec.v_end)
             if record:
                 parts[i].append(("decel", dec))
         new = np.isnan(traversal[idx]) & ~np.isnan(nxt.traversal)
         traversal[idx[new]] = nxt.traversal[new]
         v_dist[idx[new]] = nxt.speed_at_distance[new]
+        k = np.nonzero(nxt.kind == LIFT)[0]
+        lifts.found(idx[k], nxt.t_end[k], nxt.top[k], nxt.top[k])
         fin = is_one_of(nxt.kind, GOVERNOR, HOLD)
         t_top[idx[fin]] = nxt.t_end[fin]
         s_top[idx[fin]] = nxt.s_end[fin]
@@ -137,13 +172,22 @@ def solve(model, settings, acc, record=False) -> Outcome:
     # to max_time): the run goes on to max_time, as the stepping solver's.
     end[is_one_of(seg.top_kind, GOVERNOR, HOLD) & np.isnan(t_top) & ~cannot] = max_time
     end = np.minimum(end, max_time)
+    # The front wheels lifting ends the run there, if it comes before the
+    # run's end: within max_time, and before the distance or with a top
+    # speed reachable in finite time still to come (a design stops being
+    # integrated where it lifts, so its top speed is not reached then).
+    lifted = (~(lifts.time >= max_time) & ~np.isnan(lifts.time)
+              & (np.isnan(traversal) | is_one_of(seg.top_kind, GOVERNOR, HOLD)))
+    status[lifted] = FRONT_LIFT
+    end[lifted] = lifts.time[lifted]
+    lifts.time[~lifted] = np.nan
     # The run ends at the distance or the top speed, whichever comes last: a
     # slide still going on then counts up to there.
     slip_time = np.zeros(n)
     for i, t0, t1 in slides_at:
         slip_time[i] += np.maximum(np.minimum(t1, end[i]) - t0, 0.0)
     return Outcome(traversal, v_dist, top_speed, seg.top_kind, t_top, s_top,
-                   slip_time, status, end, parts, seg, unresolved)
+                   slip_time, status, end, parts, seg, unresolved, lifts)
 
 
 @dataclass

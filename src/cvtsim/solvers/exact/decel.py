@@ -1,7 +1,9 @@
 """The exact solver's rare case of a gripping run that starts above its top
 speed (a slide, whose eq 28 leaves drag out, carried the car past it): it
 slows down, gripping, with ``dv/dt = a(v) < 0`` (eq 15) integrated by
-scipy's ``solve_ivp`` (DOP853), one design at a time, phase by phase."""
+scipy's ``solve_ivp`` (DOP853), one design at a time, phase by phase, to
+where its front wheels lift if they do (eq 1's front axle load at zero: the
+drag's moment at speed)."""
 
 from __future__ import annotations
 
@@ -10,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cvtsim.model import phases
+from cvtsim.model.lift import grip_front_load
 from cvtsim.model.limits import GOVERNOR, HOLD, RESISTANCE
 
 
@@ -23,6 +26,7 @@ class Decel:
     t_end: float
     s_end: float
     v_end: float
+    lifted: bool = False  #: ended where the front wheels lift
 
 
 def decel(model, t0, s0, v0, distance, max_time, acc, top, top_kind):
@@ -37,6 +41,7 @@ def decel(model, t0, s0, v0, distance, max_time, acc, top, top_kind):
     y = np.array([v0, s0])
     t = t0
     traversal = speed = t_top = s_top = None
+    lifted = False
     pieces = []
     while True:
         def rhs(_, z, p=phase):
@@ -51,10 +56,14 @@ def decel(model, t0, s0, v0, distance, max_time, acc, top, top_kind):
         def settle(_, z):
             return z[0] - top
 
+        def lift(_, z, p=phase):
+            return float(grip_front_load(model, p, z[0]))
+
         down.terminal, down.direction = True, -1
         reach.terminal, reach.direction = top_kind == RESISTANCE, 1
         settle.terminal, settle.direction = True, -1
-        events = [reach, down] + ([settle] if top_kind in (HOLD, GOVERNOR) else [])
+        lift.terminal, lift.direction = True, -1
+        events = [reach, down] + ([settle] if top_kind in (HOLD, GOVERNOR) else []) + [lift]
         sol = solve_ivp(rhs, (t, max_time), y, method="DOP853", rtol=acc.rtol,
                         atol=acc.atol, events=events, dense_output=True)
         t1 = float(sol.t[-1])
@@ -63,6 +72,9 @@ def decel(model, t0, s0, v0, distance, max_time, acc, top, top_kind):
             traversal = float(sol.t_events[0][0])
             speed = float(sol.y_events[0][0][0])
         y = sol.y[:, -1].copy()
+        if sol.t_events[-1].size:  # the front wheels lift: the run ends there
+            lifted = True
+            break
         if sol.status != 1 or (top_kind == RESISTANCE and traversal is not None):
             break
         if len(events) > 2 and sol.t_events[2].size:
@@ -84,6 +96,7 @@ def decel(model, t0, s0, v0, distance, max_time, acc, top, top_kind):
             break
         phase -= 1
         t = t1
-    return Decel(traversal, speed, t_top, s_top, pieces, float(t1), float(y[1]), float(y[0]))
+    return Decel(traversal, speed, t_top, s_top, pieces, float(t1), float(y[1]), float(y[0]),
+                 lifted)
 
 

@@ -38,7 +38,17 @@ from functools import lru_cache
 import numpy as np
 from numpy.polynomial.legendre import leggauss, legvander
 
-from cvtsim.model.limits import GOVERNOR, HOLD, ONSET, RESISTANCE, accel, in_phases, is_one_of, scan
+from cvtsim.model.limits import (
+    GOVERNOR,
+    HOLD,
+    LIFT,
+    ONSET,
+    RESISTANCE,
+    accel,
+    in_phases,
+    is_one_of,
+    scan,
+)
 from cvtsim.model.model import Model
 
 
@@ -241,15 +251,21 @@ class Segment:
 
 def grip(model, v0, t0, s0, distance, acc):
     """Integrate gripping runs from speeds ``v0`` (times ``t0``, distances ``s0``)
-    until they slip or reach their top speed; vectorised over the designs of
-    ``model``."""
+    until they slip, their front wheels lift or they reach their top speed;
+    vectorised over the designs of ``model``."""
     n = len(model)
     gl = gauss_legendre(acc.nodes)
     bounds = model.bounds()
-    top, kind, onset = scan(model, v0, acc)
+    top, kind, onset, lift = scan(model, v0, acc)
     slips = ~np.isnan(onset)
     stop = np.where(slips, onset, top)
     stop_kind = np.where(slips, ONSET, kind)
+    # The front wheels lifting first (the scan finds it below the onset and
+    # the top) ends the stretch there.
+    lifts = ~np.isnan(lift)
+    if lifts.any():
+        stop = np.where(lifts, lift, stop)
+        stop_kind = np.where(lifts, LIFT, stop_kind)
     phases = []
     # Every (ratio, phase) pair the stretch passes through, at once (by phase).
     lo = np.maximum(bounds[:, :4], v0[:, None])

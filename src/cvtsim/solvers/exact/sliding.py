@@ -8,7 +8,9 @@ size, in pieces inside which the tyre surface speed keeps its
 CVT phase (so the right-hand side is smooth in each): events located on the
 method's continuous extension end a piece where the surface speed is back
 down to the vehicle speed (grip), where it crosses a phase boundary, where
-the governor releases the wheels, and record the distance. The same reading
+the governor releases the wheels, where the front wheels lift (eq 1's front
+axle load at the sliding car's acceleration falls to zero: the run ends
+there), and record the distance. The same reading
 of the model also covers two rarer cases the stepping solver meets as a
 chatter:
 
@@ -87,6 +89,9 @@ class SlipBatch:
     speed_at_distance: np.ndarray
     timed_out: np.ndarray
     steps: list | None  #: per row: (phase, t_old, h, x_end, y_old, F) of each step
+    #: the slide ended where the front wheels lift (eq 1's front load at zero)
+    lifted: np.ndarray | None = None
+    w_end: np.ndarray | None = None  #: the tyre surface speed at the end [m/s]
 
 
 def slide_batch(model, t0, s0, v0, distance, max_time, acc, record=False, ends_at_distance=None):
@@ -120,7 +125,8 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
     integrate(slide, slide.t_out.copy(), slide.y_out.copy(), slide.f0, max_time, acc.first_step,
               acc.rtol, acc.atol)
     return SlipBatch(slide.t_out, slide.y_out[:, 2].copy(), slide.y_out[:, 0].copy(),
-                     slide.traversal, slide.v_dist, slide.timed, slide.steps)
+                     slide.traversal, slide.v_dist, slide.timed, slide.steps, slide.lifted,
+                     slide.y_out[:, 1].copy())
 
 
 class _Slide:
@@ -137,6 +143,7 @@ class _Slide:
         self.traversal = np.full(m, np.nan)
         self.v_dist = np.full(m, np.nan)
         self.timed = np.zeros(m, dtype=bool)
+        self.lifted = np.zeros(m, dtype=bool)
         self.steps = [[] for _ in range(m)] if record else None
         self.record, self.distance, self.max_time, self.acc = record, distance, max_time, acc
         # The state of the rows still sliding.
@@ -164,10 +171,15 @@ class _Slide:
         if locked.any():
             f[locked, 1] = f[locked, 0]
         self.f0 = f
+        # Eq 1's front axle load at the sliding car's acceleration, by row
+        # still sliding (above zero where a slide begins: the gripping
+        # stretch before it ended at the onset, where the car accelerated
+        # harder, eq 28 with mu rather than mu_k, with its front wheels down).
+        self.front = phases.front_load(model, y[:, 0], f[:, 0])
         self.reached = s0 >= distance
         self.ends = (np.zeros(m, dtype=bool) if ends_at_distance is None
                      else np.array(ends_at_distance, dtype=bool))
-        self.gripped = None
+        self.gripped = self.lifting = None
 
     # -- the driver's hooks -----------------------------------------------------------
     def step_cap(self, t, y, f):
@@ -192,7 +204,7 @@ class _Slide:
         self.hi_b = hi_b = self.bounds[a, np.minimum(qa + 1, 4)]
         gap0, gap1 = ya[:, 1] - ya[:, 0], y1a[:, 1] - y1a[:, 0]
         ha_, la_, pa_ = self.held[a], self.locked[a], self.parked[a]
-        cross = np.zeros((len(a), 9), dtype=bool)
+        cross = np.zeros((len(a), 10), dtype=bool)
         # Grip: the surface speed back down to the vehicle speed (from a gap
         # of zero too: wheels that stop spinning up as soon as they start).
         cross[:, 0] = ~la_ & (((gap0 >= 0.0) & (gap1 < 0.0)) | ((gap0 > 0.0) & (gap1 == 0.0)))
@@ -228,6 +240,10 @@ class _Slide:
         # The car comes to rest (eq 28 with mu_k braking it: too little grip
         # against the resistances).
         cross[:, 8] = ~pa_ & (ya[:, 0] > 0.0) & (y1a[:, 0] <= 0.0)
+        # The front wheels lift (eq 1's front load at the car's acceleration).
+        self.front1 = front1 = phases.front_load(model, step.y1[:, 0], step.f1[:, 0])
+        front0, front1 = self.front[taken], front1[taken]
+        cross[:, 9] = (front0 > 0.0) & (front1 <= 0.0)
         distance = self.distance
         self.hit = ~self.reached[taken] & (ya[:, 2] < distance) & (y1a[:, 2] >= distance)
         need = self.hit | self.record
@@ -246,8 +262,17 @@ class _Slide:
                   lambda z, r: slip_margin(model.take(a[r]), z[:, 0], qa[r])),
             Event(cross[:, 7], spin0, spin1, lambda z, r: spin(model.take(a[r]), z, qa[r])),
             Event(cross[:, 8], ya[:, 0], y1a[:, 0], linear=(0, None)),
+            Event(cross[:, 9], front0, front1, lambda z, r: self._front_at(a[r], z)),
         ]
         return events, need
+
+    def _front_at(self, rows, z):
+        """Eq 1's front axle load of the rows ``rows`` (positions) at states
+        ``z`` (shape (len(rows), 3)), with the sliding car's acceleration."""
+        me = self.model.take(rows)
+        out = sliding_rates(me, self.q[rows], self.held[rows], self.locked[rows],
+                            self.parked[rows])(z.T)[0]
+        return phases.front_load(me, z[:, 0], out[0])
 
     def located(self, step, x_end):
         """The distance, where a step covers it (recorded, not an event)."""
@@ -268,6 +293,7 @@ class _Slide:
         a, taken = step.a, step.taken
         if which is None:
             self.raw[taken] = step.end[taken]
+            self.front[taken] = self.front1[taken]
             return step.f1[taken]
         model, bounds, acc = self.model, self.bounds, self.acc
         ev = which >= 0  # (the rows whose rates change: their events, as located)
@@ -364,15 +390,20 @@ class _Slide:
             out, self.raw[a[r]] = sliding_rates(mr, q_next[r], held_next[r],
                                                 locked_next[r], parked_next[r])(y_next[r].T)
             f_next[r] = out.T
+        self.front[a] = self.front1[a]
+        if r.size:
+            self.front[a[r]] = phases.front_load(mr, y_next[r, 0], f_next[r, 0])
         return f_next
 
     def done(self, step, which):
         a, taken, t = step.a, step.taken, step.t
         k = len(self.q)
         gripped = np.zeros(k, dtype=bool)
+        lifting = np.zeros(k, dtype=bool)
         if which is not None:
             gripped[a] = (which == 0) | (which == 6)
-        gone = gripped.copy()
+            lifting[a] = which == 9  # (the run ends there)
+        gone = gripped | lifting
         # A standing car whose wheels no longer change (held by the governor or
         # at a boundary, or with no sliding speed, or settled where eq 29 is
         # zero to within regrip_margin) or speed up (eq 29 of the surface
@@ -383,17 +414,18 @@ class _Slide:
                                       | (self.raw[a] > -self.acc.regrip_margin))
             t[a[still]] = self.max_time
         gone[taken] |= (t[taken] >= self.max_time) | (self.ends[taken] & self.reached[taken])
-        self.gripped = gripped
+        self.gripped, self.lifting = gripped, lifting
         return gone
 
     def finish(self, positions, rows, t, y):
         self.t_out[rows] = t
         self.y_out[rows] = y
-        self.timed[rows] = ~self.gripped[positions]
+        self.lifted[rows] = self.lifting[positions]
+        self.timed[rows] = ~self.gripped[positions] & ~self.lifting[positions]
 
     def keep(self, keep):
         self.bounds, self.q, self.raw = self.bounds[keep], self.q[keep], self.raw[keep]
-        self.reached, self.ends = self.reached[keep], self.ends[keep]
+        self.reached, self.ends, self.front = self.reached[keep], self.ends[keep], self.front[keep]
         self.held, self.locked, self.parked = self.held[keep], self.locked[keep], self.parked[keep]
         if keep.any():
             self.model = self.model.take(keep)
