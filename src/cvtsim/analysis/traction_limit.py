@@ -16,17 +16,20 @@ from cvtsim.model import phases
 from cvtsim.model.limits import (
     GOVERNOR,
     HOLD,
+    LIFT,
+    NONE,
     ONSET,
     batch_of_one,
     cannot_start_message,
+    front_lift,
+    scan,
     slip_onset,
-    top_speed,
 )
 from cvtsim.model.limits import onset_phase as limits_onset_phase
 from cvtsim.model.model import Model
 from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.results.export import Exportable, json_ready
-from cvtsim.results.run import RunResult
+from cvtsim.results.run import FRONT_LIFT, RunResult
 from cvtsim.simulate import default_solver, simulate, simulate_batch
 
 #: The paper's resolution of the traction-limited ratio (issue 3: "to 1e-3 in
@@ -69,23 +72,25 @@ CANNOT_START_AT_ANY_RATIO = "cannot_start_at_any_ratio"
 def slips(vehicle: Vehicle, gearbox_ratio: float, settings: RunSettings | None = None) -> bool:
     """Whether a run at ``gearbox_ratio`` slips (eq 15's acceleration exceeds
     eq 28's limit) before it ends, or its tyres spin at rest on grip that
-    cannot move the car (it cannot start for slip). A run ends at the
-    distance of ``settings`` or at its top speed, whichever comes last: a car
-    whose top speed is never reached (eq 15 falls smoothly to zero) and that
-    covers the distance before the onset does not slip in its run, as the
-    run itself shows (issue 10, item 4). Only the gripping stretch up to the
-    onset is integrated (no slide)."""
+    cannot move the car (it cannot start for slip), or its front wheels lift
+    first (eq 1's front axle load at zero: the run ends there, as one that
+    cannot complete it). A run ends at the distance of ``settings`` or at
+    its top speed, whichever comes last: a car whose top speed is never
+    reached (eq 15 falls smoothly to zero) and that covers the distance
+    before the onset does not slip in its run, as the run itself shows
+    (issue 10, item 4). Only the gripping stretch up to the onset (or the
+    lift) is integrated (no slide)."""
     model = Model.of(vehicle, float(gearbox_ratio))
-    onset = slip_onset(model)
-    if onset is None:
-        return top_speed(model)[1] == "none" and float(phases.grip(model, 0, 0.0)[1]) > 0.0
+    _, kind, onset, lift = scan(batch_of_one(model), np.zeros(1))
+    if np.isnan(onset[0]) and np.isnan(lift[0]):
+        return int(kind[0]) == NONE and float(phases.grip(model, 0, 0.0)[1]) > 0.0
     from cvtsim.model.accuracy import DEFAULT_ACCURACY  # noqa: PLC0415
     from cvtsim.solvers.exact.quadrature import grip  # noqa: PLC0415
 
     settings = settings or RunSettings()
     zero = np.zeros(1)
     seg = grip(batch_of_one(model), zero, zero, zero, settings.distance, DEFAULT_ACCURACY)
-    if int(seg.kind[0]) != ONSET or not seg.t_end[0] < settings.max_time:
+    if int(seg.kind[0]) not in (ONSET, LIFT) or not seg.t_end[0] < settings.max_time:
         return False
     return bool(np.isnan(seg.traversal[0]) or int(seg.top_kind[0]) in (GOVERNOR, HOLD))
 
@@ -181,7 +186,8 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
         onset_speed = onset_phase = None
         if slipping is not None:
             model = Model.of(vehicle, slipping)
-            onset_speed = slip_onset(model)
+            # (none where the front wheels lift first: the run ends there)
+            onset_speed = slip_onset(model) if front_lift(model) is None else None
             if onset_speed is not None:
                 onset_phase = limits_onset_phase(model, onset_speed)
         return TractionLimit(status, message, ratio, slipping, float(tolerance), start,
@@ -232,10 +238,10 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
     # past the distance), that band is not the traction limit: bracket and
     # bisect on runs (the exact solver's batch) from the ratio that grips
     # beyond it, while the search range lasts.
-    def run_slips(ratios):  # (a run that cannot start does not grip either)
+    def run_slips(ratios):  # (a run that cannot start, or lifts, does not grip either)
         batch = simulate_batch(vehicle, np.asarray(ratios, dtype=float), settings)
         return (np.asarray(batch.wheel_slip, dtype=bool)
-                | (np.asarray(batch.status) == "cannot_start"))
+                | np.isin(np.asarray(batch.status), ("cannot_start", "front_lift")))
 
     for _ in range(MAX_BANDS):
         probes = lo * (1.0 + BAND_CHECK * np.arange(1, 11) / 10.0)
@@ -285,8 +291,11 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
                        f"the car cannot start at {lo:.6g}, the highest gearbox ratio "
                        f"without wheel slip: it slips at every ratio at which it can "
                        f"start ({run.message})", run=run)
-    return outcome(FOUND,
-                   f"no wheel slip at {lo:.6g}; slip from {hi:.6g} on{note}",
+    lift = front_lift(Model.of(vehicle, hi))
+    above = (f"slip from {hi:.6g} on" if lift is None else
+             f"from {hi:.6g} on the front wheels lift first (at {lift:.4g} m/s, in the "
+             f"{limits_onset_phase(Model.of(vehicle, hi), lift)} phase: eq 1)")
+    return outcome(FOUND, f"no wheel slip at {lo:.6g}; {above}{note}",
                    ratio=float(lo), slipping=float(hi), run=run)
 
 
@@ -323,7 +332,8 @@ def solver_traction_limit(vehicle: Vehicle, settings: RunSettings,
         run = simulate_stepping(vehicle, g, settings, record=False)
         if progress is not None:
             progress(count)
-        return run
+        # (a run that ends where its front wheels lift counts as one that slips)
+        return replace(run, wheel_slip=run.wheel_slip or run.status == FRONT_LIFT)
 
     lo, hi = float(traction.ratio), float(traction.slipping_ratio)
     if grips_at is not None:
@@ -346,11 +356,12 @@ def solver_traction_limit(vehicle: Vehicle, settings: RunSettings,
             hi, slipping = mid, run
         else:
             lo = mid
-    first = slipping.slips[0]
+    first = slipping.slips[0].start_speed if slipping.slips else None  # (None: it lifts)
     model = Model.of(vehicle, hi)
     return replace(
-        traction, ratio=lo, slipping_ratio=hi, onset_speed=float(first.start_speed),
-        onset_phase=limits_onset_phase(model, first.start_speed),
+        traction, ratio=lo, slipping_ratio=hi,
+        onset_speed=None if first is None else float(first),
+        onset_phase=None if first is None else limits_onset_phase(model, first),
         evaluations=traction.evaluations + count, run=simulate(vehicle, lo, settings, "stepping"),
         message=(f"no wheel slip at {lo:.6g}; slip from {hi:.6g} on, in the stepping "
                  f"solver's runs (its steps pass over the shortest slides: the model's onset, "

@@ -62,6 +62,8 @@ def format_run(result, name: str) -> str:
         if result.time_to_top_speed is not None:
             lines.append(f"  reached after     {result.time_to_top_speed:.4f} s and "
                          f"{result.distance_to_top_speed:.3f} m")
+        elif result.status == "front_lift":
+            lines.append("  reached after     - (the front wheels lift first)")
         else:
             lines.append("  reached after     - (only approached)")
     if result.wheel_slip:

@@ -20,8 +20,8 @@ from enum import IntEnum
 import numpy as np
 
 from cvtsim.model import phases
-from cvtsim.model.lift import grip_front_load
 from cvtsim.model.accuracy import DEFAULT_ACCURACY, Accuracy
+from cvtsim.model.lift import grip_front_load
 from cvtsim.model.model import INPUTS, Model
 from cvtsim.physics.cvt import GOVERNED, PHASES
 

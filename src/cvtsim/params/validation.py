@@ -2,8 +2,8 @@
 :class:`~cvtsim.params.vehicle.RunSettings` make when built: each input
 finite, positive or a fraction as it must be, the geometry and the engine
 speeds in order, eq 16's torque and eq 24's clutch torque positive from idle
-up, the front wheels down at the traction limit (eq 4) and the rear ones
-loaded at rest (eq 1).
+up, the front wheels down at the traction limit (eq 4) and both axles
+loaded at rest (eq 1 and its front share).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from cvtsim.errors import ParameterError
 from cvtsim.params.magnitudes import check_drag_scale, check_magnitudes, check_range
 from cvtsim.physics.cvt import clutch_torque, clutch_torque_coefficients
 from cvtsim.physics.engine import engine_torque
-from cvtsim.physics.traction import static_moment
+from cvtsim.physics.traction import front_axle_load, static_moment
 
 
 def check_finite(obj, name):
@@ -173,6 +173,10 @@ def validate_vehicle(v) -> float:
     # V = 0), else the car has no traction at all and tips back on a steep
     # downhill grade or under a hitch pulling up.
     check_rear_load(v)
+    # ... and so must the front ones (eq 1's front share at rest), else the
+    # car stands on its rear wheels before it moves: a grade steeper than
+    # atan((L - b) / h), or a hitch that lifts the front.
+    check_front_load(v)
     check_magnitudes(v, v.gearbox_ratio, peak_torque)
     check_drag_scale(v)
     # ... and enough of it. Sliding wheels settle where eq 29's torque meets the
@@ -216,3 +220,49 @@ def check_rear_load(v) -> None:
         f"lifts the rear (driven) wheels at rest: their load (eq 1 at rest, with grade and "
         f"hitch) is {shown}, and it must be positive",
     )
+
+
+def front_lift_grade(v) -> float:
+    """The grade [rad] at which the front wheels of ``v`` lift at rest with
+    its hitch forces: eq 1's front share at rest,
+    W (L - b) cos(theta) - W h sin(theta) - R_hx h_h - R_hz d_h = 0 (over L),
+    is R cos(theta + phi) = C with R = W sqrt((L - b)^2 + h^2),
+    phi = atan(h / (L - b)), C the hitch's moment; atan((L - b) / h) with no
+    hitch (NaN where no grade carries the front)."""
+    ahead = v.wheelbase - v.cg_to_front_axle
+    hitch = v.hitch_force_longitudinal * v.hitch_height + v.hitch_force_vertical * v.hitch_to_rear_axle
+    ratio = hitch / (v.weight * math.hypot(ahead, v.cg_height))
+    if not -1.0 <= ratio <= 1.0:
+        return math.nan
+    return math.acos(ratio) - math.atan2(v.cg_height, ahead)
+
+
+def check_front_load(v) -> None:
+    """Refuse a vehicle whose front wheels carry no load at rest (eq 1's
+    front share with a = 0, V = 0, grade and hitch counted,
+    :func:`cvtsim.physics.traction.front_axle_load`), naming the grade or the
+    hitch force that lifts them and what is allowed."""
+    with np.errstate(all="ignore"):
+        load = float(front_axle_load(
+            0.0, v.weight, v.cg_to_front_axle, v.wheelbase, v.cg_height, 0.0,
+            v.aero_center_height, v.grade, v.hitch_force_longitudinal, v.hitch_height,
+            v.hitch_force_vertical, v.hitch_to_rear_axle))
+    if load > 0 and math.isfinite(load):
+        return
+    shown = f"{load:.4g} N" if math.isfinite(load) else "not a finite number"
+    lifted = f"lifts the front wheels at rest: their load (eq 1's front share at rest) is {shown}"
+    # Blame the grade if it is steeper than level ground, else the hitch force
+    # whose moment about the rear contact patch lifts the front most.
+    terms = {"hitch_force_longitudinal": v.hitch_force_longitudinal * v.hitch_height,
+             "hitch_force_vertical": v.hitch_force_vertical * v.hitch_to_rear_axle}
+    field = max(terms, key=lambda k: terms[k] if math.isfinite(terms[k]) else math.inf)
+    if v.grade > 0 or not terms[field] > 0:
+        limit = front_lift_grade(v)
+        how = "atan((L - b) / h)" if not any(terms.values()) else "with the hitch as set"
+        allowed = (f"a grade below {math.degrees(limit):.4g} deg ({how})"
+                   if math.isfinite(limit) and limit > 0 else "no grade (the hitch lifts them)")
+        raise ParameterError("grade", v.grade, f"{lifted}; it must be positive: {allowed}")
+    arm = v.hitch_height if field == "hitch_force_longitudinal" else v.hitch_to_rear_axle
+    most = getattr(v, field) + load * v.wheelbase / arm
+    raise ParameterError(field, getattr(v, field),
+                         f"{lifted}; it must be positive: {field} below {most:.6g} N")

@@ -10,6 +10,8 @@ tyre surface speed ``v_w``), then advances
 and, while the tyres slide, ``v_w`` by ``r alpha t`` (eq 29). Events inside a
 step (the distance covered, the governed speed reached, the tyres gripping
 again) are placed inside it by the same constant-acceleration kinematics.
+Each step's state is checked for the front wheels lifting too (eq 1's front
+axle load at the step's acceleration at most zero): the run ends there.
 """
 
 from __future__ import annotations
@@ -21,11 +23,20 @@ import numpy as np
 
 from cvtsim.errors import CvtsimWarning, ParameterError
 from cvtsim.model import phases
-from cvtsim.model.limits import cannot_start_message, top_speed
+from cvtsim.model.lift import front_lift_message
+from cvtsim.model.limits import batch_of_one, cannot_start_message, top_speed
 from cvtsim.model.model import Model
 from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.physics.cvt import GOVERNED, PHASES
-from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, PhaseSpan, RunResult, SlipSpan
+from cvtsim.results.run import (
+    CANNOT_START,
+    COMPLETED,
+    DISTANCE_NOT_COVERED,
+    FRONT_LIFT,
+    PhaseSpan,
+    RunResult,
+    SlipSpan,
+)
 
 
 def _time_to_cover(gap, speed, accel):
@@ -69,8 +80,8 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
     # Each step evaluates the model (cvtsim.model.phases) on floats; the state of
     # each step is recorded here and the other series columns derived from it,
     # vectorised, after the loop.
-    phase_at, grip_in, slide_in, hold = (phases.phase_at, phases.grip, phases.slide,
-                                        phases.governor_hold)
+    phase_at, grip_in, slide_in, hold, front_load = (phases.phase_at, phases.grip, phases.slide,
+                                                    phases.governor_hold, phases.front_load)
 
     def grip(u):
         p = phase_at(model, u)
@@ -126,6 +137,9 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
                 status = DISTANCE_NOT_COVERED
                 message = (f"the run did not cover {distance:.6g} m within max_time = "
                            f"{settings.max_time:.6g} s")
+            break
+        if front_load(model, v, a) <= 0.0:  # the front wheels lift: the run ends here
+            status, message = FRONT_LIFT, front_lift_message(model, v, a, phase, slipping)
             break
 
         # -- advance one step (eqs 9, 10; eq 29 for the sliding wheels) ---------
@@ -227,18 +241,16 @@ def _warn_skipped_phases(model, phase, dt) -> None:
 
 def _check_series_fits(model: Model, settings: RunSettings) -> None:
     """Refuse a run whose time series would exceed :data:`MAX_SERIES_ROWS`
-    rows: its length is predicted by the exact solver's summary (the run
-    ends at the distance or the top speed, whichever is later, or at
-    max_time), with a margin for the step's own error."""
-    from cvtsim.solvers.exact import summarize_model  # noqa: PLC0415 - only for the longest runs
+    rows: its length is predicted by the exact solver (the run ends at the
+    distance or the top speed, whichever is later, where the front wheels
+    lift, or at max_time), with a margin for the step's own error."""
+    from cvtsim.model.accuracy import DEFAULT_ACCURACY  # noqa: PLC0415 - only for the longest runs
+    from cvtsim.solvers.exact.batch import solve  # noqa: PLC0415
 
-    summary = summarize_model(model, settings)
-    times = [summary.traversal_time[0], summary.time_to_top_speed[0]]
-    known = [float(x) for x in times if x is not None and math.isfinite(float(x))]
-    if str(summary.status[0]) == CANNOT_START:
+    out = solve(batch_of_one(model), settings, DEFAULT_ACCURACY)
+    if str(out.status[0]) == CANNOT_START:
         return
-    end = settings.max_time if str(summary.status[0]) == DISTANCE_NOT_COVERED or not known \
-        else min(settings.max_time, 1.05 * max(known) + 10 * settings.time_step)
+    end = min(settings.max_time, 1.05 * float(out.end_time[0]) + 10 * settings.time_step)
     rows = end / settings.time_step
     if rows > MAX_SERIES_ROWS:
         raise ParameterError(
