@@ -256,3 +256,35 @@ def test_wheels_far_lighter_than_any_car_has_are_refused(reference):
             reference.replace(primary_inertia=1e-12, transmission_inertia=1e-12,
                               wheel_inertia=light)
     assert reference.replace(wheel_inertia=1.01 * least).wheel_inertia == 1.01 * least
+
+
+# -- front wheels that lift at rest (issue 18, item 3) ----------------------------------
+
+def test_front_wheels_lifted_at_rest_by_a_steep_grade_are_refused(reference):
+    # Eq 1's front share at rest, W [(L - b) cos(theta) - h sin(theta)] / L,
+    # is zero at atan((L - b) / h) = atan(0.6268 / 0.5) = 51.42 deg.
+    reference.replace(grade=math.radians(51.3))  # just short of it: accepted
+    with pytest.raises(ParameterError) as caught:
+        reference.replace(grade=math.radians(51.5))
+    text = str(caught.value)
+    assert caught.value.field == "grade"
+    assert text.startswith("grade = 0.898845: lifts the front wheels at rest")
+    load = reference.weight * (0.6268 * math.cos(math.radians(51.5))
+                               - 0.5 * math.sin(math.radians(51.5))) / 1.5
+    assert f"is {load:.4g} N" in text
+    assert text.endswith("a grade below 51.42 deg (atan((L - b) / h))")
+
+
+def test_front_wheels_lifted_at_rest_by_the_hitch_are_refused(reference):
+    # A sled pulling back at 0.5 m: R_hx h_h takes W (L - b) = 1394 N m off
+    # the front axle's moment at 2789 N.
+    car = reference.replace(hitch_height=0.5)
+    most = reference.weight * (1.5 - 0.8732) / 0.5
+    car.replace(hitch_force_longitudinal=0.99 * most)
+    with pytest.raises(ParameterError, match=r"^hitch_force_longitudinal = 3000: lifts the "
+                       r"front wheels at rest: .* below 2789\.\d+ N$"):
+        car.replace(hitch_force_longitudinal=3000.0)
+    # A tongue weight behind the rear axle tips the car back about it too.
+    car = reference.replace(hitch_to_rear_axle=0.3)
+    with pytest.raises(ParameterError, match=r"^hitch_force_vertical = 9000: lifts the front"):
+        car.replace(hitch_force_vertical=9000.0)

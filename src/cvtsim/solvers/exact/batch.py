@@ -116,7 +116,7 @@ def solve(model, settings, acc, record=False) -> Outcome:
                 parts[i].append(("slip", SlipRecord(
                     float(t[j]), float(s[j]), float(v[j]), float(run.t_end[j]),
                     float(run.s_end[j]), float(run.v_end[j]), run.steps[j],
-                    bool(run.timed_out[j]))))
+                    bool(run.timed_out[j]), bool(run.lifted[j]))))
         k = np.nonzero(run.lifted)[0]
         lifts.found(idx[k], run.t_end[k], run.v_end[k], run.w_end[k], True)
         keep = ~run.timed_out & ~run.lifted
@@ -200,6 +200,7 @@ class SlipRecord:
     v_end: float
     steps: list
     timed_out: bool = False  #: still sliding at max_time
+    lifted: bool = False  #: ended where the front wheels lift
 
 
 #: The summary arrays of :class:`Outcome`, in the order :func:`solve_share` gives them.

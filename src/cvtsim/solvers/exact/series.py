@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from cvtsim.model import phases
-from cvtsim.model.limits import GOVERNOR, HOLD, NONE, RESISTANCE
+from cvtsim.model.limits import GOVERNOR, HOLD, LIFT, NONE, RESISTANCE
 from cvtsim.physics.cvt import PHASES
 from cvtsim.results.run import SlipSpan
 from cvtsim.solvers.dop853 import dense
@@ -85,8 +85,9 @@ def build_series(model, parts, out, settings, acc, samples):
                     z = dense(y_old, F, frac * x_end)
                     add(t_old + frac * x_end * h, z[:, 2], z[:, 0], z[:, 1], phase, True)
             slips.append(SlipSpan(rec.t0, rec.t_end, rec.s0, rec.s_end, rec.v0, rec.v_end))
-            if rec.timed_out and rec.steps:
-                # Still sliding at max_time: the last row is the slide's end.
+            if (rec.timed_out or rec.lifted) and rec.steps:
+                # Still sliding at max_time (or where the front wheels lift):
+                # the last row is the slide's end.
                 z = dense(y_old[-1:], F[:, -1:], x_end[-1:])
                 add(rec.t_end, z[:, 2], z[:, 0], z[:, 1], phase[-1:], True)
                 continue
@@ -160,6 +161,12 @@ def build_series(model, parts, out, settings, acc, samples):
             start(p, t0, s0, v)
             ts = np.linspace(t0, max(end, t0), samples + 1)
             add(ts, s0 + v * (ts - t0), v, v, p, False)
+        elif kind_ == LIFT:
+            # The front wheels lift: the run ends there, its last row.
+            v = float(seg.top[i])
+            p = int(phases.phase_at(model, v))
+            start(p, t0, s0, v)
+            add(float(seg.t_end[i]), float(seg.s_end[i]), v, v, p, False)
         elif kind_ == NONE:
             # Cannot start: either eq 15 is not positive at rest, or the tyres
             # slip at rest (and their sliding grip cannot move the car): then
