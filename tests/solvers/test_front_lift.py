@@ -77,3 +77,21 @@ def test_runs_that_never_lift_are_not_changed(reference):
     batch = simulate_batch(reference.replace(grade=math.radians(15.0)),
                            np.linspace(3.0, 16.0, 27))
     assert "front_lift" not in set(batch.status)
+
+
+def test_the_front_wheels_lift_in_a_slide(reference):
+    # Tyres on mu = 0.3 slide at speed, and a drag's moment with h_a = 6 m
+    # (a wing high above the car) takes the front axle's load: eq 1 at
+    # eq 28's mu_k acceleration reaches zero at 10.15 m/s, the tyres sliding.
+    car = reference.replace(aero_center_height=6.0, drag_coefficient=1.5, frontal_area=2.0,
+                            static_friction=0.3, kinetic_friction=0.25)
+    exact = simulate(car, 6.0)
+    assert exact.status == "front_lift"
+    assert exact.message.startswith("the front wheels lift at 10.150 m/s, the tyres sliding, "
+                                    "in the shifting phase")
+    assert bool(exact.series["wheel_slip"][-1])
+    v_lift = exact.series["speed"][-1]
+    steps = simulate(car, 6.0, RunSettings(time_step=1e-4), solver="stepping")
+    assert steps.status == "front_lift" and "the tyres sliding" in steps.message
+    assert steps.series["speed"][-1] == pytest.approx(v_lift, abs=5e-3)
+    assert list(simulate_batch(car, [6.0, 16.0]).status) == ["front_lift", "completed"]
