@@ -12,7 +12,7 @@ def test_run_reports_the_front_wheels_lifting(capsys):
     code, out, _ = invoke(capsys, "run", "--ratio", "14", "--set", "grade=25deg")
     assert code == 0
     assert "status: front_lift: the front wheels lift at 0.613 m/s, in the clutching phase" in out
-    assert "traversal time      - (the distance is not covered)" in out
+    assert "traversal time      - (the run ended where the front wheels lift)" in out
     assert "reached after     - (the front wheels lift first)" in out
     data = json.loads(invoke(capsys, "run", "--ratio", "14", "--set", "grade=25deg",
                              "--json")[1])
@@ -20,11 +20,10 @@ def test_run_reports_the_front_wheels_lifting(capsys):
     assert data["traversal_time"] is None
 
 
-def test_sweep_names_the_ratios_that_lift(capsys):
-    code, out, _ = invoke(capsys, "sweep", "--ratios", "6:16:1", "--set", "grade=25deg")
-    assert code == 0
-    assert ("the front wheels lift at 5 of 11 ratios (from 12.0000 to 16.0000; `cvtsim run` "
-            "at one says why)") in out
+def test_sweep_gives_each_run_its_status(capsys):
+    data = json.loads(invoke(capsys, "sweep", "--ratios", "11,14", "--set", "grade=25deg",
+                             "--json")[1])
+    assert [r["status"] for r in data["runs"]] == ["completed", "front_lift"]
 
 
 def test_a_car_whose_front_lifts_at_rest_is_refused(capsys):

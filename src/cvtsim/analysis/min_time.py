@@ -16,7 +16,7 @@ from cvtsim.analysis.sweep import SweepResult
 from cvtsim.analysis.traction_limit import TractionLimit, ratio_tolerance, traction_limited_ratio
 from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.results.export import json_ready
-from cvtsim.results.run import FRONT_LIFT, BatchSummary
+from cvtsim.results.run import BatchSummary
 from cvtsim.simulate import default_solver, simulate, simulate_batch
 
 #: The coarse sweep of :func:`min_time_ratio`: this many ratios spaced
@@ -114,12 +114,11 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
     if tolerance is None:
         tolerance = ratio_tolerance(centre)
     known = []  # (ratio, traversal_time, wheel_slip)
-    if (traction.run is not None and traction.run.traversal_time is not None
-            and traction.run.status != FRONT_LIFT):
+    if traction.run is not None and traction.run.traversal_time is not None:
         known.append((traction.ratio, traction.run.traversal_time, False))
     if not known:
         run = simulate(vehicle, centre, settings, solver)
-        if run.traversal_time is not None and run.status != FRONT_LIFT:
+        if run.traversal_time is not None:
             known.append((centre, run.traversal_time, run.wheel_slip))
     search = settings
     if known:
@@ -139,7 +138,7 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
     grid = np.geomspace(lo_edge, hi_edge, COARSE_POINTS)
     coarse = batch(grid)
     for _ in range(COARSE_EXTENSIONS):
-        times = _times(coarse)
+        times = _times(coarse.traversal_time)
         k = int(np.argmin(times))
         if not np.isfinite(times[k]):
             break
@@ -166,8 +165,8 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
 
     candidates = list(known)
     candidates += [(float(g), float(t), bool(s)) for g, t, s in
-                   zip(coarse.gearbox_ratio, _times(coarse), coarse.wheel_slip)]
-    times = _times(coarse)
+                   zip(coarse.gearbox_ratio, _times(coarse.traversal_time), coarse.wheel_slip)]
+    times = _times(coarse.traversal_time)
     k = int(np.argmin(times))
     if not np.isfinite(times[k]) and not known:
         return MinimumTime(None, None, None, (float(grid[0]), float(grid[-1])), evaluations,
@@ -190,7 +189,7 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
         while True:
             grid = np.linspace(a, b, ZOOM_POINTS)
             summary = batch(grid)
-            times = _times(summary)
+            times = _times(summary.traversal_time)
             candidates.extend((float(g), float(t), bool(s))
                               for g, t, s in zip(grid, times, summary.wheel_slip))
             if not np.any(np.isfinite(times)):
@@ -214,13 +213,9 @@ def min_time_ratio(vehicle: Vehicle, settings: RunSettings | None = None,
                        "least traversal time found" + (" (with wheel slip)" if best[2] else ""))
 
 
-def _times(summary: BatchSummary):
-    """The traversal times of a batch, inf where a run does not cover the
-    distance or ends where its front wheels lift (as one that cannot
-    complete the run, even if it covered the distance first)."""
-    values = np.asarray(summary.traversal_time, dtype=float)
-    ok = np.isfinite(values) & (np.asarray(summary.status) != FRONT_LIFT)
-    return np.where(ok, values, np.inf)
+def _times(values):
+    values = np.asarray(values, dtype=float)
+    return np.where(np.isfinite(values), values, np.inf)
 
 
 def _merge(a: BatchSummary, b: BatchSummary) -> BatchSummary:

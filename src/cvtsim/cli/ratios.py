@@ -63,12 +63,10 @@ def format_sweep(result, name: str, every_row: bool = True) -> str:
             f"{fixed(row['time_to_top_speed'], 3):>9} "
             f"{fixed(row['distance_to_top_speed'], 2):>9} "
             f"{'yes' if row['wheel_slip'] else 'no':>5} {fixed(row['slip_time'], 3):>8}{mark}")
-    for status, what in (("cannot_start", "the car cannot start"),
-                         ("front_lift", "the front wheels lift")):
-        stuck = [row["gearbox_ratio"] for row in result.rows() if row.get("status") == status]
-        if stuck:
-            lines += ["", f"{what} at {len(stuck)} of {len(result)} ratios "
-                          f"(from {min(stuck):.4f} to {max(stuck):.4f}; `cvtsim run` at one says why)"]
+    stuck = [row["gearbox_ratio"] for row in result.rows() if row.get("status") == "cannot_start"]
+    if stuck:
+        lines += ["", f"the car cannot start at {len(stuck)} of {len(result)} ratios "
+                      f"(from {min(stuck):.4f} to {max(stuck):.4f}; `cvtsim run` at one says why)"]
     return "\n".join(lines)
 
 

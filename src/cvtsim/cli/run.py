@@ -49,6 +49,8 @@ def format_run(result, name: str) -> str:
         lines += [f"status: {result.status}: {result.message}", ""]
     if result.traversal_time is not None:
         lines.append(f"traversal time      {result.traversal_time:.4f} s")
+    elif result.status == "front_lift":
+        lines.append("traversal time      - (the run ended where the front wheels lift)")
     else:
         lines.append("traversal time      - (the distance is not covered)")
     lines.append(f"speed at distance   {_speed(result.speed_at_distance)}")

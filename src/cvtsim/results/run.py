@@ -76,7 +76,8 @@ class RunResult(Exportable):
     ``traversal_time`` and ``speed_at_distance`` are ``None`` when the run
     did not cover ``settings.distance`` (``status`` and ``message`` say why:
     ``"cannot_start"``, ``"distance_not_covered"`` within ``max_time``, or
-    ``"front_lift"``, the run ended where the front wheels lift);
+    ``"front_lift"``, the run ended where the front wheels lift, even past
+    the distance: it does not complete);
     ``time_to_top_speed`` and ``distance_to_top_speed`` are ``None`` when the
     top speed is only approached (the resistances balance the drive there).
     """

@@ -196,6 +196,8 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
                     0.0 if 0.0 > vw_new else vw_new)
         step += 1
 
+    if status == FRONT_LIFT:  # (a run that ends there does not complete)
+        traversal_time = speed_at_distance = None
     if slipping and slip_start is not None:
         _add_slip(slips, SlipSpan(slip_start[0], t, slip_start[1], s, slip_start[2], v))
     if record:

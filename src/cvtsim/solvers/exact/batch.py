@@ -175,11 +175,13 @@ def solve(model, settings, acc, record=False) -> Outcome:
     # The front wheels lifting ends the run there, if it comes before the
     # run's end: within max_time, and before the distance or with a top
     # speed reachable in finite time still to come (a design stops being
-    # integrated where it lifts, so its top speed is not reached then).
+    # integrated where it lifts, so its top speed is not reached then). Such
+    # a run does not complete: it has no traversal time.
     lifted = (~(lifts.time >= max_time) & ~np.isnan(lifts.time)
               & (np.isnan(traversal) | is_one_of(seg.top_kind, GOVERNOR, HOLD)))
     status[lifted] = FRONT_LIFT
     end[lifted] = lifts.time[lifted]
+    traversal[lifted] = v_dist[lifted] = np.nan
     lifts.time[~lifted] = np.nan
     # The run ends at the distance or the top speed, whichever comes last: a
     # slide still going on then counts up to there.
