@@ -250,9 +250,12 @@ def _check_series_fits(model: Model, settings: RunSettings) -> None:
     from cvtsim.solvers.exact.batch import solve  # noqa: PLC0415
 
     out = solve(batch_of_one(model), settings, DEFAULT_ACCURACY)
-    if str(out.status[0]) == CANNOT_START:
+    status = str(out.status[0])
+    if status == CANNOT_START:
         return
-    end = min(settings.max_time, 1.05 * float(out.end_time[0]) + 10 * settings.time_step)
+    # (a run short of the distance steps on to max_time)
+    end = settings.max_time if status == DISTANCE_NOT_COVERED else min(
+        settings.max_time, 1.05 * float(out.end_time[0]) + 10 * settings.time_step)
     rows = end / settings.time_step
     if rows > MAX_SERIES_ROWS:
         raise ParameterError(
