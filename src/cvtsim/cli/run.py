@@ -50,6 +50,8 @@ def format_run(result, name: str) -> str:
         lines += [f"status: {result.status}: {result.message}", ""]
     if result.traversal_time is not None:
         lines.append(f"traversal time      {result.traversal_time:.4f} s")
+    elif result.status == "front_lift":
+        lines.append("traversal time      - (the run ended where the front wheels lift)")
     else:
         lines.append("traversal time      - (the distance is not covered)")
     lines.append(f"speed at distance   {_speed(result.speed_at_distance)}")
@@ -63,6 +65,8 @@ def format_run(result, name: str) -> str:
         if result.time_to_top_speed is not None:
             lines.append(f"  reached after     {result.time_to_top_speed:.4f} s and "
                          f"{result.distance_to_top_speed:.3f} m")
+        elif result.status == "front_lift":
+            lines.append("  reached after     - (the front wheels lift first)")
         else:
             lines.append("  reached after     - (only approached)")
     if result.wheel_slip:
