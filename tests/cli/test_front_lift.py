@@ -30,3 +30,10 @@ def test_a_car_whose_front_lifts_at_rest_is_refused(capsys):
     line = user_error(capsys, "run", "--set", "grade=52deg")
     assert line.startswith("cvtsim: error: grade = 0.907571: lifts the front wheels at rest")
     assert line.endswith("a grade below 51.42 deg (atan((L - b) / h))")
+
+
+def test_the_sweep_says_at_which_ratios_the_front_wheels_lift(capsys):
+    code, out, _ = invoke(capsys, "sweep", "--ratios", "6:16:1", "--set", "grade=25deg")
+    assert code == 0
+    assert ("the front wheels lift at 5 of 11 ratios (from 12.0000 to 16.0000; "
+            "`cvtsim run` at one says why)") in out

@@ -17,7 +17,7 @@ from cvtsim.analysis.sweep import SweepResult
 from cvtsim.errors import ParameterError
 from cvtsim.model.accuracy import DEFAULT_ACCURACY
 from cvtsim.params.vehicle import RunSettings, Vehicle
-from cvtsim.results.run import CANNOT_START, BatchSummary
+from cvtsim.results.run import CANNOT_START, FRONT_LIFT, BatchSummary
 from cvtsim.simulate import default_solver, simulate_batch
 
 #: Most designs one grid may hold, as a tuning study's
@@ -152,6 +152,9 @@ class SweepTally:
     stuck: int = 0
     stuck_low: float = math.inf
     stuck_high: float = -math.inf
+    lifted: int = 0  #: ratios at which the front wheels lift (the run ends there)
+    lifted_low: float = math.inf
+    lifted_high: float = -math.inf
 
     def add(self, part: SweepResult) -> None:
         self.count += len(part)
@@ -164,6 +167,11 @@ class SweepTally:
             self.stuck += stuck.size
             self.stuck_low = min(self.stuck_low, float(stuck.min()))
             self.stuck_high = max(self.stuck_high, float(stuck.max()))
+        lifted = np.asarray(part.gearbox_ratio)[np.asarray(part.status) == FRONT_LIFT]
+        if lifted.size:
+            self.lifted += lifted.size
+            self.lifted_low = min(self.lifted_low, float(lifted.min()))
+            self.lifted_high = max(self.lifted_high, float(lifted.max()))
 
     @classmethod
     def of(cls, result: SweepResult) -> "SweepTally":

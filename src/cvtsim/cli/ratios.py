@@ -85,6 +85,10 @@ def format_sweep(result, name: str, every_row: bool = True, tally=None) -> str:
         lines += ["", f"the car cannot start at {tally.stuck} of {tally.count} ratios "
                       f"(from {tally.stuck_low:.4f} to {tally.stuck_high:.4f}; `cvtsim run` "
                       "at one says why)"]
+    if tally.lifted:
+        lines += ["", f"the front wheels lift at {tally.lifted} of {tally.count} ratios "
+                      f"(from {tally.lifted_low:.4f} to {tally.lifted_high:.4f}; `cvtsim run` "
+                      "at one says why)"]
     return "\n".join(lines)
 
 
