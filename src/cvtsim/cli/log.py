@@ -286,17 +286,8 @@ def compare_log_command(vehicle, logs, channel, unit, window, run, distance, csv
     result = compare_log(loaded.vehicle, parsed, name=loaded.name, distance=length)
     if csv_path is not None:
         write_text(csv_path, result.to_csv(), "--csv")
-    if plot_path is not None:
-        _save_plot(result, plot_path)
-    if as_json:
-        click.echo(result.to_json())
-        return
-    click.echo(format_comparison(result))
-    for line in log_notes(parsed):
-        click.echo(line)
-    for what, path in (("samples", csv_path), ("figure", plot_path)):
-        if path is not None:
-            click.echo(f"{what} written to {path}")
+    _finish(result, as_json, format_comparison, parsed, plot_path,
+            (("samples", csv_path), ("figure", plot_path)))
 
 
 def _param(name):
@@ -389,15 +380,23 @@ def fit_command(vehicle, logs, free, bound, use, channel, unit, window, run, idl
                                      None if vehicle == REFERENCE_WORD else vehicle, force=True)
         except OSError as error:
             raise CliError(f"--out = {out_path}: cannot write ({error.strerror or error})") from None
+    _finish(result, as_json, format_fit, parsed, plot_path,
+            (("calibrated vehicle", out_path), ("figure", plot_path)))
+
+
+def _finish(result, as_json, text, parsed, plot_path, written) -> None:
+    """The end of compare-log and fit: the figure drawn (``--plot``), then the
+    result as JSON, or as ``text(result)`` with the logs' notes and the files
+    written (``written``: (what, path or None) pairs)."""
     if plot_path is not None:
         _save_plot(result, plot_path)
     if as_json:
         click.echo(result.to_json())
         return
-    click.echo(format_fit(result))
+    click.echo(text(result))
     for line in log_notes(parsed):
         click.echo(line)
-    for what, path in (("calibrated vehicle", out_path), ("figure", plot_path)):
+    for what, path in written:
         if path is not None:
             click.echo(f"{what} written to {path}")
 

@@ -32,7 +32,9 @@ def front_lift_message(model, speed: float, acceleration: float, phase: int,
     the front axle's load, for one design (``model`` of floats)."""
     m = model
     at_rest = float(phases.front_load(m, 0.0, 0.0))
-    transfer = float(m.mass) * acceleration * float(m.cg_height) / float(m.wheelbase)
+    # (eq 1's terms told apart by evaluating it: at rest, with the acceleration
+    # alone, and at the speed with its drag)
+    transfer = at_rest - float(phases.front_load(m, 0.0, acceleration))
     drag = at_rest - transfer - float(phases.front_load(m, speed, acceleration))
     name = PHASES[min(int(phase), len(PHASES) - 1)]
     how = "the tyres sliding, " if sliding else ""
