@@ -72,7 +72,7 @@ def forks_here(request) -> bool:
     if os.environ.get("CVTSIM_TEST_FRESH"):
         pytest.fail("a fresh process that cannot fork")
     done = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", request.node.nodeid],
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-n", "0", request.node.nodeid],
         cwd=request.config.rootpath, env=dict(os.environ, CVTSIM_TEST_FRESH="1"),
         capture_output=True, text=True)
     assert done.returncode == 0, done.stdout[-3000:]
