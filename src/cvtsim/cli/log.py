@@ -160,6 +160,8 @@ def _num(value, fmt="{:.4g}", unit=""):
 
 def format_comparison(comparison) -> str:
     """The readable figures of a :class:`~cvtsim.analysis.calibration.overlay.LogComparison`."""
+    from cvtsim.analysis.calibration.coast import coast_line  # noqa: PLC0415
+
     lines = [f"{comparison.name} against {len(comparison.overlays)} log(s)"]
     for o in comparison.overlays:
         speed = {"speed": "the logged speed", "wheel_speed_rpm": "the wheel speed x tyre_radius",
@@ -178,6 +180,8 @@ def format_comparison(comparison) -> str:
             f"  RMS speed error         {_num(o.rms_speed_error, '{:.4g}', ' m/s')}",
             f"  RMS engine speed error  {_num(o.rms_engine_speed_error, '{:.4g}', ' rpm')}",
         ]
+        if o.coast is not None:
+            lines.append(f"  {coast_line(o.coast)}")
     if len(comparison.overlays) > 1:
         lines += ["", f"RMS speed error over all logs {_num(comparison.rms_speed_error, '{:.4g}', ' m/s')}"]
     return "\n".join(lines)
@@ -197,10 +201,15 @@ def format_fit(result) -> str:
         f"{result.reduced_chi_square:.3g} over {result.samples} samples of all channels); "
         f"{result.evaluations} simulated runs",
     ]
+    from cvtsim.analysis.calibration.coast import coast_line  # noqa: PLC0415
+
     for o in result.comparison.overlays:
         lines.append(f"  {o.source}: run starts at {o.start_time:.3f} s; time to "
                      f"{o.distance:.5g} m: log {_num(o.measured_time_to_distance, '{:.3f}')} s, "
                      f"model {_num(o.simulated_time_to_distance, '{:.3f}')} s")
+        if result.use_coast and o.coast is not None:
+            lines.append(f"  {o.source}: {coast_line(o.coast)}"
+                         + (" (the coast alone fitted)" if result.use_coast == "only" else ""))
     if not result.success:
         lines.append(f"the fit did not converge: {result.message}")
     if result.idle_source != "file":
@@ -331,6 +340,12 @@ def _bounds_map(values, free) -> dict:
               help="Fit to these channels only, e.g. speed,engine_speed_rpm (default: all the "
                    "logs have).")
 @_log_options
+@click.option("--use-coast/--no-use-coast", "use_coast", default=None,
+              help="Fit the coast after each run's lift too (a coast-down test: it tells "
+                   "rolling resistance from drag); default: on where a run has a coast and "
+                   "rolling_resistance_coefficient, drag_coefficient or frontal_area is free.")
+@click.option("--coast-only", is_flag=True,
+              help="Fit the coasts alone, not the pulls (free only road-load inputs).")
 @click.option("--idle-speed", "idle_speed", default=None, metavar="SPEED",
               help="The fit's idle speed, e.g. 1900 (rpm) or '1900 rpm' (default: read from "
                    "the logs before the run).")
@@ -340,8 +355,8 @@ def _bounds_map(values, free) -> dict:
               help="Draw the logs against the fitted model to FILE (.png, .svg, .pdf).")
 @click.option("--force", is_flag=True, help="Overwrite the --out and --plot files if they exist.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
-def fit_command(vehicle, logs, free, bound, use, channel, unit, window, run, idle_speed, out_path,
-                plot_path, force, as_json):
+def fit_command(vehicle, logs, free, bound, use, channel, unit, window, run, use_coast, coast_only,
+                idle_speed, out_path, plot_path, force, as_json):
     """Fit vehicle inputs of VEHICLE ('reference': the packaged car) to one
     or more logged runs of that car by bounded least squares, on every
     channel the logs have, weighted by each channel's noise. Prints each
@@ -352,6 +367,7 @@ def fit_command(vehicle, logs, free, bound, use, channel, unit, window, run, idl
     Examples:
       cvtsim fit my_car.toml run3.csv --free engagement_speed,shift_speed
       cvtsim fit my_car.toml run3.csv run4.csv --free shift_speed,tyre_radius --out calibrated.toml
+      cvtsim fit my_car.toml session.csv --free rolling_resistance_coefficient,drag_coefficient --use-coast
     """
     from cvtsim.analysis.calibration.bounds import check_free  # noqa: PLC0415
     from cvtsim.analysis.calibration.calibrated import write_calibrated_vehicle  # noqa: PLC0415
@@ -369,11 +385,16 @@ def fit_command(vehicle, logs, free, bound, use, channel, unit, window, run, idl
     if idle_speed is not None:
         idle_speed = QuantityParam("engine_speed").convert(idle_speed, _param("--idle-speed"), None)
     use_channels = _channels_option(use, "--use")
+    if coast_only:
+        if use_coast is False:
+            raise CliError("--coast-only: fits the coasts alone; it cannot go with --no-use-coast")
+        use_coast = "only"
     loaded = _load_vehicle(vehicle)
     parsed = read_logs(logs, channel, unit, window, run)
     _check_outputs(force, **{"--out": out_path, "--plot": plot_path})
     result = fit(loaded.vehicle, parsed, names, bounds=bounds, channels=use_channels,
-                 name=loaded.name, distance=loaded.settings.distance, idle_speed=idle_speed)
+                 name=loaded.name, distance=loaded.settings.distance, idle_speed=idle_speed,
+                 use_coast=use_coast)
     if out_path is not None:
         try:
             write_calibrated_vehicle(result, out_path,

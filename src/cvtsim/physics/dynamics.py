@@ -6,6 +6,8 @@ All functions take scalars or numpy arrays; SI units.
 
 from __future__ import annotations
 
+import numpy as np
+
 
 def tractive_force(torque, overall_ratio, efficiency, tyre_radius):
     """F_xr = T N_tf eta_tf / r, paper eq 6 [N], before inertia losses.
@@ -88,3 +90,55 @@ def wheel_angular_acceleration(torque, overall_ratio, efficiency, friction_force
     18.6
     """
     return (torque * (overall_ratio * efficiency) - friction_force * tyre_radius) / inertia
+
+
+def coast_speed(elapsed, initial_speed, resistance, drag_factor, effective_mass):
+    """The speed of a car coasting with the clutch out [m/s]: eq 15 with no
+    tractive force, the closed form of
+
+        M_eff dv/dt = -(F_0 + c v^2),
+
+    where ``resistance`` F_0 [N] is the part of the road load that does not
+    change with speed (eq 12's f_r W cos(theta), the grade's W sin(theta) and
+    a hitch's R_hx), ``drag_factor`` c = 1/2 rho C_D A [kg/m] eq 11's
+    D_A / V^2, and ``effective_mass`` M_eff [kg] the mass with the rotating
+    parts still turning with the wheels. With a = F_0 / M_eff and
+    b = c / M_eff, after ``elapsed`` t >= 0 [s] from ``initial_speed`` v_0:
+
+    - a > 0, b > 0: v = sqrt(a/b) tan(atan(v_0 sqrt(b/a)) - sqrt(a b) t),
+      at rest from t = atan(v_0 sqrt(b/a)) / sqrt(a b) on;
+    - a = 0, b > 0: v = v_0 / (1 + b v_0 t);
+    - a < 0 (downhill, the grade beyond the rolling resistance), b > 0: toward
+      the terminal speed u = sqrt(-a/b), v = u tanh(atanh(v_0/u) + sqrt(-a b) t)
+      from below it, u coth(acoth(v_0/u) + sqrt(-a b) t) from above;
+    - b = 0: v = v_0 - a t (at rest from v_0 / a on where a > 0).
+
+    All arguments may be scalars or arrays (broadcast together).
+
+    >>> round(float(coast_speed(10.0, 15.0, 100.0, 0.3, 240.0)), 6)
+    9.035299
+    >>> float(coast_speed(60.0, 15.0, 100.0, 0.3, 240.0))
+    0.0
+    >>> round(float(coast_speed(2.0, 10.0, 120.0, 0.0, 240.0)), 12)
+    9.0
+    """
+    t, v0, mass, force, c = (np.asarray(x, float) for x in np.broadcast_arrays(
+        elapsed, initial_speed, effective_mass, resistance, drag_factor))
+    a, b = force / mass, c / mass
+    with np.errstate(all="ignore"):
+        ab = np.sqrt(np.abs(a * b))
+        # a > 0: the tangent form, to rest
+        k = np.sqrt(np.where(a > 0, b / np.where(a > 0, a, 1.0), 0.0))
+        phase = np.arctan(v0 * k) - ab * t
+        braking = np.where(phase > 0, np.tan(phase) / np.where(k > 0, k, 1.0), 0.0)
+        # a < 0: toward the terminal speed, from below or from above
+        u = np.sqrt(np.where(a < 0, -a / np.where(b > 0, b, 1.0), 1.0))
+        r = v0 / u
+        below = u * np.tanh(np.arctanh(np.clip(r, 0.0, 1.0 - 1e-16)) + ab * t)
+        above = u / np.tanh(np.arctanh(np.clip(1.0 / np.where(r > 0, r, 1.0), 0.0, 1.0 - 1e-16))
+                            + ab * t)
+        driving = np.where(r < 1.0, below, np.where(r > 1.0, above, u))
+        drag_only = v0 / (1.0 + b * v0 * t)
+        linear = v0 - a * t
+    return np.where(b > 0, np.where(a > 0, braking, np.where(a < 0, driving, drag_only)),
+                    np.where(a > 0, np.maximum(linear, 0.0), linear))

@@ -11,6 +11,11 @@ speeds are narrowed to the logs' (:func:`~cvtsim.analysis.calibration.bounds.log
 A fit that is lost (a reduced chi-square above :data:`LOST_CHI_SQUARE`, or
 an input ending on its bound) says so first, in one line, with the likely
 reasons (:attr:`FitResult.lost`).
+
+The coast after each run's lift adds its residuals where a road-load input
+is free (``use_coast``, :mod:`~cvtsim.analysis.calibration.coast`); the
+drag area C_D A is reported where the drag coefficient or the frontal area
+is free, and a coast too short to tell rolling resistance from drag is said.
 """
 
 from __future__ import annotations
@@ -22,6 +27,14 @@ import numpy as np
 
 from cvtsim.analysis.calibration.bounds import check_free, log_bounds
 from cvtsim.analysis.calibration.channels import check_channels
+from cvtsim.analysis.calibration.coast import (
+    ROAD_LOAD_INPUTS,
+    coast_figures,
+    coast_warning,
+    drag_area,
+    log_coast,
+    road_load_pair,
+)
 from cvtsim.analysis.calibration.overlay import LogComparison, comparison_at
 from cvtsim.analysis.calibration.problem import Problem, as_logs, solve
 from cvtsim.constants import BAJA_DISTANCE, LOG_CHANNEL_UNITS
@@ -68,6 +81,9 @@ class FitResult(Exportable):
     sources: tuple
     idle_speed: float | None = None  #: the fit's idle speed [rpm]
     idle_source: str = "file"  #: "log", "given" or "file"
+    use_coast: bool | str = False  #: whether the coasts were fitted too ("only": they alone)
+    #: ``(C_D A [m^2], its standard error)`` where a drag input is free, else None
+    drag_area: tuple | None = None
 
     @property
     def rms_speed_error(self) -> float | None:
@@ -113,7 +129,20 @@ class FitResult(Exportable):
             "evaluations": self.evaluations,
             "logs": [o.figures() for o in self.comparison.overlays],
             "idle_speed": {"value": self.idle_speed, "source": self.idle_source},
+            **self._coast_summary(),
         }
+
+    def _coast_summary(self) -> dict:
+        """The keys a fit with a coast or a free drag input adds (none otherwise)."""
+        out = {}
+        if self.drag_area is not None:
+            out["drag_area"] = {"value": self.drag_area[0], "standard_error": self.drag_area[1],
+                                "unit": "m^2"}
+        if self.use_coast:
+            out["use_coast"] = self.use_coast
+            out["coasts"] = [dict(coast_figures(o.coast), source=o.source)
+                             for o in self.comparison.overlays if o.coast is not None]
+        return out
 
     def json_data(self) -> dict:
         return self.summary()
@@ -134,6 +163,11 @@ class FitResult(Exportable):
         lines = [f"{'input':<{width}}  {'start':>12}  {'fitted':>12}  {'std. error':>11}  unit"]
         for n, x0, v, e in zip(self.free, self.initial, self.values, self.standard_errors):
             lines.append(f"{n:<{width}}  {x0:>12.6g}  {v:>12.6g}  {e:>11.3g}  {field_unit(n)}")
+        if self.drag_area is not None:
+            start = self.comparison.vehicle.replace(**dict(zip(self.free, self.initial)))
+            area0 = start.drag_coefficient * start.frontal_area
+            lines.append(f"{'drag area C_D A':<{width}}  {area0:>12.6g}  {self.drag_area[0]:>12.6g}  "
+                         f"{self.drag_area[1]:>11.3g}  m^2")
         if len(self.free) > 1:
             lines += ["", "correlation"]
             for n, row in zip(self.free, self.correlation):
@@ -149,7 +183,8 @@ class FitResult(Exportable):
 
 def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=None,
         noise: dict | None = None, name: str = "vehicle", distance: float = BAJA_DISTANCE,
-        multistart: bool = True, idle_speed: float | None = None) -> FitResult:
+        multistart: bool = True, idle_speed: float | None = None,
+        use_coast: bool | str | None = None) -> FitResult:
     """Fit the ``free`` inputs (names of :class:`Vehicle` fields) of
     ``vehicle`` to one or more logs (:class:`cvtsim.io.logs.Log`) of that car.
 
@@ -159,7 +194,10 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
     (standard deviation, in its unit) instead of estimating it;
     ``multistart=False`` fits from the vehicle's values only (see
     :func:`~cvtsim.analysis.calibration.problem.solve`); ``idle_speed``
-    [rpm] is the fit's idle (default: read from the logs).
+    [rpm] is the fit's idle (default: read from the logs). ``use_coast``
+    adds the coast after each run's lift (True: each run must have one; the
+    default None: where a run has one and a road-load input is free;
+    ``"only"``: the coasts alone, a coast-down test).
     """
     logs = as_logs(logs)
     free = check_free(free)
@@ -184,13 +222,19 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
     for n in (bounds or {}):
         if n not in free:
             raise FitError("bounds", n, "bounds given for an input that is not free")
-    problem = Problem(vehicle, logs, free, tuple(all_bounds), check_channels(channels), noise)
+    use_coast = _coast_choice(use_coast, logs, free)
+    problem = Problem(vehicle, logs, free, tuple(all_bounds), check_channels(channels), noise,
+                      coast=bool(use_coast), pull=use_coast != "only")
+    if use_coast and len(problem.coasts) < sum(log_coast(log) is not None for log in logs):
+        raise FitError("use_coast", use_coast, "the coast is compared on the speed or the wheel "
+                       "speed: fit to one of them too (--use)")
     solution = solve(problem, multistart)
     x = solution.x
     jac = problem.jacobian(x)
     r = problem.residuals(x)
     m, n_par = jac.shape
-    zeros = sum(ch.zero_time is not None for prep in problem.prepared for ch in prep)
+    zeros = sum(ch.zero_time is not None for prep in problem.prepared for ch in prep) \
+        if problem.pull else 0
     dof = max(m - n_par - zeros, 1)  # each distance's zero is fitted too
     chi2 = float(r @ r) / dof
     _, sv, vt = np.linalg.svd(jac, full_matrices=False)
@@ -223,11 +267,11 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
     corr = corr_all[:k, :k]
     for i in range(k):
         for j in range(i + 1, k):
-            if abs(corr[i, j]) > CORRELATION_LIMIT:
+            if abs(corr[i, j]) > CORRELATION_LIMIT and not (use_coast and road_load_pair(free, i, j)):
                 warnings.append(f"{free[i]} and {free[j]} cannot be told apart from these logs "
                                 f"(correlation {corr[i, j]:+.3f}): fix one, or add a channel "
                                 "or a log that separates them")
-        for j in range(k, corr_all.shape[0]):
+        for j in range(k, k + problem.n_starts):
             if abs(corr_all[i, j]) > CORRELATION_LIMIT:
                 warnings.append(f"{free[i]} cannot be told apart from the start of "
                                 f"{problem.logs[j - k].source} (correlation {corr_all[i, j]:+.3f})")
@@ -238,7 +282,7 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
                             f"({lo:.6g} to {hi:.6g}); its standard error is not meaningful")
     channel_stats = {}
     offset = 0
-    for prep in problem.prepared:
+    for prep in problem.prepared if problem.pull else ():
         for ch in prep:
             part = r[offset:offset + len(ch.values)]
             offset += len(ch.values)
@@ -250,17 +294,44 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
                         "noise": float(np.mean(s["noise"])),
                         "rms_residual": math.sqrt(s["sum"] / s["samples"])}
                     for c, s in channel_stats.items()}
-    comparison = comparison_at(problem, x, name, distance)
+    comparison = comparison_at(problem, x, name, distance, coast=bool(use_coast))
+    values_free = tuple(values[n] for n in free)
+    area = drag_area(free, values_free, se, cov_x[:k, :k] * np.outer(scales, scales),
+                     comparison.vehicle)
+    if use_coast:
+        short = coast_warning(free, values_free, se, corr, area,
+                              [o.coast for o in comparison.overlays if o.coast is not None])
+        warnings += [short] if short else []
     warnings += _slip_warnings(problem.trace(x[:k]).run, free) + idle_warnings
     return FitResult(
+        use_coast=use_coast, drag_area=area,
         idle_speed=vehicle.idle_speed, idle_source=idle_source,
         free=free, initial=tuple(float(v) for v in problem.initial),
-        values=tuple(values[n] for n in free), standard_errors=tuple(float(e) for e in se),
+        values=values_free, standard_errors=tuple(float(e) for e in se),
         bounds=tuple(all_bounds), correlation=corr, start_times=tuple(problem.starts(x)),
         vehicle=comparison.vehicle, comparison=comparison, samples=int(m), channels=channels_out,
         reduced_chi_square=chi2, warnings=tuple(warnings), success=bool(solution.success),
         message=str(solution.message), evaluations=problem.evaluations,
         sources=tuple(log.source for log in logs))
+
+
+def _coast_choice(given, logs, free) -> bool | str:
+    """Whether the fit uses the coasts: ``given`` (True, False or "only"),
+    else where a run has a coast and a road-load input is free. A run
+    without a coast where one is asked for is refused, naming it."""
+    if given is None:
+        return any(n in ROAD_LOAD_INPUTS for n in free) and \
+            any(log_coast(log) is not None for log in logs)
+    if given not in (True, False, "only"):
+        raise FitError("use_coast", given, "must be True, False or 'only' (the coasts alone)")
+    if given:
+        for log in logs:
+            if log_coast(log) is None:
+                why = ("its run is given by a window" if log.run_pull is None else
+                       f"no coast follows the lift of pull {log.pull + 1}")
+                raise FitError("use_coast", given, f"{log.source}: {why} (cvtsim log LOG lists "
+                               "each pull's coast); fit without the coast (--no-use-coast)")
+    return given
 
 
 def _with_idle(vehicle: Vehicle, logs, free, given) -> tuple:

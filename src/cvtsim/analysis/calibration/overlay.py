@@ -1,6 +1,8 @@
 """Logs against the model (``cvtsim compare-log``): each log's start fitted,
 nothing else; the measured channels beside the simulated ones at their
-sample times, the shift curve, and the error figures."""
+sample times, the shift curve, and the error figures; the coast after the
+run's lift against the model's coast (its initial speed fitted, nothing else,
+unless a fit used it)."""
 
 from __future__ import annotations
 
@@ -9,6 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from cvtsim.analysis.calibration.channels import FIT_CHANNELS, PreparedChannel, check_channels
+from cvtsim.analysis.calibration.coast import (
+    coast_figures,
+    coast_overlay,
+    fit_initial_speed,
+    prepare_coast,
+)
 from cvtsim.analysis.calibration.problem import Problem, as_logs, solve
 from cvtsim.analysis.calibration.trace import SimTrace
 from cvtsim.constants import (
@@ -56,6 +64,9 @@ class LogOverlay:
     #: ``measured_engine_speed`` (the measured speed at each engine sample),
     #: ``simulated_speed``, ``simulated_engine_speed``, ``simulated_phase``
     shift_curve: dict
+    #: the coast after the lift against the model's
+    #: (:func:`~cvtsim.analysis.calibration.coast.coast_overlay`), or None
+    coast: dict | None = None
 
     def residuals(self) -> dict:
         """Each measured channel's residual, log less model, at its samples:
@@ -81,6 +92,7 @@ class LogOverlay:
             "measured_shifting_engine_speed_rpm": self.measured_shifting_engine_speed,
             "simulated_shifting_engine_speed_rpm": self.simulated_shifting_engine_speed,
             "samples": {c: int(len(v[0])) for c, v in self.measured.items()},
+            **({} if self.coast is None else {"coast": coast_figures(self.coast)}),
         }
 
 
@@ -152,7 +164,7 @@ def _pooled_rms(pairs) -> float | None:
 
 
 def _overlay(problem: Problem, vehicle: Vehicle, trace: SimTrace, log: Log, start: float,
-             prep: list[PreparedChannel], distance: float) -> LogOverlay:
+             prep: list[PreparedChannel], distance: float, coast: dict | None = None) -> LogOverlay:
     duration = log.end_time - start
     measured, at_samples, phases_at = {}, {}, {}
     radius = vehicle.tyre_radius
@@ -232,7 +244,7 @@ def _overlay(problem: Problem, vehicle: Vehicle, trace: SimTrace, log: Log, star
         distance=distance, measured_time_to_distance=measured_ttd,
         simulated_time_to_distance=sim_ttd, measured_shifting_engine_speed=shifting_measured,
         simulated_shifting_engine_speed=shifting_model,
-        phases=tuple(p for p in trace.run.phases if p.start_time <= duration))
+        phases=tuple(p for p in trace.run.phases if p.start_time <= duration), coast=coast)
 
 
 def _time_at(t, x, distance) -> float | None:
@@ -254,13 +266,26 @@ def compare_log(vehicle: Vehicle, logs, *, name: str = "vehicle", distance: floa
     logs = as_logs(logs)
     problem = Problem(vehicle, logs, (), (), check_channels(channels), noise)
     x = solve(problem).x
-    return comparison_at(problem, x, name, distance)
+    return comparison_at(problem, x, name, distance, coast=True)
 
 
-def comparison_at(problem: Problem, x, name: str, distance: float) -> LogComparison:
-    """The logs of ``problem`` against its trial vehicle at ``x``."""
+def comparison_at(problem: Problem, x, name: str, distance: float,
+                  coast: bool = False) -> LogComparison:
+    """The logs of ``problem`` against its trial vehicle at ``x`` (with
+    ``coast``, each run's coast too: at the initial speed ``problem`` fitted,
+    else at the one that fits it best)."""
     vehicle = problem.trial_vehicle(problem.inputs(x))
     trace = problem.trace(x[:problem.n_inputs])
-    overlays = tuple(_overlay(problem, vehicle, trace, log, t0, prep, distance)
-                     for log, t0, prep in zip(problem.logs, problem.starts(x), problem.prepared))
-    return LogComparison(name=name, vehicle=vehicle, overlays=overlays)
+    fitted = {c.source: v0 for c, v0 in zip(problem.coasts, problem.coast_speeds(x))}
+    overlays = []
+    for log, t0, prep in zip(problem.logs, problem.starts(x), problem.prepared):
+        found = None
+        if coast:
+            stretch = next((c for c in problem.coasts if c.source == log.source), None) or \
+                prepare_coast(log, [ch.name for ch in prep], {}, prep, vehicle.tyre_radius)
+            if stretch is not None:
+                v0 = fitted.get(log.source)
+                v0 = fit_initial_speed(stretch, vehicle) if v0 is None else v0
+                found = coast_overlay(stretch, vehicle, v0, t0)
+        overlays.append(_overlay(problem, vehicle, trace, log, t0, prep, distance, found))
+    return LogComparison(name=name, vehicle=vehicle, overlays=tuple(overlays))

@@ -10,6 +10,10 @@ the overlay as in the fit.
 A logged distance may start anywhere (an odometer): its zero is fitted too,
 in closed form (the mean residual); the overlay zeroes it at the fitted start.
 
+The coast after each run's lift (:mod:`~cvtsim.analysis.calibration.coast`)
+may add its residuals, each coast's initial speed fitted too; a fit of the
+coasts alone (a coast-down test) leaves out the pulls and their starts.
+
 The solution is scipy's bounded ``least_squares`` (:func:`solve`).
 """
 
@@ -18,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from cvtsim.analysis.calibration.channels import prepare_channels
+from cvtsim.analysis.calibration.coast import initial_speed_bounds, prepare_coast
 from cvtsim.analysis.calibration.trace import SimTrace, simulate_trace
 from cvtsim.errors import FitError, ParameterError
 from cvtsim.io.logs import Log
@@ -45,14 +50,17 @@ def _latest_start(log: Log) -> float:
 
 
 _START_SCALE = 0.05  # s per unit of the optimiser's start variable
+_SPEED_SCALE = 1.0  # m/s per unit of the optimiser's coast initial speed
 
 
 class Problem:
     """The residuals of a fit (or an overlay, with no free inputs) as a
     function of ``x``: the free inputs over their scales, then each log's
-    start offset over ``_START_SCALE``."""
+    start offset over ``_START_SCALE`` (unless ``pull`` is False: the coasts
+    alone), then each coast's initial speed over ``_SPEED_SCALE`` (with
+    ``coast``: the logs' coasts, :attr:`coasts`)."""
 
-    def __init__(self, vehicle, logs, free, bounds, channels, noise):
+    def __init__(self, vehicle, logs, free, bounds, channels, noise, coast=False, pull=True):
         self.vehicle = vehicle
         self.logs = list(logs)
         self.free = free
@@ -67,7 +75,12 @@ class Problem:
                        for x0, (lo, hi) in zip(self.initial, bounds)]
         self.duration = max(max(float(np.max(c.time)) for c in prep) - log.start_time
                             for log, prep in zip(self.logs, self.prepared)) + START_SEARCH + 0.1
+        self.pull = pull
+        found = [prepare_coast(log, channels, noise or {}, prep, vehicle.tyre_radius)
+                 for log, prep in zip(self.logs, self.prepared)] if coast else []
+        self.coasts = [c for c in found if c is not None]
         self._cache = {}
+        self._vehicles = {}
         self.evaluations = 0
 
     # x = [inputs / scales ..., start offsets / _START_SCALE ...]
@@ -75,23 +88,37 @@ class Problem:
     def n_inputs(self):
         return len(self.free)
 
+    @property
+    def n_starts(self):
+        return len(self.logs) if self.pull else 0
+
     def x0(self):
         x = [min(max(x0, lo), hi) / s for x0, (lo, hi), s in zip(self.initial, self.bounds, self.scales)]
-        return np.array(x + [0.0] * len(self.logs))
+        return np.array(x + [0.0] * self.n_starts + [c.initial_speed / _SPEED_SCALE for c in self.coasts])
 
     def x_bounds(self):
         lo = [b[0] / s for b, s in zip(self.bounds, self.scales)] + \
-            [-START_SEARCH / _START_SCALE] * len(self.logs)
+            [-START_SEARCH / _START_SCALE] * self.n_starts
         hi = [b[1] / s for b, s in zip(self.bounds, self.scales)] + \
-            [_latest_start(log) / _START_SCALE for log in self.logs]
+            [_latest_start(log) / _START_SCALE for log in self.logs][:self.n_starts]
+        for c in self.coasts:
+            b = initial_speed_bounds(c)
+            lo.append(b[0] / _SPEED_SCALE)
+            hi.append(b[1] / _SPEED_SCALE)
         return np.array(lo), np.array(hi)
 
     def inputs(self, x) -> dict:
         return {n: float(v * s) for n, v, s in zip(self.free, x[:self.n_inputs], self.scales)}
 
     def starts(self, x) -> list[float]:
+        if not self.pull:
+            return [log.start_time for log in self.logs]
         return [log.start_time + float(d) * _START_SCALE
-                for log, d in zip(self.logs, x[self.n_inputs:])]
+                for log, d in zip(self.logs, x[self.n_inputs:self.n_inputs + self.n_starts])]
+
+    def coast_speeds(self, x) -> list[float]:
+        """Each coast's fitted initial speed [m/s]."""
+        return [float(v) * _SPEED_SCALE for v in x[self.n_inputs + self.n_starts:]]
 
     def trial_vehicle(self, inputs: dict) -> Vehicle:
         try:
@@ -101,6 +128,15 @@ class Problem:
             raise FitError(error.field, value,
                            f"{error.allowed} (a trial value of the fit; "
                            "narrow this input's bounds)") from None
+
+    def coast_vehicle(self, x_inputs) -> Vehicle:
+        """The trial vehicle of the coasts (cached as the traces are)."""
+        key = np.asarray(x_inputs, float).tobytes()
+        if key not in self._vehicles:
+            if len(self._vehicles) > 64:
+                self._vehicles.clear()
+            self._vehicles[key] = self.trial_vehicle(self.inputs(x_inputs))
+        return self._vehicles[key]
 
     def trace(self, x_inputs) -> SimTrace:
         key = np.asarray(x_inputs, float).tobytes()
@@ -112,9 +148,14 @@ class Problem:
         return self._cache[key]
 
     def residuals(self, x, trace=None) -> np.ndarray:
+        parts = []
+        if self.coasts:
+            vehicle = self.coast_vehicle(x[:self.n_inputs])
+            coasts = [c.residuals(vehicle, v0) for c, v0 in zip(self.coasts, self.coast_speeds(x))]
+        if not self.pull:
+            return np.concatenate(coasts)
         trace = trace or self.trace(x[:self.n_inputs])
         radius = self.inputs(x).get("tyre_radius", self.vehicle.tyre_radius)
-        parts = []
         for t0, prep in zip(self.starts(x), self.prepared):
             for ch in prep:
                 sim = trace.channel(ch.name, ch.time - t0, tyre_radius=radius)
@@ -123,22 +164,24 @@ class Problem:
                     # the distance's zero, fitted (in closed form: the mean residual)
                     r = r - np.mean(r)
                 parts.append(r / ch.sigma)
+        if self.coasts:
+            parts += coasts
         return np.concatenate(parts)
 
     def jacobian(self, x) -> np.ndarray:
         lo, hi = self.x_bounds()
-        base = self.trace(x[:self.n_inputs])
+        base = self.trace(x[:self.n_inputs]) if self.pull else None
         r0 = self.residuals(x, base)
         jac = np.empty((len(r0), len(x)))
         for j in range(len(x)):
-            if j < self.n_inputs:
+            if j < self.n_inputs or j >= self.n_inputs + self.n_starts:
                 h = 1e-5 * max(1.0, abs(x[j]))
             else:
                 h = 1e-3  # 50 us of start time: the trace is not re-simulated
             step = h if x[j] + h <= hi[j] else -h
             xj = x.copy()
             xj[j] += step
-            trace = self.trace(xj[:self.n_inputs]) if j < self.n_inputs else base
+            trace = self.trace(xj[:self.n_inputs]) if j < self.n_inputs and self.pull else base
             jac[:, j] = (self.residuals(xj, trace) - r0) / step
         return jac
 

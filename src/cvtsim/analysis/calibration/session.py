@@ -13,7 +13,9 @@ A session is a plan of steps, each a tuple:
   rest (the model's run, by the stepping solver at a fine step), then the
   lift: the engine falls to idle (time constant :data:`LIFT_TIME_CONSTANT`),
   the car coasts on its road load alone (rolling resistance, eq 12, and
-  drag, eq 11, on its mass) for the coast's seconds, then brakes to rest at
+  drag, eq 11, on its mass and the parts turning with the wheels:
+  :func:`~cvtsim.analysis.calibration.coast.vehicle_coast_speed`, the
+  model the fit uses) for the coast's seconds, then brakes to rest at
   :data:`BRAKING`. A coast of ``None`` ends the log at the lift (a pull cut
   by the end of the log).
 
@@ -30,10 +32,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from cvtsim.analysis.calibration.coast import vehicle_coast_speed
 from cvtsim.analysis.calibration.synthetic import DEFAULT_NOISE, DEFAULT_QUANTUM
 from cvtsim.constants import wheel_rpm_from_road_speed
 from cvtsim.params.vehicle import RunSettings, Vehicle
-from cvtsim.physics.resistance import aerodynamic_drag, rolling_resistance
 
 #: The engine falls to idle after the lift with this time constant [s].
 LIFT_TIME_CONSTANT = 0.15
@@ -44,23 +46,9 @@ FINE_STEP = 1e-3
 
 
 def _coast(vehicle: Vehicle, v0: float, seconds: float) -> np.ndarray:
-    """The coasting speed on the fine grid: road load on the mass, RK4."""
-    def decel(v):
-        force = rolling_resistance(vehicle.weight, vehicle.rolling_resistance_coefficient) + \
-            aerodynamic_drag(v, vehicle.air_density, vehicle.drag_coefficient, vehicle.frontal_area)
-        return -force / vehicle.mass if v > 0 else 0.0
-
-    n = int(round(seconds / FINE_STEP))
-    out = np.empty(n)
-    v = v0
-    for k in range(n):
-        out[k] = v
-        k1 = decel(v)
-        k2 = decel(v + 0.5 * FINE_STEP * k1)
-        k3 = decel(v + 0.5 * FINE_STEP * k2)
-        k4 = decel(v + FINE_STEP * k3)
-        v = max(v + FINE_STEP / 6 * (k1 + 2 * k2 + 2 * k3 + k4), 0.0)
-    return out
+    """The coasting speed on the fine grid: the coast-down model the fit uses
+    (:func:`~cvtsim.analysis.calibration.coast.vehicle_coast_speed`)."""
+    return vehicle_coast_speed(vehicle, np.arange(int(round(seconds / FINE_STEP))) * FINE_STEP, v0)
 
 
 def _truth(vehicle: Vehicle, plan) -> dict:
