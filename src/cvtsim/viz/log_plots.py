@@ -8,7 +8,9 @@ objects and compute nothing.
 As :mod:`cvtsim.viz.plots`: Agg-backed figures, never ``pyplot``; each function
 takes ``ax=None`` or an Axes and returns the Axes it drew on (``overview``
 returns the Figure); curves carry a ``gid``: ``"measured"``,
-``"simulated"``, and ``"simulated:<phase>"`` on the shift curve.
+``"simulated"``, ``"simulated:<phase>"`` on the shift curve, and on the
+speed panel the coast after the lift, ``"measured:coast"`` and
+``"simulated:coast"``.
 """
 
 from __future__ import annotations
@@ -77,6 +79,12 @@ def plot_comparison(comparison, kind: str = "overview", ax=None):
             ax.plot(t, v, ".", ms=3, alpha=0.6, gid="measured", label=f"{what}{label}")
         ax.plot(o.simulated["time"], o.simulated[_MODEL_KEY[kind]], "-", lw=1.5, gid="simulated",
                 label=f"model{label}")
+        if kind == "speed" and o.coast is not None:
+            c = o.coast
+            ax.plot(c["time"], c["speed"], ".", ms=3, alpha=0.6, color="0.4", gid="measured:coast",
+                    label=f"log, coast{label}")
+            ax.plot(c["simulated_time"], c["simulated_speed"], "--", lw=1.5, color="tab:red",
+                    gid="simulated:coast", label=f"model, coast{label}")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)

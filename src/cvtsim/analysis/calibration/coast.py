@@ -115,6 +115,25 @@ def log_coast(log: Log) -> tuple | None:
     return None if pull is None else pull.coast
 
 
+def coast_choice(given, logs, free) -> bool | str:
+    """Whether the fit uses the coasts: ``given`` (True, False or "only"),
+    else where a run has a coast and a road-load input is free. A run
+    without a coast where one is asked for is refused, naming it."""
+    if given is None:
+        return any(n in ROAD_LOAD_INPUTS for n in free) and \
+            any(log_coast(log) is not None for log in logs)
+    if given not in (True, False, "only"):
+        raise FitError("use_coast", given, "must be True, False or 'only' (the coasts alone)")
+    if given:
+        for log in logs:
+            if log_coast(log) is None:
+                why = ("its run is given by a window" if log.run_pull is None else
+                       f"no coast follows the lift of pull {log.pull + 1}")
+                raise FitError("use_coast", given, f"{log.source}: {why} (cvtsim log LOG lists "
+                               "each pull's coast); fit without the coast (--no-use-coast)")
+    return given
+
+
 def prepare_coast(log: Log, channels, noise: dict, pull_channels, tyre_radius: float
                   ) -> PreparedCoast | None:
     """The coast after the run's lift on the speed channels among

@@ -28,7 +28,7 @@ import numpy as np
 from cvtsim.analysis.calibration.bounds import check_free, log_bounds
 from cvtsim.analysis.calibration.channels import check_channels
 from cvtsim.analysis.calibration.coast import (
-    ROAD_LOAD_INPUTS,
+    coast_choice,
     coast_figures,
     coast_warning,
     drag_area,
@@ -222,7 +222,7 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
     for n in (bounds or {}):
         if n not in free:
             raise FitError("bounds", n, "bounds given for an input that is not free")
-    use_coast = _coast_choice(use_coast, logs, free)
+    use_coast = coast_choice(use_coast, logs, free)
     problem = Problem(vehicle, logs, free, tuple(all_bounds), check_channels(channels), noise,
                       coast=bool(use_coast), pull=use_coast != "only")
     if use_coast and len(problem.coasts) < sum(log_coast(log) is not None for log in logs):
@@ -313,25 +313,6 @@ def fit(vehicle: Vehicle, logs, free, *, bounds: dict | None = None, channels=No
         reduced_chi_square=chi2, warnings=tuple(warnings), success=bool(solution.success),
         message=str(solution.message), evaluations=problem.evaluations,
         sources=tuple(log.source for log in logs))
-
-
-def _coast_choice(given, logs, free) -> bool | str:
-    """Whether the fit uses the coasts: ``given`` (True, False or "only"),
-    else where a run has a coast and a road-load input is free. A run
-    without a coast where one is asked for is refused, naming it."""
-    if given is None:
-        return any(n in ROAD_LOAD_INPUTS for n in free) and \
-            any(log_coast(log) is not None for log in logs)
-    if given not in (True, False, "only"):
-        raise FitError("use_coast", given, "must be True, False or 'only' (the coasts alone)")
-    if given:
-        for log in logs:
-            if log_coast(log) is None:
-                why = ("its run is given by a window" if log.run_pull is None else
-                       f"no coast follows the lift of pull {log.pull + 1}")
-                raise FitError("use_coast", given, f"{log.source}: {why} (cvtsim log LOG lists "
-                               "each pull's coast); fit without the coast (--no-use-coast)")
-    return given
 
 
 def _with_idle(vehicle: Vehicle, logs, free, given) -> tuple:
