@@ -127,7 +127,9 @@ def coast_choice(given, logs, free) -> bool | str:
     if given:
         for log in logs:
             if log_coast(log) is None:
-                why = ("its run is given by a window" if log.run_pull is None else
+                pull = log.run_pull
+                why = ("its run is given by a window" if pull is None else
+                       f"pull {log.pull + 1} is cut by the end of the log" if not pull.complete else
                        f"no coast follows the lift of pull {log.pull + 1}")
                 raise FitError("use_coast", given, f"{log.source}: {why} (cvtsim log LOG lists "
                                "each pull's coast); fit without the coast (--no-use-coast)")
