@@ -260,8 +260,8 @@ def coast_warning(free, values, standard_errors, correlation, area, overlays) ->
     j = free.index("drag_coefficient" if "drag_coefficient" in free else "frontal_area")
     relative = {"rolling resistance": standard_errors[i] / abs(values[i]) if values[i] else math.inf,
                 "drag area": area[1] / area[0] if area[0] else math.inf}
-    why = [f"the {k}'s standard error is {r:.0%} of it" for k, r in relative.items()
-           if r > COAST_RELATIVE_ERROR]
+    why = [f"the {k}'s standard error is " + (f"{r:.0%} of it" if r < 10 else "over ten times it")
+           for k, r in relative.items() if r > COAST_RELATIVE_ERROR]
     if not why:
         return None
     top = max(o["initial_speed"] for o in overlays)
