@@ -147,6 +147,9 @@ def test_compare_log_shows_the_coast(long_log, car):
     line = [x for x in format_comparison(comparison).splitlines() if "coast from" in x]
     assert len(line) == 1 and "mean deceleration log 0." in line[0]
     assert "coast" in comparison.overlays[0].figures()
+    # the figure's speed panel draws the logged coast and the model's
+    gids = [line.get_gid() for line in comparison.plot("speed").get_lines()]
+    assert gids.count("measured:coast") == 1 and gids.count("simulated:coast") == 1
 
 
 @pytest.mark.slow

@@ -41,8 +41,9 @@ ROAD_LOAD_INPUTS = ("rolling_resistance_coefficient", "drag_coefficient", "front
 COAST_CHANNELS = ("speed", "wheel_speed_rpm")
 #: A coast's fitted initial speed lies within this of the logged one [m/s].
 INITIAL_SPEED_RANGE = 2.0
-#: The logged speed at a coast's start: the mean over this long from it [s].
-INITIAL_SPAN = 0.25
+#: The logged speed at a coast's start: the straight line through the
+#: samples over this long from it, at the start [s].
+INITIAL_SPAN = 0.5
 #: A coast too short to tell rolling resistance from drag: the standard
 #: error of either is above this fraction of its value, so that its
 #: two-standard-error interval spans a factor of three (0.5 to 1.5 times
@@ -163,7 +164,9 @@ def prepare_coast(log: Log, channels, noise: dict, pull_channels, tyre_radius: f
         return None
     first = out[0]
     near = first.time <= start + INITIAL_SPAN
-    level = float(np.mean(first.values[near])) if near.any() else float(first.values[0])
+    level = float(first.values[0])
+    if near.sum() >= 3:
+        level = float(np.polyval(np.polyfit(first.time[near] - start, first.values[near], 1), 0.0))
     if first.name == "wheel_speed_rpm":
         level = float(road_speed_from_wheel_rpm(level, tyre_radius))
     return PreparedCoast(log.source, float(start), float(end), tuple(out), level)
@@ -173,17 +176,6 @@ def initial_speed_bounds(coast: PreparedCoast) -> tuple[float, float]:
     """Where a coast's fitted initial speed may lie [m/s]."""
     return (max(coast.initial_speed - INITIAL_SPEED_RANGE, 0.1),
             coast.initial_speed + INITIAL_SPEED_RANGE)
-
-
-def fit_initial_speed(coast: PreparedCoast, vehicle: Vehicle) -> float:
-    """The initial speed [m/s] that best fits the coast with the vehicle's
-    road load (nothing else fitted: the overlay of a coast not in a fit)."""
-    from scipy.optimize import least_squares  # noqa: PLC0415 - scipy is slow to import
-
-    lo, hi = initial_speed_bounds(coast)
-    x0 = min(max(coast.initial_speed, lo), hi)
-    return float(least_squares(lambda x: coast.residuals(vehicle, x[0]), [x0],
-                               bounds=([lo], [hi])).x[0])
 
 
 def mean_deceleration(t, v) -> float | None:

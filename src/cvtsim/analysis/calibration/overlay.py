@@ -14,7 +14,6 @@ from cvtsim.analysis.calibration.channels import FIT_CHANNELS, PreparedChannel, 
 from cvtsim.analysis.calibration.coast import (
     coast_figures,
     coast_overlay,
-    fit_initial_speed,
     prepare_coast,
 )
 from cvtsim.analysis.calibration.problem import Problem, as_logs, solve
@@ -272,8 +271,8 @@ def compare_log(vehicle: Vehicle, logs, *, name: str = "vehicle", distance: floa
 def comparison_at(problem: Problem, x, name: str, distance: float,
                   coast: bool = False) -> LogComparison:
     """The logs of ``problem`` against its trial vehicle at ``x`` (with
-    ``coast``, each run's coast too: at the initial speed ``problem`` fitted,
-    else at the one that fits it best)."""
+    ``coast``, each run's coast too: from the initial speed ``problem``
+    fitted, else from the logged speed at its start)."""
     vehicle = problem.trial_vehicle(problem.inputs(x))
     trace = problem.trace(x[:problem.n_inputs])
     fitted = {c.source: v0 for c, v0 in zip(problem.coasts, problem.coast_speeds(x))}
@@ -284,8 +283,6 @@ def comparison_at(problem: Problem, x, name: str, distance: float,
             stretch = next((c for c in problem.coasts if c.source == log.source), None) or \
                 prepare_coast(log, [ch.name for ch in prep], {}, prep, vehicle.tyre_radius)
             if stretch is not None:
-                v0 = fitted.get(log.source)
-                v0 = fit_initial_speed(stretch, vehicle) if v0 is None else v0
-                found = coast_overlay(stretch, vehicle, v0, t0)
+                found = coast_overlay(stretch, vehicle, fitted.get(log.source, stretch.initial_speed), t0)
         overlays.append(_overlay(problem, vehicle, trace, log, t0, prep, distance, found))
     return LogComparison(name=name, vehicle=vehicle, overlays=tuple(overlays))
