@@ -3,7 +3,8 @@ engagement speed at rest (eq P7), the static shift curve at full throttle
 (eq C3) as a table of the CVT ratio, the engine speed, the road speed at the
 vehicle's gearbox ratio (eq C4) and the two pulleys' clamping forces, and
 the paper's equivalents: the engagement speed, and the mean engine speed
-over the shift as the shift speed (docs/cvt-parts.md).
+over the shift as the shift speed; and the clutch at rest: the flare speed
+(eq K3) and the torque the slipping clutch passes there (docs/cvt-parts.md).
 
 The mean is over the road speed from the shift's start to its end (the
 secondary's speed, which the road speed is at any gearbox ratio), taken
@@ -18,9 +19,11 @@ from typing import NamedTuple
 
 import numpy as np
 
+from cvtsim.constants import RPM_PER_RAD_S
 from cvtsim.errors import ParameterError
+from cvtsim.model.launch import least_friction
 from cvtsim.physics.parts import belt as belt_eqs
-from cvtsim.physics.parts import shift
+from cvtsim.physics.parts import clutch, shift
 from cvtsim.physics.parts.shift_fit import fit_shift_curve
 
 #: Rows of the shift curve's table, from the low stop to the high stop.
@@ -43,6 +46,12 @@ class CvtCurve(NamedTuple):
     paper_engagement_speed: float  #: the vehicle's engagement_speed [rpm]
     paper_shift_speed: float  #: the vehicle's shift_speed [rpm]
     rows: list  #: the table, a dict of :data:`ROW_KEYS` a row
+    #: eq K3 at rest below the governed speed [rpm], None where there is none
+    flare_speed: float | None = None
+    #: the slipping clutch's torque there (eq K2) [N m], or at the governed speed
+    flare_torque: float | None = None
+    #: the belt friction at which the flare speed is the shift's start [-]
+    least_friction: float | None = None
 
     def to_dict(self) -> dict:
         """The figures by their JSON keys (``shift_curve``: the rows)."""
@@ -53,6 +62,8 @@ class CvtCurve(NamedTuple):
                 "shift_fit_error_rpm": self.fit_error,
                 "paper_engagement_speed_rpm": self.paper_engagement_speed,
                 "paper_shift_speed_rpm": self.paper_shift_speed,
+                "flare_speed_rpm": self.flare_speed, "flare_torque": self.flare_torque,
+                "least_launch_friction": self.least_friction,
                 "shift_curve": self.rows}
 
 
@@ -86,10 +97,18 @@ def cvt_curve(vehicle, points: int = DEFAULT_POINTS) -> CvtCurve:
             for n, e, v, fp, fs, s in zip(curve.ratio, curve.engine_speed, road, primary,
                                           curve.secondary_force, curve.slipping)]
     fit = fit_shift_curve(parts, poly)
+    c = clutch.clutch_constants(parts)
+    flare = float(clutch.flare_speed(c, poly, vehicle.governed_speed))
+    at = vehicle.governed_speed if np.isnan(flare) else flare
+    torque = float(clutch.clutch_torque(at / RPM_PER_RAD_S, c))
+    start = float(curve.engine_speed[0]) if vehicle.cvt_model == "parts" else float(
+        vehicle.shift_speed)
+    least = least_friction(c, poly, start)
     return CvtCurve(float(vehicle.gearbox_ratio), float(shift.engagement_speed(parts)),
                     mean_engine_speed(fit.coefficients), float(curve.engine_speed[0]),
                     float(curve.engine_speed[-1]), fit.error, float(vehicle.engagement_speed),
-                    float(vehicle.shift_speed), rows)
+                    float(vehicle.shift_speed), rows, None if np.isnan(flare) else flare,
+                    torque, least)
 
 
 __all__ = ["CvtCurve", "DEFAULT_POINTS", "ROW_KEYS", "cvt_curve", "mean_engine_speed"]

@@ -35,6 +35,7 @@ def format_cvt(curve, name: str) -> str:
              f"  shift begins at           {curve.shift_start:7.1f} rpm, ends at "
              f"{curve.shift_end:.1f} rpm",
              f"  the run's interpolant     within {curve.fit_error:.2f} rpm of the curve (eq R2)",
+             _flare_line(curve),
              "",
              "  cvt ratio  engine speed  road speed  primary force  secondary force  belt",
              "          -           rpm         m/s              N                N"]
@@ -47,6 +48,16 @@ def format_cvt(curve, name: str) -> str:
         lines += ["", "  slips: the engine's torque is above the belt's capacity there (eq B5; "
                       "docs/cvt-parts.md)"]
     return "\n".join(lines)
+
+
+def _flare_line(curve) -> str:
+    """The clutch at rest: its flare speed (eq K3) and the torque it passes."""
+    if curve.flare_speed is None:
+        return (f"  flare speed at rest       - (the slipping clutch passes only "
+                f"{curve.flare_torque:.2f} N m at the governed speed, below the engine's; "
+                f"belt_friction {curve.least_friction:.3g} would hold it by the shift's start)")
+    return (f"  flare speed at rest       {curve.flare_speed:7.1f} rpm, the slipping clutch "
+            f"passing {curve.flare_torque:.2f} N m (eq K3; clutch_model = \"parts\")")
 
 
 def check_plot_path(path: str | None, force: bool) -> None:

@@ -77,6 +77,11 @@ def format_run(result, name: str) -> str:
                      f"{len(result.slips)} interval(s){where}")
     else:
         lines.append("wheel slip          no")
+    lock = result.clutch_lock
+    if lock is not None:
+        lines.append(f"clutch locked       at {lock.time:.4f} s, {lock.distance:.3f} m, "
+                     f"{lock.speed:.4f} m/s, engine {lock.engine_speed:.1f} rpm (flare speed "
+                     f"{lock.flare_speed:.1f} rpm; slip heat {lock.slip_heat:.1f} J)")
     if result.phases:
         lines += ["", f"{'phase':<11} {'start [s]':>10} {'end [s]':>10} "
                       f"{'start [m/s]':>12} {'end [m/s]':>10} {'end [m]':>9}"]

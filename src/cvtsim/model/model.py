@@ -24,7 +24,7 @@ import dataclasses
 
 import numpy as np
 
-from cvtsim.model import cvt_parts, phases
+from cvtsim.model import cvt_parts, launch, phases
 from cvtsim.params.parts import PART_INPUTS
 from cvtsim.params.vehicle import Vehicle
 from cvtsim.physics import cvt, dynamics, engine, resistance, traction
@@ -57,6 +57,8 @@ class Model:
         r = self.tyre_radius
         if self.cvt_model == "parts":  # the parts' shift curve and stops
             cvt_parts.fold_shift(self)
+        if self.clutch_model == "parts":  # the parts' clutch (eqs K1-K5)
+            launch.fold_launch(self)
         self.boundaries = tuple(cvt.phase_boundaries(self, g))
         if self.cvt_model == "parts":
             ve, _, _, vmax = self.boundaries

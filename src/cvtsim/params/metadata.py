@@ -39,12 +39,13 @@ CHOICES = {
     "traction_check": ("force", "paper"),
     "inertia_model": ("paper", "per_shaft"),
     "cvt_model": ("paper", "parts"),
+    "clutch_model": ("paper", "parts"),
 }
 
-#: The choice input that reads the CVT's parts: left out of
+#: The choice inputs that read the CVT's parts: left out of
 #: :meth:`~cvtsim.params.vehicle.Vehicle.to_dict` at the paper's reading, as
-#: every vehicle is read without it.
-PARTS_CHOICES = ("cvt_model",)
+#: every vehicle is read without them.
+PARTS_CHOICES = ("cvt_model", "clutch_model")
 
 
 def choice_field(section: str, source: str, name: str):

@@ -100,6 +100,13 @@ class Vehicle:
         "the parts' shift curve at each ratio and the ratios of its stops "
         "(docs/cvt-parts.md, eqs R1-R3; needs [cvt.parts])",
         "cvt_model")
+    clutch_model: str = choice_field(
+        "cvt",
+        "the launch: 'paper' (default), eqs 17-24 (the engine speed tied to the road speed, "
+        "eq 24's clutch torque); 'parts', the engine free on its own inertia (primary_inertia) "
+        "while the primary slips, driven by the parts' clutch torque until the clutch locks "
+        "(docs/cvt-parts.md, eqs K1-K5; needs [cvt.parts])",
+        "clutch_model")
     # driveline
     gearbox_ratio: float = input_field("ratio", "-", "N_gearbox", "driveline",
                                        "eqs 6-8; the ratio being chosen")

@@ -69,6 +69,22 @@ class SlipSpan:
 
 
 @dataclass(frozen=True)
+class ClutchLock:
+    """Where the clutch locked in a launch from parts (``clutch_model =
+    "parts"``, docs/cvt-parts.md): the time [s], distance [m], vehicle speed
+    [m/s] and engine speed [rpm] there, the flare speed [rpm] (eq K3), and
+    the engine's work and the clutch's slip heat up to there [J]."""
+
+    time: float
+    distance: float
+    speed: float
+    engine_speed: float
+    flare_speed: float
+    engine_work: float
+    slip_heat: float
+
+
+@dataclass(frozen=True)
 class RunResult(Exportable):
     """One simulated run. Times [s], distances [m], speeds [m/s].
 
@@ -101,6 +117,8 @@ class RunResult(Exportable):
     slips: tuple[SlipSpan, ...]
     phases: tuple[PhaseSpan, ...]
     series: dict = field(repr=False, compare=False)
+    #: where the clutch locked, in a launch from parts (else None)
+    clutch_lock: ClutchLock | None = None
 
     @property
     def completed(self) -> bool:
@@ -135,7 +153,7 @@ class RunResult(Exportable):
             "slip_time": self.slip_time,
             "slips": [vars(s) for s in self.slips],
             "phases": [vars(p) for p in self.phases],
-        }
+        } | ({} if self.clutch_lock is None else {"clutch_lock": vars(self.clutch_lock)})
 
     def json_data(self) -> dict:
         return self.summary()

@@ -69,6 +69,9 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
     """
     settings = settings or RunSettings()
     model = Model.of(vehicle, gearbox_ratio)
+    if model.clutch_model == "parts":
+        raise ParameterError("clutch_model", "parts", "the stepping solver takes the paper's "
+                             "launch only: use the exact solver, or clutch_model = \"paper\"")
     ratio = float(model.gearbox_ratio)
     dt = settings.time_step
     if record and settings.max_time / dt > MAX_SERIES_ROWS:

@@ -112,6 +112,9 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
     ``sled`` pull with nothing to pull is refused
     (:func:`check_something_to_pull`)."""
     vehicle = check_vehicle(vehicle)
+    if vehicle.clutch_model == "parts":
+        raise ParameterError("clutch_model", "parts", "the pull takes the paper's launch "
+                             "only: keep clutch_model = \"paper\" here")
     settings = RunSettings() if settings is None else check_settings(settings)
     columns = designs_of(vehicle, designs)
     if sled:

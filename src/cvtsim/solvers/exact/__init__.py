@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+from cvtsim.constants import RPM_PER_RAD_S
+from cvtsim.model import launch as launch_eqs
 from cvtsim.model import phases
 from cvtsim.model.accuracy import DEFAULT_ACCURACY, Accuracy
 from cvtsim.model.lift import front_lift_message
@@ -34,6 +36,7 @@ from cvtsim.results.run import (
     DISTANCE_NOT_COVERED,
     FRONT_LIFT,
     BatchSummary,
+    ClutchLock,
     PhaseSpan,
     RunResult,
     SlipSpan,
@@ -156,6 +159,9 @@ def simulate_exact(vehicle: Vehicle, gearbox_ratio: float | None = None,
     if not within.all() and within.any():
         rows = [c[within] for c in rows]
     series = phases.series_columns(model, *rows)
+    lock = None
+    if out.launch is not None:
+        lock = _clutch_lock(model, out.launch, series)
     # Only what happens up to the end of the run (the distance, or the top
     # speed if later) is the run's.
     starts = [st for k, st in enumerate(starts) if k == 0 or st[1] < end]
@@ -188,5 +194,18 @@ def simulate_exact(vehicle: Vehicle, gearbox_ratio: float | None = None,
         time_to_top_speed=_opt(out.time_to_top[0]),
         distance_to_top_speed=_opt(out.distance_to_top[0]),
         wheel_slip=bool(slips), slip_time=float(out.slip_time[0]), slips=tuple(slips),
-        phases=tuple(spans), series=series,
+        phases=tuple(spans), series=series, clutch_lock=lock,
     )
+
+
+def _clutch_lock(model, run, series):
+    """The launch's columns set in ``series``, and where its clutch locked
+    (None: it did not, within the run)."""
+    t, z, mode = (np.concatenate(c) for c in zip(*run.samples[0]))
+    launch_eqs.launch_columns(model, series, t, z, mode, float(run.t[0]))
+    if not run.locked[0]:
+        return None
+    y = run.y[0]
+    return ClutchLock(float(run.t[0]), float(y[launch_eqs.DISTANCE]), float(y[launch_eqs.SPEED]),
+                      float(y[launch_eqs.ENGINE]) * RPM_PER_RAD_S, float(model.flare_speed),
+                      float(y[launch_eqs.ENGINE_WORK]), float(y[launch_eqs.SLIP_HEAT]))

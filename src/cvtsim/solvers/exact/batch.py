@@ -14,6 +14,7 @@ import numpy as np
 from cvtsim.model.limits import DECEL, GOVERNOR, HOLD, LIFT, NONE, ONSET, is_one_of
 from cvtsim.results.run import CANNOT_START, COMPLETED, DISTANCE_NOT_COVERED, FRONT_LIFT
 from cvtsim.solvers.exact.decel import decel
+from cvtsim.solvers.exact.launch import LaunchBatch, launch_batch
 from cvtsim.solvers.exact.quadrature import Segment, grip, grip_blocks
 from cvtsim.solvers.exact.sliding import slide_batch
 
@@ -40,6 +41,8 @@ class Outcome:
     #: time, the vehicle speed and the tyre surface speed [s, m/s], and
     #: whether the tyres were sliding then
     lift: "Lifts"
+    #: the launch from parts (``clutch_model = "parts"``), else None
+    launch: "LaunchBatch | None" = None
 
 
 @dataclass
@@ -72,7 +75,13 @@ def solve(model, settings, acc, record=False) -> Outcome:
     # (A series needs the quadrature objects; a sweep runs in blocks.)
     grip_pass = grip if record else grip_blocks
     zeros = np.zeros(n)
-    seg = grip_pass(model, zeros, zeros, zeros, distance, acc)
+    start, w_first = None, None
+    if model.clutch_model == "parts":  # the launch as the clutch does it, to the lock
+        start = launch_batch(model, distance, max_time, acc, record)
+        seg = grip_pass(model, start.y[:, 0], start.t, start.y[:, 2], distance, acc)
+        w_first = _from_launch(seg, start)
+    else:
+        seg = grip_pass(model, zeros, zeros, zeros, distance, acc)
     traversal = seg.traversal.copy()
     v_dist = seg.speed_at_distance.copy()
     lifts = Lifts.none(n)
@@ -83,9 +92,14 @@ def solve(model, settings, acc, record=False) -> Outcome:
     s_top = np.where(finite, seg.s_end, np.nan)
     slides_at = []  # (designs, start, end) of each round of slides
     parts = {i: [("grip", seg, i)] for i in range(n)} if record else {}
+    if start is not None and record:
+        for i in range(n):
+            alone = start.sliding[i] or not start.locked[i]
+            parts[i] = [("launch", start, i)] + ([] if alone else parts[i])
     # Ratios that slip: sliding, then gripping again, until none slips on.
     idx = np.nonzero(seg.kind == ONSET)[0]
     t, s, v = seg.t_end[idx], seg.s_end[idx], seg.top[idx]
+    w = None if w_first is None else w_first[idx]
     unresolved = np.zeros(n, dtype=bool)
     slides = 0
     while idx.size:
@@ -98,6 +112,7 @@ def solve(model, settings, acc, record=False) -> Outcome:
         if late.any():
             idx, t, s, v = idx[~late], t[~late], s[~late], v[~late]
             pending_top = pending_top[~late]
+            w = None if w is None else w[~late]
             if idx.size == 0:
                 break
         slides += 1
@@ -106,7 +121,8 @@ def solve(model, settings, acc, record=False) -> Outcome:
             unresolved[idx] = True
             break
         run = slide_batch(model.take(idx), t, s, v, distance, max_time, acc, record,
-                          ends_at_distance=~pending_top)
+                          ends_at_distance=~pending_top, w0=w)
+        w = None
         slides_at.append((idx, t, run.t_end))
         new = np.isnan(traversal[idx]) & ~np.isnan(run.traversal)
         traversal[idx[new]] = run.traversal[new]
@@ -155,6 +171,8 @@ def solve(model, settings, acc, record=False) -> Outcome:
         idx, t, s, v = idx[again], nxt.t_end[again], nxt.s_end[again], nxt.top[again]
 
     cannot = seg.top_kind == NONE
+    if start is not None:
+        cannot = cannot | start.cannot_start
     status = np.full(n, COMPLETED, dtype=object)
     status[cannot] = CANNOT_START
     traversal[unresolved] = np.nan
@@ -188,8 +206,31 @@ def solve(model, settings, acc, record=False) -> Outcome:
     slip_time = np.zeros(n)
     for i, t0, t1 in slides_at:
         slip_time[i] += np.maximum(np.minimum(t1, end[i]) - t0, 0.0)
+    if start is not None:  # the tyres' slides while the clutch slipped
+        slip_time += start.slide_time
     return Outcome(traversal, v_dist, top_speed, seg.top_kind, t_top, s_top,
-                   slip_time, status, end, parts, seg, unresolved, lifts)
+                   slip_time, status, end, parts, seg, unresolved, lifts, start)
+
+
+def _from_launch(seg, start):
+    """Fold the launch into the first gripping stretch ``seg``, which ran
+    from the lock: a design whose tyres slid at the lock slides on from
+    there (its stretch ends at once, at the onset), one that could not start
+    stands; the distance, where the launch covered it. Returns the tyre
+    surface speed each design's first slide starts at."""
+    sliding = start.sliding & start.locked
+    stuck = start.cannot_start | ~start.locked
+    for r in (sliding, stuck):
+        seg.kind[r] = ONSET if r is sliding else NONE
+        seg.top[r] = start.y[r, 0]
+        seg.t_end[r], seg.s_end[r] = start.t[r], start.y[r, 2]
+        seg.traversal[r] = seg.speed_at_distance[r] = np.nan
+    seg.top_kind[stuck & start.cannot_start] = NONE
+    seg.top_speed[stuck & start.cannot_start] = 0.0
+    within = ~np.isnan(start.traversal)
+    seg.traversal[within] = start.traversal[within]
+    seg.speed_at_distance[within] = start.speed_at_distance[within]
+    return np.where(sliding, start.y[:, 1], start.y[:, 0])
 
 
 @dataclass

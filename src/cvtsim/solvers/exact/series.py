@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from cvtsim.model import phases
+from cvtsim.model.launch import SLIDE
 from cvtsim.model.limits import GOVERNOR, HOLD, LIFT, NONE, RESISTANCE
 from cvtsim.physics.cvt import PHASES
 from cvtsim.results.run import SlipSpan
@@ -69,6 +70,13 @@ def build_series(model, parts, out, settings, acc, samples):
 
     last_slip = None
     for kind, *what in parts:
+        if kind == "launch":  # the clutch slipping (clutch_model = "parts")
+            run, i = what
+            start(0, 0.0, 0.0, 0.0)
+            for t_, z, mode in run.samples[i]:
+                add(t_, z[:, 2], z[:, 0], z[:, 1], 0, mode == SLIDE)
+            slips.extend(SlipSpan(*x) for x in run.slides[i])
+            continue
         if kind == "slip":
             rec = what[0]
             last_slip = rec
@@ -84,7 +92,12 @@ def build_series(model, parts, out, settings, acc, samples):
                 for frac in (0.0, 1.0 / 3.0, 2.0 / 3.0):
                     z = dense(y_old, F, frac * x_end)
                     add(t_old + frac * x_end * h, z[:, 2], z[:, 0], z[:, 1], phase, True)
-            slips.append(SlipSpan(rec.t0, rec.t_end, rec.s0, rec.s_end, rec.v0, rec.v_end))
+            if slips and slips[-1].end_time == rec.t0:  # (a launch's slide goes on)
+                first = slips.pop()
+                slips.append(SlipSpan(first.start_time, rec.t_end, first.start_distance,
+                                      rec.s_end, first.start_speed, rec.v_end))
+            else:
+                slips.append(SlipSpan(rec.t0, rec.t_end, rec.s0, rec.s_end, rec.v0, rec.v_end))
             if (rec.timed_out or rec.lifted) and rec.steps:
                 # Still sliding at max_time (or where the front wheels lift):
                 # the last row is the slide's end.
@@ -171,7 +184,7 @@ def build_series(model, parts, out, settings, acc, samples):
             # Cannot start: either eq 15 is not positive at rest, or the tyres
             # slip at rest (and their sliding grip cannot move the car): then
             # the wheels spin where the car stands.
-            spinning = bool(phases.grip(model, 0, 0.0)[1] > 0.0)
+            spinning = model.clutch_model != "parts" and bool(phases.grip(model, 0, 0.0)[1] > 0.0)
             add(0.0, 0.0, 0.0, 0.0, 0, spinning)
             start(0, 0.0, 0.0, 0.0)
     if not starts:

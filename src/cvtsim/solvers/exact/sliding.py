@@ -94,16 +94,17 @@ class SlipBatch:
     w_end: np.ndarray | None = None  #: the tyre surface speed at the end [m/s]
 
 
-def slide_batch(model, t0, s0, v0, distance, max_time, acc, record=False, ends_at_distance=None):
+def slide_batch(model, t0, s0, v0, distance, max_time, acc, record=False, ends_at_distance=None,
+                w0=None):
     """:func:`_slide_batch`, quietly: a trial step that overflows is rejected
     (its error estimate is not finite), not reported."""
     with np.errstate(over="ignore", invalid="ignore"):
         return _slide_batch(model, t0, s0, v0, distance, max_time, acc, record,
-                            ends_at_distance)
+                            ends_at_distance, w0)
 
 
 def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
-                 ends_at_distance=None):
+                 ends_at_distance=None, w0=None):
     """Integrate the sliding tyres of many designs at once from their onsets
     (t0, s0, v0) until they grip again (or max_time).
 
@@ -119,9 +120,10 @@ def _slide_batch(full, t0, s0, v0, distance, max_time, acc, record=False,
     distance, as if timed out: their run is over there (their top speed is
     not reached in finite time), and what the slide does after it is no
     part of the run (a slide to ``max_time`` at the longest step would cost
-    thousands of steps).
+    thousands of steps). The tyre surface speeds start at ``w0`` (by
+    default the vehicle speeds: a slide's onset).
     """
-    slide = _Slide(full, t0, s0, v0, distance, max_time, acc, record, ends_at_distance)
+    slide = _Slide(full, t0, s0, v0, distance, max_time, acc, record, ends_at_distance, w0)
     integrate(slide, slide.t_out.copy(), slide.y_out.copy(), slide.f0, max_time, acc.first_step,
               acc.rtol, acc.atol)
     return SlipBatch(slide.t_out, slide.y_out[:, 2].copy(), slide.y_out[:, 0].copy(),
@@ -134,12 +136,14 @@ class _Slide:
     the results by row of the batch, and the state of the rows still sliding
     (compacted as rows finish) beside the driver's times, states and rates."""
 
-    def __init__(self, full, t0, s0, v0, distance, max_time, acc, record, ends_at_distance):
+    def __init__(self, full, t0, s0, v0, distance, max_time, acc, record, ends_at_distance,
+                 w0=None):
         m = len(full)
         bounds_all = full.bounds()
         # Results, by row of the batch.
         self.t_out = np.array(t0, dtype=float)
-        self.y_out = np.stack([v0, np.minimum(v0, bounds_all[:, 4]), s0], axis=1).astype(float)
+        w0 = v0 if w0 is None else w0
+        self.y_out = np.stack([v0, np.minimum(w0, bounds_all[:, 4]), s0], axis=1).astype(float)
         self.traversal = np.full(m, np.nan)
         self.v_dist = np.full(m, np.nan)
         self.timed = np.zeros(m, dtype=bool)
