@@ -77,7 +77,7 @@ def test_the_engine_plateaus_at_the_flare_speed_behind_a_load_it_barely_moves():
     # root) until the clutch locks.
     # (At a ratio of 4 the tyres grip all through: the pull is below their grip.)
     model = Model.of(CAR, 4.0)
-    _, torque, drive = launch.cannot_start(model)
+    _, torque, drive, _ = launch.cannot_start(model)
     hitch = 0.97 * float(drive) - model.rolling_force
     car = CAR.replace(hitch_force_longitudinal=hitch)
     run = launch_batch(Model.of(car, designs={"gearbox_ratio": [4.0]}), 45.72, 600.0,

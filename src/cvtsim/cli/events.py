@@ -30,9 +30,13 @@ def format_sled(pull, name: str, vehicle) -> str:
     lines = [name, f"sled pull at gearbox ratio {ratio:.4f}: "
                    f"{vehicle.hitch_force_longitudinal:.1f} N + "
                    f"{vehicle.hitch_force_growth:g} N/m x distance", ""]
+    verdict = launch_line(vehicle, ratio)
+    if verdict:
+        lines.append(f"launch from parts: {verdict}")
     if pull.cannot_start[0]:
-        lines.append("cannot start: the car does not move off against the pull "
-                     "(eq 15 not positive at rest, or spinning tyres that cannot move it)")
+        if not verdict:
+            lines.append("cannot start: the car does not move off against the pull "
+                         "(eq 15 not positive at rest, or spinning tyres that cannot move it)")
         return "\n".join(lines)
     s, t = float(pull.distance_pulled[0]), float(pull.time[0])
     force = float(pull.final_hitch_force[0])
@@ -46,6 +50,18 @@ def format_sled(pull, name: str, vehicle) -> str:
               f"  top speed           {float(pull.top_speed[0]):.3f} m/s",
               f"  wheel slip          {'yes' if pull.wheel_slip[0] else 'no'}"]
     return "\n".join(lines)
+
+
+def launch_line(vehicle, ratio) -> str:
+    """Why the launch from parts starts the car or not (clutch_model =
+    "parts", beside the paper's idle_clutch_torque), else ""."""
+    if vehicle.clutch_model != "parts":
+        return ""
+    from cvtsim.model.launch import launch_verdict  # noqa: PLC0415
+    from cvtsim.model.model import Model  # noqa: PLC0415
+
+    return (f"{launch_verdict(Model.of(vehicle, ratio))}; the paper's launch passes only "
+            f"idle_clutch_torque, {vehicle.idle_clutch_torque:.3g} N m, at rest")
 
 
 def with_max_time(settings, max_time):
@@ -90,6 +106,8 @@ def sled_command(vehicle, sets, ratio, max_time, as_json):
         row = pull.rows()[0]
         row.update(hitch_force_longitudinal=float(car.hitch_force_longitudinal),
                    hitch_force_growth=float(car.hitch_force_growth), vehicle=loaded.name)
+        if car.clutch_model == "parts":
+            row["launch"] = launch_line(car, float(car.gearbox_ratio))
         click.echo(json.dumps(row, indent=2))
         return
     click.echo(format_sled(pull, loaded.name, car))

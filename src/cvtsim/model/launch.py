@@ -211,31 +211,36 @@ def initial_state(model, n: int):
 
 
 def cannot_start(model):
-    """Whether the clutch's drive at the flare speed (the most it passes
-    with the car at rest) is at most the resistances at rest, one a design:
-    the car cannot start."""
-    c = constants(model)
-    torque = clutch_torque(np.asarray(model.flare_speed) / RPM_PER_RAD_S, c)
-    drive = dynamics.tractive_force(torque, model.low_ratio, model.efficiency_fixed,
-                                    model.tyre_radius)
-    return drive <= pull_at(model, 0.0), torque, drive
+    """Whether the car cannot start, one a design: the clutch's drive at
+    the flare speed (the most it passes with the car at rest) is at most the
+    resistances at rest, or the tyres' grip at rest is (they spin, and
+    sliding grips less still); with the clutch's torque there [N m], its
+    drive [N] and the tyres' grip at rest [N]."""
+    m = model
+    c = constants(m)
+    torque = clutch_torque(np.asarray(m.flare_speed) / RPM_PER_RAD_S, c)
+    drive = dynamics.tractive_force(torque, m.low_ratio, m.efficiency_fixed, m.tyre_radius)
+    rest = pull_at(m, 0.0)
+    grip = traction.available_tractive_force(m.static_friction, m.moment_at_rest, m.wheelbase,
+                                             m.cg_height, 0.0 if m.traction_check == "paper"
+                                             else rest)
+    return (drive <= rest) | (grip <= rest), torque, drive, grip
 
 
 def launch_verdict(model) -> str:
     """Why the parts' launch starts the car or not, in one line (one run)."""
-    stuck, torque, drive = (np.ravel(x)[0] for x in cannot_start(model))
+    stuck, torque, drive, grip = (np.ravel(x)[0] for x in cannot_start(model))
     resist = float(pull_at(model, 0.0))
-    flare = float(model.flare_speed)
-    head = "cannot start" if stuck else "starts"
-    return (f"{head}: the clutch slips at {flare:,.0f} rpm and passes {torque:.3g} N m, "
-            f"{drive:.1f} N at the tyres against {resist:.1f} N of rolling, grade and hitch "
-            "resistance at rest")
-
-
-__all__ = ["ENGAGE", "GRIP", "LOCK", "ONSET", "REGRIP", "REST", "SLIDE", "START", "STALL",
-           "STATE", "cannot_start", "clutch_torque_at", "event_values", "fold_launch",
-           "initial_state", "launch_forces", "launch_rates", "launch_verdict",
-           "launch_columns", "least_friction", "primary_speed", "pull_at"]
+    head = (f"the clutch slips at {float(model.flare_speed):,.0f} rpm and passes "
+            f"{torque:.3g} N m, {drive:.1f} N at the tyres")
+    if not stuck:
+        return (f"starts: {head} against {resist:.1f} N of rolling, grade and hitch "
+                "resistance at rest")
+    if drive <= resist:
+        return (f"cannot start: {head}, not more than the {resist:.1f} N of rolling, grade "
+                "and hitch resistance at rest")
+    return (f"cannot start: {head}, but the tyres grip only {grip:.1f} N at rest against "
+            f"{resist:.1f} N of rolling, grade and hitch resistance: they spin")
 
 
 def launch_columns(model, series, times, states, modes, lock_time) -> None:

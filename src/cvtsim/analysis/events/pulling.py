@@ -32,6 +32,7 @@ from cvtsim.params.checks import check_settings, check_vehicle
 from cvtsim.params.vehicle import RunSettings
 from cvtsim.simulate import designs_of, warn_paper_traction
 from cvtsim.solvers.events_driver import Event, integrate
+from cvtsim.solvers.exact.launch import launch_batch
 
 #: Below this speed [m/s] a sled pull has stalled (the car's speed back to zero:
 #: as the pull grows the car creeps to a stop only asymptotically).
@@ -112,9 +113,6 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
     ``sled`` pull with nothing to pull is refused
     (:func:`check_something_to_pull`)."""
     vehicle = check_vehicle(vehicle)
-    if vehicle.clutch_model == "parts":
-        raise ParameterError("clutch_model", "parts", "the pull takes the paper's launch "
-                             "only: keep clutch_model = \"paper\" here")
     settings = RunSettings() if settings is None else check_settings(settings)
     columns = designs_of(vehicle, designs)
     if sled:
@@ -130,14 +128,28 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
     final0 = designs.pull(0.0).copy()
     growth = designs.growth.copy()
 
-    # At rest: eq 15 against the pull; tyres that slip at rest slide.
+    # At rest: eq 15 against the pull; tyres that slip at rest slide. With the
+    # launch from parts, where the clutch locks (or the car stalls first).
     y = np.zeros((3, n))
+    t0 = np.zeros(n)
+    start = None
+    if vehicle.clutch_model == "parts":
+        start = launch_batch(designs.base, np.inf, float(settings.max_time), DEFAULT_ACCURACY,
+                             record)
+        y, t0 = start.y[:, :3].T.copy(), start.t.copy()
     m0 = designs.model(y[2])
     a0 = rates(m0, np.full(n, GRIP), y)[0]
     marg = onset_margin(m0, y[0])
     mode = np.where(marg > 0.0, SLIDE, GRIP)
+    if start is not None:
+        mode = np.where(start.sliding, SLIDE, GRIP)
     f = rates(m0, mode, y)
     no_start = (a0 <= 0.0) | ((mode == SLIDE) & (f[0] <= 0.0))
+    if start is not None:  # (the launch says whether the car starts, and stalls)
+        no_start = start.cannot_start.copy()
+        # (stalled while the clutch slipped, or standing at the lock, its
+        # spinning tyres unable to move it on)
+        stalled_early = ~no_start & (~start.locked | ((y[0] <= 0.0) & (f[0] <= 0.0)))
     mode[(mode == SLIDE) & (f[1] < f[0])] = LOCKED
     f = rates(m0, mode, y)
     front = phases.front_load(m0, y[0], f[0])
@@ -154,11 +166,18 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
     problem.slid[rows] = sliding(mode)
     problem.stalled[:] = no_start
     problem.lifted[:] = lifts
+    if start is not None:
+        _from_launch(problem, start, stalled_early, record)
+        keep = ~stalled_early[rows]
+        rows, y, f = rows[keep], y[:, keep], f[:, keep]
+        problem.keep(keep)
     if record:
         for j, row in enumerate(rows):
-            problem.samples[row].append((0.0, 0.0, 0.0, 0.0, bool(mode[j] != GRIP)))
+            problem.samples[row].append((float(t0[row]), float(y[2, j]), float(y[0, j]),
+                                         float(y[1, j]), bool(mode[rows][j] != GRIP)
+                                         if start is None else bool(start.sliding[row])))
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        integrate(problem, np.zeros(rows.size), y.T, f.T, float(settings.max_time),
+        integrate(problem, t0[rows], y.T, f.T, float(settings.max_time),
                   BATCH_FIRST_STEP, rtol, atol, rows=rows, max_steps=BATCH_MAX_ITERATIONS)
     s_out = problem.s_out
     figures = {"distance_pulled": s_out, "time": problem.t_out, "top_speed": problem.top,
@@ -166,6 +185,20 @@ def pull(vehicle, designs, settings, rtol=BATCH_RTOL, atol=BATCH_ATOL, distance=
                "final_hitch_force": final0 + growth * s_out, "cannot_start": no_start,
                "inputs": inputs, "settings": settings, "front_lift": problem.lifted}
     return Pulled(figures, problem.reached, problem.samples)
+
+
+def _from_launch(problem, start, stalled, record) -> None:
+    """The launch from parts in the pull's results: its slides, its samples,
+    and the designs that stalled while the clutch slipped."""
+    problem.slid |= start.slide_time > 0.0
+    problem.stalled |= stalled
+    problem.s_out[stalled], problem.t_out[stalled] = start.y[stalled, 2], start.t[stalled]
+    problem.top[:] = np.maximum(problem.top, start.y[:, 0])
+    if record:
+        for i, pieces in enumerate(start.samples):
+            for t, z, mode in pieces:
+                problem.samples[i].extend(zip(t.tolist(), z[:, 2].tolist(), z[:, 0].tolist(),
+                                              z[:, 1].tolist(), (mode == 2).tolist()))
 
 
 class _Pulling:

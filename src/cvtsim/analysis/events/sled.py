@@ -11,6 +11,7 @@ import numpy as np
 
 from cvtsim.analysis.events.pulling import pull
 from cvtsim.model import phases
+from cvtsim.model.launch import launch_verdict
 from cvtsim.model.model import Model
 from cvtsim.params.vehicle import RunSettings, Vehicle
 from cvtsim.results.export import Exportable, json_ready
@@ -66,13 +67,10 @@ def sled_pull(vehicle: Vehicle, gearbox_ratio: float | None = None,
     ts, ss, vs, ws, slipping = (np.asarray(c) for c in zip(*samples))
     if p["cannot_start"]:
         message = _cannot_start(vehicle, ratio)
-    elif stalled:
-        message = f"stalled after {s_final:.4g} m against {f0 + k * s_final:.1f} N"
-    elif p["front_lift"]:
-        message = (f"the front wheels lift after {s_final:.4g} m against {f0 + k * s_final:.1f} N "
-                   "(eq 1's front axle load falls to zero)")
     else:
-        message = f"still moving at max_time = {settings.max_time:.6g} s"
+        message = _after_start(s_final, f0 + k * s_final, stalled, p["front_lift"], settings)
+        if vehicle.clutch_model == "parts":  # why the clutch's launch starts it
+            message = f"{launch_verdict(Model.of(vehicle, ratio))}; {message}"
     series = {"time": ts.astype(float), "distance": ss.astype(float),
               "speed": vs.astype(float), "wheel_speed": ws.astype(float),
               "wheel_slip": slipping.astype(bool), "hitch_force": f0 + k * ss.astype(float)}
@@ -80,9 +78,21 @@ def sled_pull(vehicle: Vehicle, gearbox_ratio: float | None = None,
                     float(p["final_hitch_force"]), message, series)
 
 
+def _after_start(distance, force, stalled, lifted, settings) -> str:
+    """How a pull that started ends."""
+    if stalled:
+        return f"stalled after {distance:.4g} m against {force:.1f} N"
+    if lifted:
+        return (f"the front wheels lift after {distance:.4g} m against {force:.1f} N "
+                "(eq 1's front axle load falls to zero)")
+    return f"still moving at max_time = {settings.max_time:.6g} s"
+
+
 def _cannot_start(vehicle, ratio) -> str:
     """Why the car does not move off against the pull."""
     m = Model.of(vehicle, ratio)
+    if vehicle.clutch_model == "parts":
+        return launch_verdict(m)
     if float(phases.grip(m, 0, 0.0, margin=False)) <= 0.0:
         return "cannot start: eq 15 is not positive at rest against the pull"
     return "cannot start: the tyres spin at rest and their sliding grip cannot move the car"

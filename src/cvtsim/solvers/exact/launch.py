@@ -7,8 +7,9 @@ integrated for many designs at once by the vectorised DOP853 of
 Events located on the method's continuous extension change what drives each
 row (:data:`cvtsim.model.launch.ENGAGE` ...): the clutch engaging (its torque
 steps up from zero at eq P7's speed), the car starting, the tyres slipping
-and gripping again, the car stopping, and the clutch locking, which ends the
-row's launch; the distance is recorded where a launch covers it. The run
+and gripping again, the car stopping (its launch ends there: a sled that
+stalls it), and the clutch locking, which ends the row's launch; the
+distance is recorded where a launch covers it. The run
 goes on from the lock (:mod:`.batch`): gripping by quadrature, or sliding
 from the tyre surface speed the launch left.
 """
@@ -34,7 +35,8 @@ RECORD_POINTS = (0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875)
 class LaunchBatch:
     """Each design's launch: where it ended (``t``, ``y`` the state of
     :mod:`cvtsim.model.launch`), whether the clutch locked (else the car
-    could not start, or max_time came first), whether the tyres were
+    could not start, or max_time came first), whether the car stopped
+    again before it (its launch ends there), whether the tyres were
     sliding then, the time they slid, the distance's time and speed (NaN:
     not within the launch), and with ``record`` each row's samples ``(t,
     states, modes)`` and slides ``(t0, t1, s0, s1, v0, v1)``."""
@@ -42,6 +44,7 @@ class LaunchBatch:
     t: np.ndarray
     y: np.ndarray
     locked: np.ndarray
+    stalled: np.ndarray
     sliding: np.ndarray
     cannot_start: np.ndarray
     slide_time: np.ndarray
@@ -61,7 +64,8 @@ def launch_batch(model, distance, max_time, acc, record=False) -> LaunchBatch:
         sub = _Launch(model.take(go), distance, acc, record, problem, go, max_time)
         integrate(sub, np.zeros(go.size), eqs.initial_state(sub.model, go.size), sub.f0,
                   max_time, acc.first_step, acc.rtol, acc.atol, rows=go)
-    return LaunchBatch(problem.t_out, problem.y_out, problem.locked_out, problem.sliding_out,
+    return LaunchBatch(problem.t_out, problem.y_out, problem.locked_out, problem.stalled_out,
+                       problem.sliding_out,
                        problem.stuck, problem.slide_time, problem.traversal, problem.v_dist,
                        problem.samples if record else None, problem.slides if record else None)
 
@@ -80,6 +84,7 @@ class _Launch:
             self.t_out = np.zeros(n)
             self.y_out = y.copy()
             self.locked_out = np.zeros(n, dtype=bool)
+            self.stalled_out = np.zeros(n, dtype=bool)
             self.sliding_out = np.zeros(n, dtype=bool)
             self.slide_time = np.zeros(n)
             self.traversal = np.full(n, np.nan)
@@ -93,6 +98,7 @@ class _Launch:
         self.mode = np.full(n, REST)
         self.slide_at = [None] * n
         self.locking = np.zeros(n, dtype=bool)
+        self.stalling = np.zeros(n, dtype=bool)
         g = eqs.event_values(model, self.mode, self.engaged, y.T)
         self._settle(np.arange(n), y, g, np.zeros(n))
         self.f0 = eqs.launch_rates(model, self.mode, self.engaged, y.T).T.copy()
@@ -199,7 +205,6 @@ class _Launch:
                 self.mode[r[regrip]] = GRIP
             stall = code == eqs.STALL
             y_next[ev[stall], SPEED] = y_next[ev[stall], SURFACE] = 0.0
-            self.mode[r[stall]] = REST
             onset = code == eqs.ONSET
             self.mode[r[onset]] = SLIDE
             for j in np.nonzero(onset)[0]:
@@ -229,16 +234,18 @@ class _Launch:
         return self.rows_now[i]
 
     def done(self, step, which):
-        self.locking[:] = False
+        self.locking[:] = self.stalling[:] = False
         if which is not None:
             self.locking[step.a] = which == LOCK
+            self.stalling[step.a] = which == eqs.STALL
         # (step.t holds the times after the step)
-        return self.locking | (step.t >= self.max_time)
+        return self.locking | self.stalling | (step.t >= self.max_time)
 
     def finish(self, positions, rows, t, y):
         out = self.out
         out.t_out[rows], out.y_out[rows] = t, y
         out.locked_out[rows] = self.locking[positions]
+        out.stalled_out[rows] = self.stalling[positions]
         out.sliding_out[rows] = self.mode[positions] == SLIDE
         for j, i in enumerate(positions):
             if self.slide_at[i] is not None:
@@ -247,7 +254,7 @@ class _Launch:
     def keep(self, keep):
         self.model = self.model.take(keep)
         self.mode, self.engaged = self.mode[keep], self.engaged[keep]
-        self.g, self.locking = self.g[keep], self.locking[keep]
+        self.g, self.locking, self.stalling = self.g[keep], self.locking[keep], self.stalling[keep]
         self.slide_at = [x for x, k in zip(self.slide_at, keep) if k]
         self.rows_now = self.rows_now[keep]
 
