@@ -79,7 +79,12 @@ def slips(vehicle: Vehicle, gearbox_ratio: float, settings: RunSettings | None =
     reached (eq 15 falls smoothly to zero) and that covers the distance
     before the onset does not slip in its run, as the run itself shows
     (issue 10, item 4). Only the gripping stretch up to the onset (or the
-    lift) is integrated (no slide)."""
+    lift) is integrated (no slide). With the launch from parts
+    (``clutch_model = "parts"``) the run itself says (the tyres may slip
+    while the clutch does)."""
+    if vehicle.clutch_model == "parts":
+        run = simulate(vehicle, float(gearbox_ratio), settings)
+        return bool(run.wheel_slip or run.status in ("cannot_start", "front_lift"))
     model = Model.of(vehicle, float(gearbox_ratio))
     _, kind, onset, lift = scan(batch_of_one(model), np.zeros(1))
     if np.isnan(onset[0]) and np.isnan(lift[0]):
@@ -93,6 +98,18 @@ def slips(vehicle: Vehicle, gearbox_ratio: float, settings: RunSettings | None =
     if int(seg.kind[0]) not in (ONSET, LIFT) or not seg.t_end[0] < settings.max_time:
         return False
     return bool(np.isnan(seg.traversal[0]) or int(seg.top_kind[0]) in (GOVERNOR, HOLD))
+
+
+def run_onset(vehicle, gearbox_ratio, settings):
+    """Where the run at ``gearbox_ratio`` first slips: its vehicle speed
+    [m/s] and phase there (None, None where it does not)."""
+    run = simulate(vehicle, float(gearbox_ratio), settings)
+    if not run.slips:
+        return None, None
+    first = run.slips[0]
+    phase = next((p.name for p in run.phases if p.start_time <= first.start_time < p.end_time),
+                 run.phases[-1].name if run.phases else None)
+    return first.start_speed, phase
 
 
 @dataclass(frozen=True)
@@ -184,7 +201,9 @@ def traction_limited_ratio(vehicle: Vehicle, settings: RunSettings | None = None
 
     def outcome(status, message, ratio=None, slipping=None, run=None):
         onset_speed = onset_phase = None
-        if slipping is not None:
+        if slipping is not None and vehicle.clutch_model == "parts":
+            onset_speed, onset_phase = run_onset(vehicle, slipping, settings)
+        elif slipping is not None:
             model = Model.of(vehicle, slipping)
             # (none where the front wheels lift first: the run ends there)
             onset_speed = slip_onset(model) if front_lift(model) is None else None

@@ -407,9 +407,9 @@ def batch_of_one(model):
     return Model.of(base, designs=designs)
 
 
-def top_speed(model, acc: Accuracy = DEFAULT_ACCURACY):
-    """The highest speed a gripping run of one design reaches from rest, and
-    how it is limited.
+def top_speed(model, acc: Accuracy = DEFAULT_ACCURACY, v_from: float = 0.0):
+    """The highest speed a gripping run of one design reaches from rest (or
+    from ``v_from``), and how it is limited.
 
     Returns ``(speed, limit, finite)``: ``limit`` names the :class:`Stop`
     (``"governor"``, ``"resistance"`` where eq 15 falls to zero first,
@@ -417,7 +417,7 @@ def top_speed(model, acc: Accuracy = DEFAULT_ACCURACY):
     when eq 15 is not positive even at rest); ``finite`` says whether the
     speed is reached in finite time (not where eq 15 falls smoothly to zero).
     """
-    top, kind = scan(batch_of_one(model), np.zeros(1), acc)[:2]
+    top, kind = scan(batch_of_one(model), np.full(1, float(v_from)), acc)[:2]
     stop = Stop(int(kind[0]))
     return float(top[0]), LIMIT_NAMES[stop], stop in (GOVERNOR, HOLD)
 

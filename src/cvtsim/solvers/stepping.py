@@ -21,7 +21,9 @@ import warnings
 
 import numpy as np
 
+from cvtsim.constants import RPM_PER_RAD_S
 from cvtsim.errors import CvtsimWarning, ParameterError
+from cvtsim.model import launch as launch_eqs
 from cvtsim.model import phases
 from cvtsim.model.lift import front_lift_message
 from cvtsim.model.limits import batch_of_one, cannot_start_message, top_speed
@@ -33,10 +35,12 @@ from cvtsim.results.run import (
     COMPLETED,
     DISTANCE_NOT_COVERED,
     FRONT_LIFT,
+    ClutchLock,
     PhaseSpan,
     RunResult,
     SlipSpan,
 )
+from cvtsim.solvers.stepping_launch import step_launch
 
 
 def _time_to_cover(gap, speed, accel):
@@ -69,9 +73,6 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
     """
     settings = settings or RunSettings()
     model = Model.of(vehicle, gearbox_ratio)
-    if model.clutch_model == "parts":
-        raise ParameterError("clutch_model", "parts", "the stepping solver takes the paper's "
-                             "launch only: use the exact solver, or clutch_model = \"paper\"")
     ratio = float(model.gearbox_ratio)
     dt = settings.time_step
     if record and settings.max_time / dt > MAX_SERIES_ROWS:
@@ -107,7 +108,14 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
     status, message = COMPLETED, ""
     max_steps = int(math.ceil(settings.max_time / dt))
     step = 0
-    while True:
+    run_launch = None
+    if model.clutch_model == "parts":  # the launch as the clutch does it, to the lock
+        run_launch = step_launch(model, dt, max_steps)
+        (t, s, v, vw, step, slipping, slip_start, slips, traversal_time, speed_at_distance,
+         status, message) = _after_launch(model, run_launch, distance, dt, max_steps, record,
+                                          rec)
+        vmax_speed, limit, finite = top_speed(model, v_from=v)
+    while status == COMPLETED:
         if not slipping:
             a, margin, phase = grip(v)
             if phase == governed:
@@ -199,6 +207,8 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
                     0.0 if 0.0 > vw_new else vw_new)
         step += 1
 
+    if run_launch is not None and status == CANNOT_START:
+        traversal_time = speed_at_distance = None
     if status == FRONT_LIFT:  # (a run that ends there does not complete)
         traversal_time = speed_at_distance = None
     if slipping and slip_start is not None:
@@ -209,6 +219,9 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
         series = phases.series_columns(model, t_, s_, v_, vw_,
                                        np.fromiter(rec[5], np.int64, n),
                                        np.fromiter(rec[6], bool, n), acceleration=a_)
+        if run_launch is not None:
+            launch_eqs.launch_columns(model, series, run_launch.time, run_launch.states,
+                                      run_launch.modes, run_launch.time[-1])
         spans = _phase_spans(model, series)
         _warn_skipped_phases(model, series["phase"], settings.time_step)
     else:
@@ -222,7 +235,42 @@ def simulate_stepping(vehicle: Vehicle, gearbox_ratio: float | None = None,
         time_to_top_speed=time_to_top, distance_to_top_speed=distance_to_top,
         wheel_slip=bool(slips), slip_time=sum(x.end_time - x.start_time for x in slips),
         slips=tuple(slips), phases=spans, series=series,
+        clutch_lock=None if run_launch is None or not run_launch.locked else ClutchLock(
+            float(run_launch.time[-1]), *(float(run_launch.states[-1, k]) for k in (
+                launch_eqs.DISTANCE, launch_eqs.SPEED)),
+            float(run_launch.states[-1, launch_eqs.ENGINE]) * RPM_PER_RAD_S,
+            float(model.flare_speed), *(float(run_launch.states[-1, k]) for k in (
+                launch_eqs.ENGINE_WORK, launch_eqs.SLIP_HEAT))),
     )
+
+
+def _after_launch(model, run, distance, dt, max_steps, record, rec):
+    """Where the stepped launch leaves the run: ``(t, s, v, vw, step,
+    slipping, slip_start, slips, traversal_time, speed_at_distance, status,
+    message)``; its steps (but the last, the run's next) recorded in
+    ``rec``."""
+    y = run.states
+    if record:
+        for k in range(len(run.time) - 1):
+            for col, x in zip(rec, (run.time[k], y[k, 2], y[k, 0], y[k, 1], run.acceleration[k],
+                                    0, run.modes[k] == launch_eqs.SLIDE)):
+                col.append(x)
+    traversal = v_dist = None
+    past = np.nonzero(y[:, 2] >= distance)[0]
+    if past.size:  # (the launch covers the distance: within its step, eq 10)
+        k = int(past[0]) - 1
+        tau = _time_to_cover(distance - y[k, 2], y[k, 0], run.acceleration[k])
+        traversal, v_dist = float(run.time[k] + tau), float(y[k, 0] + run.acceleration[k] * tau)
+    status, message = COMPLETED, ""
+    if bool(np.ravel(launch_eqs.cannot_start(model)[0])[0]):
+        status, message = CANNOT_START, launch_eqs.launch_verdict(model)
+    elif not run.locked:
+        status = DISTANCE_NOT_COVERED
+        message = ("the clutch did not lock within max_time" if run.steps >= max_steps else
+                   "the car stopped again while the clutch slipped")
+    end = y[-1]
+    return (float(run.time[-1]), float(end[2]), float(end[0]), float(end[1]), run.steps,
+            run.sliding, run.slide_from, list(run.slides), traversal, v_dist, status, message)
 
 
 def _warn_skipped_phases(model, phase, dt) -> None:

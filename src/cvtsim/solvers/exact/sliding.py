@@ -171,7 +171,9 @@ class _Slide:
         # the car at eq 28 with mu_k (the limit of the stepping solver's
         # alternation), until eq 15 is back within eq 28 or eq 29 spins the wheels
         # up after all.
-        self.locked = locked = (f[:, 1] < f[:, 0]) & (q != GOVERNED)
+        # (Only at an onset: wheels that start ahead of the car, as a launch
+        # from parts may leave them, slide proper.)
+        self.locked = locked = (f[:, 1] < f[:, 0]) & (q != GOVERNED) & (y[:, 1] <= y[:, 0])
         if locked.any():
             f[locked, 1] = f[locked, 0]
         self.f0 = f
