@@ -78,13 +78,13 @@ def test_the_engine_plateaus_at_the_flare_speed_behind_a_load_it_barely_moves():
     # (At a ratio of 4 the tyres grip all through: the pull is below their grip.)
     model = Model.of(CAR, 4.0)
     _, torque, drive, _ = launch.cannot_start(model)
-    hitch = 0.97 * float(drive) - model.rolling_force
+    hitch = 0.8 * float(drive) - model.rolling_force
     car = CAR.replace(hitch_force_longitudinal=hitch)
     run = launch_batch(Model.of(car, designs={"gearbox_ratio": [4.0]}), 45.72, 600.0,
                        DEFAULT_ACCURACY)
     engine = run.y[0, launch.ENGINE] * RPM_PER_RAD_S
     assert run.locked[0] and run.t[0] > 1.0 and run.slide_time[0] == 0.0
-    assert engine == pytest.approx(model.flare_speed, rel=1e-6)
+    assert engine == pytest.approx(model.flare_speed, rel=1e-9)
     assert engine <= model.flare_speed * (1 + 1e-12)
 
 
