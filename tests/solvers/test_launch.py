@@ -93,6 +93,12 @@ def test_a_batch_gives_each_design_its_single_run():
     batch = simulate_batch(CAR, ratios)
     for r, t in zip(ratios, batch.traversal_time):
         assert t == pytest.approx(simulate(CAR, r).traversal_time, rel=1e-9)
+    # (and designs with their own parts: the clutch's constants one a design)
+    masses = np.array([0.06, 0.075])
+    batch = simulate_batch(CAR, {"flyweight_mass": masses})
+    for mass, t in zip(masses, batch.traversal_time):
+        assert t == pytest.approx(simulate(CAR.replace(flyweight_mass=mass)).traversal_time,
+                                  rel=1e-9)
 
 
 def test_the_paper_launch_stays_the_default():

@@ -95,7 +95,8 @@ CONSTRAINT_KEYS = ("no_wheel_slip", "engagement_above_idle", "shift_below_govern
                    "max_slip_probability")
 #: Inputs a study may not vary: they are the events' roads, or not numbers.
 NOT_DESIGN_INPUTS = ("grade", "hitch_force_longitudinal", "hitch_force_growth",
-                     "torque_polynomial", "traction_check", "inertia_model", "cvt_model")
+                     "torque_polynomial", "traction_check", "inertia_model", "cvt_model",
+                     "clutch_model")
 #: The most designs a study's grid may hold.
 MAX_DESIGNS = 10_000_000
 
