@@ -104,7 +104,10 @@ def test_a_batch_gives_each_design_its_single_run():
 def test_the_paper_launch_stays_the_default():
     paper = simulate(load_vehicle("baja2025").vehicle)
     assert paper.clutch_lock is None and "clutch_lock" not in paper.summary()
-    assert simulate(CAR).summary()["clutch_lock"]["engine_speed"] > 2900.0
+    lock = simulate(CAR).summary()["clutch_lock"]
+    assert set(lock) == {"time", "distance", "speed", "engine_speed", "flare_speed",
+                         "engine_work", "slip_heat"}
+    assert lock["engine_speed"] > 2900.0 and abs(lock["flare_speed"] - 2961.48) < 0.01
 
 
 def test_refused_where_the_clutch_cannot_hold():
