@@ -24,6 +24,8 @@ def test_a_sled_the_paper_cannot_start_starts_with_the_clutch():
     assert parts.message.startswith("starts: the clutch slips at 2,961 rpm and passes 22.6 N m")
     assert "1219.9 N at the tyres against 1207.9 N" in parts.message
     assert parts.stalled and parts.distance_pulled > 0.05
+    assert parts.top_speed == pytest.approx(parts.series["speed"].max(), rel=1e-9)
+    assert parts.top_speed > 0.01
     assert parts.series["distance"].max() == pytest.approx(parts.distance_pulled, rel=1e-6)
 
 

@@ -193,7 +193,7 @@ def _from_launch(problem, start, stalled, record) -> None:
     problem.slid |= start.slide_time > 0.0
     problem.stalled |= stalled
     problem.s_out[stalled], problem.t_out[stalled] = start.y[stalled, 2], start.t[stalled]
-    problem.top[:] = np.maximum(problem.top, start.y[:, 0])
+    problem.top[:] = np.maximum(problem.top, start.top_speed)
     if record:
         for i, pieces in enumerate(start.samples):
             for t, z, mode in pieces:

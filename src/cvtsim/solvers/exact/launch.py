@@ -37,7 +37,9 @@ class LaunchBatch:
     :mod:`cvtsim.model.launch`), whether the clutch locked (else the car
     could not start, or max_time came first), whether the car stopped
     again before it (its launch ends there), whether the tyres were
-    sliding then, the time they slid, the distance's time and speed (NaN:
+    sliding then, the time they slid, the highest vehicle speed (at the
+    steps' ends, and at the samples of a recorded launch), the distance's
+    time and speed (NaN:
     not within the launch), and with ``record`` each row's samples ``(t,
     states, modes)`` and slides ``(t0, t1, s0, s1, v0, v1)``."""
 
@@ -48,6 +50,7 @@ class LaunchBatch:
     sliding: np.ndarray
     cannot_start: np.ndarray
     slide_time: np.ndarray
+    top_speed: np.ndarray
     traversal: np.ndarray
     speed_at_distance: np.ndarray
     samples: list | None
@@ -66,7 +69,8 @@ def launch_batch(model, distance, max_time, acc, record=False) -> LaunchBatch:
                   max_time, acc.first_step, acc.rtol, acc.atol, rows=go)
     return LaunchBatch(problem.t_out, problem.y_out, problem.locked_out, problem.stalled_out,
                        problem.sliding_out,
-                       problem.stuck, problem.slide_time, problem.traversal, problem.v_dist,
+                       problem.stuck, problem.slide_time, problem.top, problem.traversal,
+                       problem.v_dist,
                        problem.samples if record else None, problem.slides if record else None)
 
 
@@ -87,6 +91,7 @@ class _Launch:
             self.stalled_out = np.zeros(n, dtype=bool)
             self.sliding_out = np.zeros(n, dtype=bool)
             self.slide_time = np.zeros(n)
+            self.top = np.zeros(n)
             self.traversal = np.full(n, np.nan)
             self.v_dist = np.full(n, np.nan)
             self.stuck = np.asarray(np.broadcast_to(eqs.cannot_start(model)[0], (n,)))
@@ -187,9 +192,12 @@ class _Launch:
                 z = step.at(x, np.full(x.size, j))
                 out.samples[rows[j]].append((step.t[a[j]] + x * ha[j], z,
                                              np.full(x.size, self.mode[a[j]])))
+                out.top[rows[j]] = max(out.top[rows[j]], float(z[:, SPEED].max()))
 
     def advance(self, step, x_end, which, y_next):
         a, taken = step.a, step.taken
+        rows = step.rows[a]
+        self.out.top[rows] = np.maximum(self.out.top[rows], y_next[:, SPEED])
         if which is None:
             self.g[taken] = self.g1.T
             return step.f1[taken]
