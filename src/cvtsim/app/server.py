@@ -142,6 +142,9 @@ def create_app(vehicle: str | None = None, *, trusted_hosts=None) -> Starlette:
     async def page(request):
         return FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-store"})
 
+    async def no_icon(request):
+        return Response(status_code=204)
+
     async def builtin_list(request):
         rows = [{"name": name, "description": text, "default": name == builtins.DEFAULT}
                 for name, text in builtins.descriptions().items()]
@@ -188,6 +191,7 @@ def create_app(vehicle: str | None = None, *, trusted_hosts=None) -> Starlette:
 
     routes = [
         Route("/", page),
+        Route("/favicon.ico", no_icon),
         Route("/api/vehicles", builtin_list),
         Route("/api/start", start_car),
         Route("/api/load", handler(lambda b: _loaded_description(b.get("vehicle"))),

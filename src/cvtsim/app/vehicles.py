@@ -165,8 +165,8 @@ def _number_or_none(x: float):
 def describe(loaded: LoadedVehicle) -> dict:
     """What the page shows of a vehicle: its name, whether it has parts,
     and each input it offers with its value, unit, symbol, what is allowed
-    and a slider's range; every input's value (:func:`input_values`); the
-    choices where it has parts."""
+    and a slider's range; every input's value (:func:`input_values`) and
+    unit; the choices where it has parts."""
     vehicle = loaded.vehicle
     values = input_values(vehicle)
     names = MAIN_INPUTS + (PART_INPUTS_SHOWN if vehicle.cvt_parts is not None else ())
@@ -186,5 +186,6 @@ def describe(loaded: LoadedVehicle) -> dict:
     choices = [{"name": name, "value": getattr(vehicle, name), "options": list(CHOICES[name]),
                 "source": field_info(name).source}
                for name in (PART_CHOICES if vehicle.cvt_parts is not None else ())]
+    units = {name: field_info(name).unit for name in values}
     return {"name": loaded.name, "has_parts": vehicle.cvt_parts is not None,
-            "inputs": shown, "choices": choices, "values": values}
+            "inputs": shown, "choices": choices, "values": values, "units": units}
