@@ -133,10 +133,11 @@ def create_app(vehicle: str | None = None, *, trusted_hosts=None) -> Starlette:
         start = {"builtin": vehicle or builtins.DEFAULT}
     else:
         from cvtsim.io.tomlfile import decode_text, read_file_bytes  # noqa: PLC0415
+        from cvtsim.io.vehiclefile import load_vehicle  # noqa: PLC0415
 
+        load_vehicle(vehicle)  # a bad file refused before the server starts, by its path
         raw = read_file_bytes(Path(vehicle), str(vehicle))
         start = {"text": decode_text(raw, str(vehicle)), "file": Path(vehicle).name}
-    vehicles.load(start)  # a bad file is refused before the server starts
     gate = LatestOnly()
 
     async def page(request):

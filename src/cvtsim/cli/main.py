@@ -18,7 +18,20 @@ import warnings
 import click
 
 from cvtsim import __version__
-from cvtsim.cli import compare, cvt, events, log, logs_inspect, ratios, report, risk, run, tune, vehicles
+from cvtsim.cli import (
+    app,
+    compare,
+    cvt,
+    events,
+    log,
+    logs_inspect,
+    ratios,
+    report,
+    risk,
+    run,
+    tune,
+    vehicles,
+)
 from cvtsim.cli._common import EXIT_USER_ERROR
 
 # The rest of cvtsim (numpy, scipy, matplotlib, pint behind it) is imported
@@ -120,5 +133,5 @@ def cli():
 
 # Every group of commands, each in its module, added to the group.
 for _commands in (run, ratios, report, compare, vehicles, log, logs_inspect, events, tune, cvt,
-                  risk):
+                  risk, app):
     _commands.register(cli)
