@@ -39,6 +39,7 @@ nav:
       - The vehicle file: vehicle-file.md
       - The built-in vehicles: vehicles.md
       - The commands: commands.md
+      - The app: app.md
       - The model: model.md
       - CVT parts and the shift curve: cvt-parts.md
       - Events (hill, sled): events.md
