@@ -23,12 +23,14 @@ computations ``"seq"`` and ``"client"`` (see :mod:`cvtsim.app.latest`):
 Bad input is answered with status 422 and ``{"error": LINE}``, LINE the
 message the command line prints after ``cvtsim: error:``; a body that is not
 a JSON object with 400; a request overtaken by a newer one with 409
-(nothing computed). Warnings come back as ``"warnings": [LINE, ...]``. The
+(nothing computed). Warnings come back as ``"warnings": [LINE, ...]``, and
+the time the computation took as a ``Server-Timing`` header. The
 server reads no file the page names and writes none.
 """
 
 from __future__ import annotations
 
+import time
 import warnings
 from pathlib import Path
 
@@ -99,8 +101,10 @@ def _sequence(body: dict) -> tuple[str, int | None]:
     return client, seq
 
 
-def _answer(work) -> JSONResponse:
-    """``work()``'s dict as JSON with the warnings it raised, or its error."""
+def _answer(work) -> Response:
+    """``work()``'s dict as JSON with the warnings it raised, or its error;
+    the time it took in a ``Server-Timing`` header (``compute;dur=`` ms)."""
+    started = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", CvtsimWarning)
         try:
@@ -114,7 +118,9 @@ def _answer(work) -> JSONResponse:
             shown.append(text)
     if shown and isinstance(data, dict):
         data = {**data, "warnings": shown}
-    return data if isinstance(data, Response) else JSONResponse(data)
+    response = data if isinstance(data, Response) else JSONResponse(data)
+    response.headers["Server-Timing"] = f"compute;dur={(time.perf_counter() - started) * 1e3:.3f}"
+    return response
 
 
 def _loaded_description(spec, sets=None) -> dict:
