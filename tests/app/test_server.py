@@ -105,19 +105,29 @@ def test_sweep_rows_are_the_python_sweep_over_the_ratio_slider(client):
     assert data["analytic_ratio"] == pytest.approx(7.2300, abs=5e-5)  # the paper's eq 8
 
 
-def test_optimum_is_cvtsim_optimize_and_kept_across_ratios(client, capsys):
+def test_optimum_is_what_cvtsim_optimize_prints_and_kept_across_ratios(client):
     data = post(client, "/api/optimum", vehicle=REFERENCE).json()
-    code, out, _ = invoke(capsys, "optimize", "--json")
-    assert code == 0
-    cli = json.loads(out)
-    for key, value in cli.items():
-        assert data[key] == value, key
-    assert f"{data['traction_limited_ratio']:.4f}" == "8.0314"
+    # The README's quick start, to the digits cvtsim optimize prints.
+    assert [f"{data[k]:.4f}" for k in ("analytic_ratio", "traction_limited_ratio",
+                                       "min_time_ratio", "analytic_traversal_time",
+                                       "traction_limited_traversal_time")] == \
+        ["7.2300", "8.0314", "8.0314", "5.1334", "5.0633"]
+    assert f"{data['improvement_percent']:.2f}" == "1.37"
     # Another ratio of the same car: the same optima, not searched again.
     started = time.perf_counter()
-    again = post(client, "/api/optimum", vehicle=REFERENCE, set={"gearbox_ratio": 6.5}).json()
-    assert again == data
+    again = post(client, "/api/optimum", vehicle=REFERENCE, set={"gearbox_ratio": 6.5})
+    assert again.json() == data
     assert time.perf_counter() - started < 0.1  # a search takes about 0.3 s; a look-up, ms
+    assert float(again.headers["Server-Timing"].split("dur=")[1]) < 50
+
+
+@pytest.mark.slow
+def test_optimum_is_cvtsim_optimize_json_key_for_key(client, capsys):
+    data = post(client, "/api/optimum", vehicle=BAJA).json()
+    code, out, _ = invoke(capsys, "optimize", "baja2025", "--json")
+    assert code == 0
+    for key, value in json.loads(out).items():
+        assert data[key] == value, key
 
 
 def test_ratio_free_cache_computes_once_a_car():

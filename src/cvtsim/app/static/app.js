@@ -157,7 +157,7 @@ const LIMITS = { governor: "governor-limited", resistance: "resistance-limited",
                  phase_boundary: "held at a phase boundary", none: "the car does not move" };
 
 function speedText(v) {
-  return v == null ? "-" : `${v.toFixed(3)} m/s (${(v * 3.6).toFixed(2)} km/h)`;
+  return v == null ? "-" : `${v.toFixed(3)} m/s`;
 }
 
 function showSummary(prefix, summary) {
