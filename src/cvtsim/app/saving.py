@@ -23,10 +23,10 @@ from cvtsim.errors import ParameterError
 from cvtsim.io.partsfile import written_out
 from cvtsim.io.tomlfile import parse_toml
 from cvtsim.io.vehiclefile import LoadedVehicle, field_unit, parse_vehicle
+from cvtsim.io.vehiclelines import SECTION, locate
 from cvtsim.params.fields import field_info
 from cvtsim.params.metadata import PARTS
 
-_SECTION = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\- ]+?)\s*\]\s*(#.*)?$")
 _LINE = r'^(?P<lead>\s*{key}\s*=\s*)(?P<value>"[^"]*"|\'[^\']*\'|\[[^\]]*\]|[^#\s]+)\s*(?P<note>#.*)?$'
 
 
@@ -70,18 +70,7 @@ def _write(lines: list[str], name: str, value) -> list[str]:
     section = field_info(name).section
     unit = field_unit(name)
     shown = toml_value(value)
-    current, found, last = None, None, None
-    for k, line in enumerate(lines):
-        head = _SECTION.match(line)
-        if head:
-            current = head.group(1).strip()
-            if current == section:
-                last = k
-        elif current == section:
-            if line.strip():
-                last = k
-            if re.match(rf"^\s*{name}\s*=", line):
-                found = k
+    found, last = locate(lines, section, name)
     note = ("" if unit == "-" else f"{unit}, ") + "set in cvtsim app"
     if found is not None:
         m = re.match(_LINE.format(key=re.escape(name)), lines[found])
@@ -99,7 +88,7 @@ def _write(lines: list[str], name: str, value) -> list[str]:
 def _write_name(lines: list[str], name: str) -> list[str]:
     line = f"name = {json.dumps(name, ensure_ascii=False)}  # set in cvtsim app"
     for k, text in enumerate(lines):
-        if _SECTION.match(text):
+        if SECTION.match(text):
             break
         if re.match(r"^\s*name\s*=", text):
             lines[k] = line

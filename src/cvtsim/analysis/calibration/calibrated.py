@@ -15,8 +15,7 @@ from cvtsim.errors import FitError
 from cvtsim.io.files import write_new_file
 from cvtsim.io.partsfile import written_out
 from cvtsim.io.vehiclefile import FIELD_SECTION, field_location, field_unit, parse_vehicle
-
-_SECTION = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\- ]+?)\s*\]\s*(#.*)?$")
+from cvtsim.io.vehiclelines import SECTION, locate
 
 
 def calibrated_vehicle_text(result: FitResult, source_text: str, source_name: str) -> str:
@@ -36,21 +35,7 @@ def calibrated_vehicle_text(result: FitResult, source_text: str, source_name: st
         section = FIELD_SECTION.get(name) or field_location(name).rsplit(".", 1)[0]
         number = f"{value:.9g}"
         comment = f"# fitted, standard error {se:.3g} {field_unit(name)}"
-        current = None
-        found = None
-        last_in_section = None
-        for k, line in enumerate(lines):
-            m = _SECTION.match(line)
-            if m:
-                current = m.group(1).strip()
-                if current == section:
-                    last_in_section = k
-                continue
-            if current == section:
-                if line.strip():
-                    last_in_section = k
-                if re.match(rf"^\s*{name}\s*=", line):
-                    found = k
+        found, last_in_section = locate(lines, section, name)
         if found is not None:
             m = re.match(rf'^(\s*{name}\s*=\s*)("[^"]*"|\'[^\']*\'|[^#\s]+)\s*(#.*)?$', lines[found])
             if m is None:
@@ -62,7 +47,7 @@ def calibrated_vehicle_text(result: FitResult, source_text: str, source_name: st
         else:
             lines += ["", f"[{section}]", f"{name} = {number}  {comment}"]
     for k, line in enumerate(lines):
-        if _SECTION.match(line):
+        if SECTION.match(line):
             break
         m = re.match(r'^(\s*name\s*=\s*)"([^"\\]*)"(.*)$', line)
         if m and not m.group(2).endswith(", calibrated"):

@@ -445,7 +445,15 @@ function togglePin() {
   if (state.run) { drawRun(); drawSweep(); }
 }
 
+function buildPinnedSummary() {
+  // The pinned design's figures: the current design's list, its ids "pinned-".
+  const figures = $("summary").querySelector("dl").cloneNode(true);
+  figures.querySelectorAll("[id]").forEach((el) => { el.id = `pinned-${el.id}`; });
+  $("pinned-figures").replaceChildren(...figures.children);
+}
+
 async function start() {
+  buildPinnedSummary();
   const list = await (await fetch("/api/vehicles")).json();
   for (const v of list.vehicles) $("builtin").add(new Option(v.name, v.name));
   $("builtin").addEventListener("change", (e) => load({ vehicle: { builtin: e.target.value } }));
