@@ -253,9 +253,10 @@ def test_an_older_request_is_dropped_once_a_newer_one_arrived(client):
     assert first.status_code == 200
     older = post(client, "/api/run", vehicle=REFERENCE, seq=4, client="page-a")
     assert older.status_code == 409 and older.json()["overtaken"] is True
-    # Another page's numbers, and another kind's, are their own.
+    # Another page's numbers, and another kind's, are their own (computed:
+    # this car has no parts to draw the shift curve of, not overtaken).
     assert post(client, "/api/run", vehicle=REFERENCE, seq=1, client="page-b").status_code == 200
-    assert post(client, "/api/cvt", vehicle=BAJA, seq=1, client="page-a").status_code == 200
+    assert post(client, "/api/cvt", vehicle=REFERENCE, seq=1, client="page-a").status_code == 422
 
 
 def test_a_request_overtaken_while_waiting_is_not_computed(monkeypatch):
