@@ -2,8 +2,9 @@
 Playwright (pointed at the system's browser; none is downloaded). The app
 is served on 127.0.0.1 from a thread; the test moves the ratio slider,
 reads back the time to the distance the page shows and holds it equal to
-what ``cvtsim run --ratio`` prints; every request the page makes must go to
-127.0.0.1. It saves the user guide's screenshot, docs/images/app.png."""
+what ``cvtsim run --ratio`` prints, and a bad value's line to the command
+line's; every request the page makes must go to 127.0.0.1. It saves the
+user guide's screenshot, docs/images/app.png."""
 
 import re
 import shutil
@@ -14,7 +15,7 @@ from urllib.parse import urlparse
 
 import pytest
 
-from tests.support.cli import invoke
+from tests.support.cli import invoke, user_error
 
 CHROMIUM = Path("/usr/bin/chromium")
 INSTALL = ("the browser test needs Chromium and Playwright: apt-get install chromium "
@@ -100,12 +101,23 @@ def test_the_slider_shows_what_cvtsim_run_prints_and_nothing_leaves_the_machine(
         printed = re.search(r"^traversal time +(\S+) s$", out, re.M).group(1)
         assert shown == printed, (ratio, shown, printed)
 
+    # Bad input in a field: the command line's line in the page, the row marked.
+    page.fill("#field-mass", "-5 kg")
+    page.press("#field-mass", "Enter")
+    page.wait_for_selector(".input.bad[data-name=mass]", timeout=20_000)
+    assert page.inner_text("#message") == user_error(capsys, "run", "--set", "mass=-5 kg")
+    page.fill("#field-mass", "226.8")
+    page.press("#field-mass", "Enter")
+    page.wait_for_function("!document.querySelector('.input.bad')", timeout=20_000)
+    assert page.inner_text("#message") == ""
+
     # A second design pinned beside this one: the inputs that differ listed.
     page.click("#pin")
     move(page, "gearbox_ratio", "8.03")
     shown_for_ratio(page, "8.03")
     differences = page.inner_text("#differences")
     assert differences.strip() == "gearbox_ratio: 8.6 \u2192 8.03"
+    page.wait_for_function("!document.querySelector('.pending')", timeout=20_000)
     page.wait_for_timeout(300)  # the charts' last redraw
     SCREENSHOT.parent.mkdir(exist_ok=True)
     page.screenshot(path=str(SCREENSHOT), full_page=True)

@@ -358,11 +358,32 @@ function drawSweep() {
 
 // -- updates ------------------------------------------------------------------
 
+function pending(id, waiting) {
+  // A figure greyed out while its newer answer is being computed.
+  $(id).classList.toggle("pending", waiting);
+}
+
+function markBad(message) {
+  // The input a refusal names ("mass = -5: ..."), marked in its row.
+  const name = (message || "").split(" = ")[0];
+  document.querySelectorAll(".input").forEach((row) => {
+    row.classList.toggle("bad", message != null && row.dataset.name === name);
+  });
+}
+
 async function update(all) {
   const run = post("/api/run", car(), "run");
   if (all) {
-    post("/api/sweep", car(), "sweep").then((data) => { if (data) { state.sweep = data; drawSweep(); } });
-    post("/api/optimum", car(), "optimum").then((data) => { if (data) showOptimum(data); });
+    pending("chart-sweep", true);
+    pending("optima", true);
+    post("/api/sweep", car(), "sweep").then((data) => {
+      if (data !== null) pending("chart-sweep", false);
+      if (data) { state.sweep = data; drawSweep(); }
+    });
+    post("/api/optimum", car(), "optimum").then((data) => {
+      if (data !== null) pending("optima", false);
+      if (data) showOptimum(data);
+    });
     if (state.described.has_parts) {
       post("/api/cvt", car(), "cvt").then((data) => {
         if (data) { state.cvt = data; if (state.run) drawShift(); }
@@ -371,10 +392,11 @@ async function update(all) {
   }
   const data = await run;
   if (data === undefined) {
-    document.querySelectorAll(".input").forEach((row) => row.classList.remove("bad"));
+    markBad($("message").textContent.replace("cvtsim: error: ", ""));
     return;
   }
   if (data === null) return;
+  markBad(null);
   showMessage(data.warnings ? `cvtsim: warning: ${data.warnings.join("; ")}` : "",
               data.warnings ? "warning" : "");
   showRun(data);
