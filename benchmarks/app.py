@@ -7,12 +7,13 @@ server time is the one the server reports in its ``Server-Timing`` header
 (reading the car, computing, writing the JSON). Every timed request is a
 new design, so nothing is answered from the app's cache: a run at another
 gearbox ratio each time, the sweep (80 ratios) and the optima for another
-mass each time. The median is printed beside its target, with met / NOT
+mass each time; for the reference car and for baja2025 shifting along its
+parts' curve. The median is printed beside its target, with met / NOT
 met; then the three optima (``cvtsim optimize``'s searches, drawn when they
 come) and the sweep and optima on a ratio slider's move (the same car at
 another ratio: from the cache), with no target of their own.
 
-    python benchmarks/app.py            # N = 15, about 15 s
+    python benchmarks/app.py            # N = 15, about 30 s
     python benchmarks/app.py -n 31
 """
 
@@ -44,8 +45,13 @@ def server_ms(response) -> float:
     return float(timing.split("dur=", 1)[1])
 
 
-def timed(client, path: str, sets: list[dict]) -> list[float]:
-    return [server_ms(client.post(path, json={"vehicle": {"builtin": "reference"}, "set": s}))
+#: The cars timed: the paper's, and a modern one shifting along its parts'
+#: curve (the heavier work: eq R2's shift curve at every step).
+CARS = (("reference", {}), ("baja2025, cvt_model = parts", {"cvt_model": "parts"}))
+
+
+def timed(client, path: str, builtin: str, sets: list[dict]) -> list[float]:
+    return [server_ms(client.post(path, json={"vehicle": {"builtin": builtin}, "set": s}))
             for s in sets]
 
 
@@ -53,31 +59,43 @@ def verdict(value: float, target: float) -> str:
     return "met" if value <= target else "NOT met"
 
 
+def time_car(client, builtin: str, base: dict, n: int) -> dict:
+    """The medians [ms] of one car's requests (see the module)."""
+    first = {**base, "mass": 200.0}
+    for path in ("/api/run", "/api/sweep", "/api/optimum"):  # each kind's modules loaded
+        timed(client, path, builtin, [first])
+    ratios = [{**base, "gearbox_ratio": 6.0 + 4.0 * k / n} for k in range(n)]
+    masses = [{**base, "mass": 220.0 + k} for k in range(n)]
+    moved = [{**base, "mass": 220.0, "gearbox_ratio": 6.0 + k / n} for k in range(n)]
+    return {
+        "run": statistics.median(timed(client, "/api/run", builtin, ratios)),
+        "sweep": statistics.median(timed(client, "/api/sweep", builtin, masses)),
+        "optimum": statistics.median(timed(client, "/api/optimum", builtin,
+                                           masses[: max(3, n // 5)])),
+        "cached": statistics.median(a + b for a, b in zip(
+            timed(client, "/api/sweep", builtin, moved),
+            timed(client, "/api/optimum", builtin, moved))),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-n", type=int, default=15, help="requests of each kind (default 15)")
     n = parser.parse_args().n
+    print(f"the app's server time, median of {n} requests (exact solver)")
     with TestClient(create_app()) as client:
-        timed(client, "/api/run", [{}])  # the first request of each kind loads its modules
-        timed(client, "/api/sweep", [{"mass": 200.0}])
-        timed(client, "/api/optimum", [{"mass": 200.0}])
-        ratios = [{"gearbox_ratio": 6.0 + 4.0 * k / n} for k in range(n)]
-        masses = [{"mass": 220.0 + k} for k in range(n)]
-        run = statistics.median(timed(client, "/api/run", ratios))
-        sweep = statistics.median(timed(client, "/api/sweep", masses))
-        optimum = statistics.median(timed(client, "/api/optimum", masses[: max(3, n // 3)]))
-        moved = [{"mass": 220.0, "gearbox_ratio": 6.0 + k / n} for k in range(n)]
-        cached = statistics.median(a + b for a, b in zip(timed(client, "/api/sweep", moved),
-                                                          timed(client, "/api/optimum", moved)))
-    print(f"the app's server time, median of {n} requests (exact solver, reference vehicle)")
-    print(f"  run (a new gearbox ratio)            {run:8.1f} ms   target "
-          f"{TARGETS['run']:.0f} ms   {verdict(run, TARGETS['run'])}")
-    print(f"  sweep, {SWEEP_RATIOS} ratios (a new mass)       {sweep:8.1f} ms   target "
-          f"{TARGETS['sweep']:.0f} ms   {verdict(sweep, TARGETS['sweep'])}")
-    print(f"  the three optima (a new mass)        {optimum:8.1f} ms   (no target: drawn when "
-          "they come)")
-    print(f"  sweep and optima, the ratio moved    {cached:8.1f} ms   (no target: the app's "
-          "cache)")
+        for label, base in CARS:
+            builtin = label.split(",")[0]
+            got = time_car(client, builtin, base, n)
+            print(label)
+            print(f"  run (a new gearbox ratio)            {got['run']:8.1f} ms   target "
+                  f"{TARGETS['run']:.0f} ms   {verdict(got['run'], TARGETS['run'])}")
+            print(f"  sweep, {SWEEP_RATIOS} ratios (a new mass)       {got['sweep']:8.1f} ms   "
+                  f"target {TARGETS['sweep']:.0f} ms   {verdict(got['sweep'], TARGETS['sweep'])}")
+            print(f"  the three optima (a new mass)        {got['optimum']:8.1f} ms   (no target: "
+                  "drawn when they come)")
+            print(f"  sweep and optima, the ratio moved    {got['cached']:8.1f} ms   (no target: "
+                  "the app's cache)")
 
 
 if __name__ == "__main__":
