@@ -6,6 +6,7 @@ what ``cvtsim run --ratio`` prints, and a bad value's line to the command
 line's; every request the page makes must go to 127.0.0.1. It saves the
 user guide's screenshot, docs/images/app.png."""
 
+import os
 import re
 import shutil
 import threading
@@ -28,11 +29,22 @@ SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "images" / "app.png"
 pytestmark = pytest.mark.slow
 
 
+def missing(reason: str):
+    """Skip the browser test, or fail it where CI asks for the browser
+    (``CVTSIM_REQUIRE_BROWSER=1``, set by ``.ci/run``)."""
+    if os.environ.get("CVTSIM_REQUIRE_BROWSER"):
+        pytest.fail(reason)
+    pytest.skip(reason)
+
+
 @pytest.fixture(scope="module")
 def browser():
     if not CHROMIUM.exists() and shutil.which("chromium") is None:
-        pytest.skip(f"no Chromium at {CHROMIUM}: {INSTALL}")
-    sync_api = pytest.importorskip("playwright.sync_api", reason=INSTALL)
+        missing(f"no Chromium at {CHROMIUM}: {INSTALL}")
+    try:
+        from playwright import sync_api
+    except ImportError:
+        missing(INSTALL)
     with sync_api.sync_playwright() as playwright:
         chromium = playwright.chromium.launch(
             executable_path=str(CHROMIUM if CHROMIUM.exists() else shutil.which("chromium")),
