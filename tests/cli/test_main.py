@@ -412,3 +412,19 @@ def test_run_result_repr_is_short(reference):
     text = repr(simulate(reference, 8.0))
     assert len(text) < 300 and text.startswith("RunResult(gearbox_ratio=8, solver='exact'")
     assert "traversal_time=5.06" in text
+
+
+def test_vehicle_toml_keeps_the_cvts_parts(capsys, tmp_path):
+    """The parts (catalogue entries resolved, a part input changed by --set)
+    and the parts' models are written, and load back to the same car."""
+    code, out, err = invoke(capsys, "vehicle", "baja2025", "--set", "cvt_model=parts",
+                            "--set", "helix_angle=28deg", "--toml")
+    assert code == 0, err
+    assert "[cvt.parts]" in out
+    written = tmp_path / "resolved.toml"
+    written.write_text(out)
+    expected = load_vehicle("baja2025").vehicle.replace(cvt_model="parts", helix_angle="28 deg")
+    assert load_vehicle(written).vehicle == expected
+    assert load_vehicle("reference").vehicle.cvt_parts is None
+    code, out, err = invoke(capsys, "vehicle", "reference", "--toml")
+    assert "[cvt.parts]" not in out

@@ -173,7 +173,24 @@ def format_vehicle_toml(loaded) -> str:
                 shown = repr(float(value))  # repr: the exact float, valid TOML
             unit = field_unit(key)
             lines.append(f"{key} = {shown}" + ("" if unit == "-" else f"  # {unit}"))
+        if section == "cvt" and loaded.vehicle.cvt_parts is not None:
+            lines += parts_toml(loaded.vehicle.cvt_parts)
     return "\n".join(lines)
+
+
+def parts_toml(parts) -> list[str]:
+    """The ``[cvt.parts]`` table of :func:`format_vehicle_toml`: every field
+    of the three parts (catalogue entries resolved) as plain SI numbers, each
+    with its unit in a comment."""
+    lines = ["", "[cvt.parts]"]
+    for part in (parts.primary, parts.secondary, parts.belt):
+        for f in dataclasses.fields(part):
+            value = getattr(part, f.name)
+            shown = ("[" + ", ".join(repr(float(c)) for c in value) + "]"
+                     if isinstance(value, tuple) else repr(float(value)))
+            unit = f.metadata["unit"]
+            lines.append(f"{f.name} = {shown}" + ("" if unit == "-" else f"  # {unit}"))
+    return lines
 
 
 #: Most rows ``run --rate`` writes (a run of 100 s at 10 kHz).
