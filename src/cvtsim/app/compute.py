@@ -37,7 +37,7 @@ SOLVER = "exact"
 #: The ratios of the page's sweep, spaced geometrically over the ratio
 #: slider's range: the curve's shape and the slip region at a glance, and
 #: within the 300 ms a redraw may take on a 2-core machine
-#: (benchmarks/app.py); the optima come from :func:`optimum_data`'s
+#: (benchmarks/bench_app.py); the optima come from :func:`optimum_data`'s
 #: searches, not from this grid.
 SWEEP_RATIOS = 80
 

@@ -13,8 +13,8 @@ met; then the three optima (``cvtsim optimize``'s searches, drawn when they
 come) and the sweep and optima on a ratio slider's move (the same car at
 another ratio: from the cache), with no target of their own.
 
-    python benchmarks/app.py            # N = 15, about 30 s
-    python benchmarks/app.py -n 31
+    python benchmarks/bench_app.py            # N = 15, about 30 s
+    python benchmarks/bench_app.py -n 31
 """
 
 from __future__ import annotations
