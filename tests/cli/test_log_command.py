@@ -47,11 +47,30 @@ def test_run_picks_a_pull_for_compare_log(capsys, log_file):
     assert code == 0, err
     start = json.loads(out)["logs"][0]["start_time"]
     assert abs(start - samples["pulls"][1][0]) <= 0.1
-    code, out, err = invoke(capsys, "compare-log", "reference", str(path))
+    # --set changes the vehicle as cvtsim run's does: the model's shifting
+    # figure is the set shift speed
+    code, out, err = invoke(capsys, "compare-log", "reference", str(path), "--set",
+                            "shift_speed=3450")
     assert code == 0, err
     assert f"note: {path}: speed: GPS without a fix (GPSQual 0, GPSSats 0), not used" in out
     assert "speed from the wheel speed x tyre_radius" in out
+    shifting = next(line for line in out.splitlines() if "engine speed, shifting" in line)
+    assert shifting.split()[-1] == "3450"
 
+
+
+def test_set_is_refused_in_one_line_where_it_cannot_hold(capsys, log_file, tmp_path):
+    path, _ = log_file
+    assert user_error(capsys, "compare-log", "reference", str(path), "--set", "shift_speed") == (
+        "cvtsim: error: --set = shift_speed: must be KEY=VALUE, e.g. shift_speed=3400 or "
+        "'tyre_radius=11 in'")
+    # --out writes the vehicle file's inputs with the fitted ones: a --set
+    # input would be lost from it, so the two together are refused
+    assert user_error(capsys, "fit", "reference", str(path), "--free", "shift_speed",
+                      "--set", "mass=250 kg", "--out", str(tmp_path / "cal.toml")) == (
+        "cvtsim: error: --set = mass=250 kg: --out writes the vehicle file's own inputs with "
+        "the fitted ones; put the --set inputs in the file first, or leave out --out")
+    assert not (tmp_path / "cal.toml").exists()
 
 def test_bad_run_options_are_one_line(capsys, log_file):
     path, _ = log_file

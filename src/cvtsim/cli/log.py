@@ -7,7 +7,15 @@ from __future__ import annotations
 
 import click
 
-from cvtsim.cli._common import REFERENCE_WORD, CliError, QuantityParam, check_new_file, load, write_text
+from cvtsim.cli._common import (
+    REFERENCE_WORD,
+    CliError,
+    QuantityParam,
+    check_new_file,
+    load,
+    set_option,
+    write_text,
+)
 from cvtsim.constants import LOG_CHANNELS as CHANNELS
 
 
@@ -89,8 +97,9 @@ def _channels_option(text, option: str):
     return tuple(names)
 
 
-def _load_vehicle(path):
-    return load(None if path == REFERENCE_WORD else path)
+def _load_vehicle(path, sets=()):
+    """The vehicle file (or the reference car), with ``--set`` applied."""
+    return load(None if path == REFERENCE_WORD else path, sets=sets)
 
 
 def run_option(text):
@@ -272,8 +281,9 @@ def log_read_options(command):
                    "(.png, .svg, .pdf).")
 @click.option("--force", is_flag=True, help="Overwrite the --csv and --plot files if they exist.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+@set_option
 def compare_log_command(vehicle, logs, channel, unit, window, run, distance, csv_path, plot_path,
-                        force, as_json):
+                        force, as_json, sets):
     """Overlay logged runs on the model's run of VEHICLE ('reference': the
     packaged car): speed and distance over time, and the shift curve (engine
     speed against vehicle speed) with the model's CVT phases; print the RMS
@@ -284,10 +294,11 @@ def compare_log_command(vehicle, logs, channel, unit, window, run, distance, csv
     Examples:
       cvtsim compare-log my_car.toml run3.csv
       cvtsim compare-log my_car.toml rc_export.log --channel engine_speed_rpm=RPM --plot run3.png
+      cvtsim compare-log baja2025 tune4.log --set helix_angle=28deg --set cvt_model=parts
     """
     from cvtsim.analysis.calibration.overlay import compare_log  # noqa: PLC0415
 
-    loaded = _load_vehicle(vehicle)
+    loaded = _load_vehicle(vehicle, sets)
     length = loaded.settings.distance if distance is None else \
         QuantityParam("length").convert(distance, _param("--distance"), None)
     parsed = read_logs(logs, channel, unit, window, run)
@@ -355,8 +366,9 @@ def _bounds_map(values, free) -> dict:
               help="Draw the logs against the fitted model to FILE (.png, .svg, .pdf).")
 @click.option("--force", is_flag=True, help="Overwrite the --out and --plot files if they exist.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
+@set_option
 def fit_command(vehicle, logs, free, bound, use, channel, unit, window, run, use_coast, coast_only,
-                idle_speed, out_path, plot_path, force, as_json):
+                idle_speed, out_path, plot_path, force, as_json, sets):
     """Fit vehicle inputs of VEHICLE ('reference': the packaged car) to one
     or more logged runs of that car by bounded least squares, on every
     channel the logs have, weighted by each channel's noise. Prints each
@@ -389,7 +401,10 @@ def fit_command(vehicle, logs, free, bound, use, channel, unit, window, run, use
         if use_coast is False:
             raise CliError("--coast-only: fits the coasts alone; it cannot go with --no-use-coast")
         use_coast = "only"
-    loaded = _load_vehicle(vehicle)
+    if sets and out_path is not None:
+        raise CliError(f"--set = {sets[0]}: --out writes the vehicle file's own inputs with the "
+                       "fitted ones; put the --set inputs in the file first, or leave out --out")
+    loaded = _load_vehicle(vehicle, sets)
     parsed = read_logs(logs, channel, unit, window, run)
     _check_outputs(force, **{"--out": out_path, "--plot": plot_path})
     result = fit(loaded.vehicle, parsed, names, bounds=bounds, channels=use_channels,

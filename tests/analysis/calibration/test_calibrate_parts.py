@@ -19,6 +19,7 @@ from cvtsim.errors import FitError
 from cvtsim.io.logs import read_log
 from cvtsim.io.vehiclefile import load_vehicle, parse_vehicle
 from cvtsim.model.model import Model
+from cvtsim.physics.cvt import PHASES, SHIFTING
 
 CAR = load_vehicle("baja2025").vehicle.replace(cvt_model="parts", gearbox_ratio=6.0)
 TRUE_HELIX = math.radians(36.0)
@@ -65,3 +66,25 @@ def test_the_calibrated_file_writes_a_part_out_of_its_catalogue_entry():
     car = parse_vehicle(tomllib.loads(out), source="out").vehicle
     assert car.cvt_parts.secondary.helix_angle == 0.6
     assert car.cvt_parts.secondary.helix_radius == CAR.cvt_parts.secondary.helix_radius
+
+
+@pytest.mark.slow  # about 2 s: a run from parts and the overlay's start fit
+def test_the_overlay_of_a_parts_car_gives_its_shift_curve_not_its_shift_speed():
+    # The parts' shift curve is no single speed (baja2025 at 6.0: it dips
+    # and rises over the shift): the model's figure is its mean at the
+    # log's samples in the shifting phase, beside the log's own mean there.
+    from cvtsim.analysis.calibration.overlay import compare_log  # noqa: PLC0415
+
+    samples = synthetic_samples(CAR, duration=3.0, seed=3)
+    log = read_log(io.StringIO(format_log(samples)), source="run.csv")
+    o = compare_log(CAR, [log]).overlays[0]
+    t, _ = o.measured["engine_speed_rpm"]
+    span = next(p for p in o.phases if p.name == PHASES[SHIFTING])
+    shifting = (t >= span.start_time) & (t <= span.end_time)
+    assert shifting.sum() > 50
+    model = o.at_samples["engine_speed_rpm"][shifting]
+    assert o.simulated_shifting_engine_speed == pytest.approx(float(model.mean()), rel=1e-12)
+    # the curve's mean is not the paper's constant (3400 rpm), and the log of
+    # the same car agrees with it to its noise (40 rpm scatter, 60 rpm steps)
+    assert abs(o.simulated_shifting_engine_speed - CAR.shift_speed) > 50
+    assert abs(o.measured_shifting_engine_speed - o.simulated_shifting_engine_speed) <= 15

@@ -57,7 +57,8 @@ class LogOverlay:
     measured_time_to_distance: float | None  #: [s]
     simulated_time_to_distance: float | None  #: [s]
     measured_shifting_engine_speed: float | None  #: mean in the model's shifting phase [rpm]
-    simulated_shifting_engine_speed: float | None  #: the model's shift speed [rpm]
+    #: the model's shift speed (from parts: its mean at the same samples) [rpm]
+    simulated_shifting_engine_speed: float | None
     phases: tuple  #: the simulated run's PhaseSpans
     #: engine speed [rpm] against vehicle speed [m/s]: ``measured_speed`` and
     #: ``measured_engine_speed`` (the measured speed at each engine sample),
@@ -210,6 +211,8 @@ def _overlay(problem: Problem, vehicle: Vehicle, trace: SimTrace, log: Log, star
         rms_speed = float(np.sqrt(np.mean(e * e)))
     rms_engine = None
     shifting_measured = None
+    shifting_model = vehicle.shift_speed if any(
+        p.name == PHASES[SHIFTING] and p.start_time <= duration for p in trace.run.phases) else None
     if "engine_speed_rpm" in measured and len(measured["engine_speed_rpm"][0]):
         t, n = measured["engine_speed_rpm"]
         e = n - at_samples["engine_speed_rpm"]
@@ -219,8 +222,10 @@ def _overlay(problem: Problem, vehicle: Vehicle, trace: SimTrace, log: Log, star
             inside = (t >= span.start_time) & (t <= min(span.end_time, duration))
             if inside.any():
                 shifting_measured = float(np.mean(n[inside]))
-    shifting_model = vehicle.shift_speed if any(
-        p.name == PHASES[SHIFTING] and p.start_time <= duration for p in trace.run.phases) else None
+                if vehicle.cvt_model == "parts":
+                    # the parts' shift curve is no single speed: the model's
+                    # mean at the same samples, beside the log's
+                    shifting_model = float(np.mean(at_samples["engine_speed_rpm"][inside]))
 
     measured_ttd = _time_at(*measured["distance"], distance) if "distance" in measured else None
     sim_ttd = trace.time_at_distance(distance)
