@@ -174,3 +174,59 @@ def test_the_inspection_exports(plain):
     assert result.to_csv().splitlines()[0] == ("pull,start [s],end [s],duration [s],"
                                                 "top_speed [m/s],distance [m],complete,"
                                                 "idle_speed [rpm]")
+
+
+# -- a shift curve that droops, a wheel sensor's spike (a team's RaceCapture log) ---------
+
+def _drooping_pull_text(seed: int = 11) -> str:
+    """50 Hz: at rest to 2 s, a pull to the lift at 8 s, a coast to 12 s.
+    The engine rises to 3500 rpm by 2.6 s and then droops 550 rpm by the
+    lift (more than the lift's 420 rpm: 30 % of its 1400 rpm rise), as a
+    Gaged GX9 with a 28 deg helix does while it upshifts; after the lift it
+    falls to idle (0.15 s); the wheel sensor reads 10 % high at one sample
+    near the top. Engine speed in 60 rpm steps over 20 rpm of scatter."""
+    rng = np.random.default_rng(seed)
+    t = np.round(np.arange(0.0, 12.0, 0.02), 3)
+    run = np.clip(t - 2.0, 0.0, None)
+    wheel = 450.0 * (1.0 - np.exp(-np.minimum(run, 6.0) / 2.5))
+    wheel = np.where(t > 8.0, wheel - 19.0 * (t - 8.0), wheel)
+    wheel[np.searchsorted(t, 6.0)] *= 1.1
+    engine = np.where(t < 2.0, 2100.0, np.minimum(2100.0 + 1400.0 * run / 0.6, 3500.0))
+    engine = np.where(t > 2.6, 3500.0 - 550.0 * (t - 2.6) / 5.4, engine)
+    engine = np.where(t > 8.0, 2100.0 + 850.0 * np.exp(-(t - 8.0) / 0.15), engine)
+    engine = 60.0 * np.round((engine + rng.normal(0.0, 20.0, len(t))) / 60.0)
+    rows = ["time [ms],wheel_speed_rpm [rpm],engine_speed_rpm [rpm]"]
+    rows += [f"{1000 * a:.0f},{b:.0f},{c:.0f}" for a, b, c in zip(t, wheel, engine)]
+    return "\n".join(rows) + "\n"
+
+
+def test_a_drooping_shift_curve_is_no_lift_and_a_spike_no_top():
+    log = read(_drooping_pull_text())
+    assert len(log.pulls) == 1
+    pull = log.pulls[0]
+    # the engine's slow fall through the shift ends nothing; the lift does
+    assert abs(pull.start - 2.0) <= 0.1 and abs(pull.end - 8.0) <= 0.1
+    assert pull.complete and pull.ended_by == "engine"
+    # and after it, the coast (the engine at idle, the car rolling to 12 s)
+    assert pull.coast is not None and 8.4 <= pull.coast[0] <= 8.7
+
+
+def test_the_lift_is_a_quick_fall_the_speed_top_a_held_one():
+    from cvtsim.io.pulls import median_of_three, running_max, speed_top  # noqa: PLC0415
+
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.005, 0.05, 300))
+    x = rng.normal(size=300)
+    for window in (0.0, 0.1, 1.0, 30.0):
+        brute = [x[(t >= t[i] - window) & (t <= t[i])].max() for i in range(len(t))]
+        np.testing.assert_array_equal(running_max(t, x, window), brute)
+    np.testing.assert_array_equal(median_of_three(np.array([1.0, 9.0, 2.0, 3.0])),
+                                  [1.0, 2.0, 3.0, 3.0])
+    # one sample 2 m/s high is no top to fall from; two in a row are
+    t = np.arange(0.0, 2.0, 0.02)
+    v = np.full_like(t, 10.0)
+    v[50] = 12.0
+    assert speed_top(t, v) == (None, np.inf)
+    v[51] = 12.0
+    top, dropped = speed_top(t, v)
+    assert top == pytest.approx(t[50]) and dropped == pytest.approx(t[52])

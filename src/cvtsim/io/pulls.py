@@ -15,8 +15,12 @@ The rule, in words:
   stretch that stays below :data:`PULL_SPEED`, or creeps up to it more
   slowly, is a *roll*, not a pull.
 - **The lift.** A pull ends where the driver lifts: where the engine speed
-  falls :func:`lift_drop` below its highest since the start (toward idle;
-  at the last sample before the fall still at its level); without such a
+  falls :func:`lift_drop` below its highest over the :data:`LIFT_WINDOW`
+  before (toward idle, quickly: the engine loses its throttle under load;
+  at the last sample before the fall still at its level). A slow fall is
+  no lift: a CVT whose shift curve droops as it upshifts (a Gaged GX9 with
+  a 28 deg helix falls 400 rpm over 3 s of full throttle) keeps the engine
+  below its highest while the car still accelerates; without such a
   fall before it, where the speed falls :data:`END_DROP` below its highest
   (at its top before the fall: the driver braked); or where the moving
   channel's samples stop
@@ -60,8 +64,11 @@ STOPPED = 1.0
 LIFT_DROP = 400.0
 #: ... or this fraction of its rise above idle, whichever is larger.
 LIFT_FRACTION = 0.3
-#: ... held for this many samples (a single low sample is a tachometer's glitch).
+#: ... held for this many samples (a single low sample is a tachometer's glitch) ...
 LIFT_SAMPLES = 3
+#: ... below its highest over this long before [s]: a lift drops the engine
+#: 400 rpm in a few tenths of a second; a drooping shift curve, over seconds.
+LIFT_WINDOW = 1.0
 #: The idle before a pull: the engine's mean over at most this long at rest [s] ...
 IDLE_SPAN = 10.0
 #: ... leaving out the last this long before the start (the driver on the throttle) [s].
@@ -231,7 +238,7 @@ def _engine_lift(engine, start, stop, idle) -> float | None:
     te, n = te[inside], n[inside]
     if len(n) < LIFT_SAMPLES + 1:
         return None
-    highest = np.maximum.accumulate(n)
+    highest = running_max(te, n, LIFT_WINDOW)
     fell = n < highest - lift_drop(highest, idle)
     held = fell.copy()
     for k in range(1, LIFT_SAMPLES):
@@ -246,17 +253,51 @@ def _engine_lift(engine, start, stop, idle) -> float | None:
     return float(te[before[-1]]) if len(before) else float(te[max(k - 1, 0)])
 
 
+def running_max(t: np.ndarray, x: np.ndarray, window: float) -> np.ndarray:
+    """The highest of ``x`` over the ``window`` [s] up to each sample (times
+    ``t`` increasing): a sparse table of maxima over 2^k samples, two
+    overlapping blocks a query, O(n log n)."""
+    n = len(x)
+    if n == 0:
+        return x.copy()
+    start = np.searchsorted(t, t - window, side="left")
+    length = np.arange(n) - start + 1
+    table = [np.asarray(x, dtype=float)]
+    while (1 << len(table)) <= int(length.max()):
+        half = 1 << (len(table) - 1)
+        prev = table[-1]
+        table.append(np.maximum(prev[:-half], prev[half:]) if len(prev) > half else prev[:0])
+    level = np.floor(np.log2(length)).astype(int)
+    out = np.empty(n)
+    for k in np.unique(level):
+        rows = np.flatnonzero(level == k)
+        block = table[k]
+        out[rows] = np.maximum(block[start[rows]], block[rows - (1 << k) + 1])
+    return out
+
+
 def speed_top(t, v) -> tuple:
     """``(the top of the speed, when it has fallen)`` before it falls
     :data:`END_DROP` below its highest (the driver lifted or braked), or
-    ``(None, infinity)``."""
+    ``(None, infinity)``. The fall is judged on the median of each three
+    samples: a single high sample (a wheel sensor's count caught on a tooth
+    edge reads 10 % high) is no top to fall from."""
     if len(v) < 2:
         return None, np.inf
-    highest = np.maximum.accumulate(v)
-    dropped = np.flatnonzero(v < highest - END_DROP)
+    smooth = median_of_three(v)
+    highest = np.maximum.accumulate(smooth)
+    dropped = np.flatnonzero(smooth < highest - END_DROP)
     if len(dropped) == 0:
         return None, np.inf
     return float(t[int(np.argmax(v[:dropped[0]]))]), float(t[dropped[0]])
+
+
+def median_of_three(v: np.ndarray) -> np.ndarray:
+    """Each sample's median with its two neighbours (the ends as they are)."""
+    out = np.array(v, dtype=float)
+    if len(v) >= 3:
+        out[1:-1] = np.median(np.stack([v[:-2], v[1:-1], v[2:]]), axis=0)
+    return out
 
 
 def _coast(engine, speed, lift, stop, idle) -> tuple | None:
