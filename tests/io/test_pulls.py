@@ -230,3 +230,22 @@ def test_the_lift_is_a_quick_fall_the_speed_top_a_held_one():
     v[51] = 12.0
     top, dropped = speed_top(t, v)
     assert top == pytest.approx(t[50]) and dropped == pytest.approx(t[52])
+
+
+def test_columns_in_rpm_that_no_channel_takes_are_named():
+    # A RaceCapture car: the engine on RPM3, the wheels on RPM2, neither a
+    # name cvtsim guesses (RPM alone is the engine): one line says which
+    # columns to map, and no more, since only the wiring tells them apart.
+    text = _drooping_pull_text().replace(
+        "time [ms],wheel_speed_rpm [rpm],engine_speed_rpm [rpm]",
+        "Interval [ms],RPM2 [rpm],RPM3 [rpm]", 1)
+    assert error_of(text) == (
+        "run.csv: has no wheel_speed_rpm, speed or distance to find the run's start in; the "
+        "columns in rpm 'RPM2' and 'RPM3' are mapped to no channel: name them, --channel "
+        "engine_speed_rpm=COLUMN --channel wheel_speed_rpm=COLUMN (which is which, only the "
+        "logger's wiring says)")
+    log = read(text, channels={"wheel_speed_rpm": "RPM2"})
+    assert log.notes == ("the column in rpm 'RPM3' is mapped to no channel (--channel "
+                         "engine_speed_rpm=COLUMN, --channel wheel_speed_rpm=COLUMN)",)
+    log = read(text, channels={"wheel_speed_rpm": "RPM2", "engine_speed_rpm": "RPM3"})
+    assert log.notes == () and abs(log.end_time - 8.0) <= 0.1

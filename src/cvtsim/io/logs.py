@@ -267,7 +267,8 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
         times[channel], data[channel] = t, v
         removed[channel] = n_removed
         quantum[channel] = find_quantum(v)
-    if not data:
+    unmapped = _unmapped_rpm(columns, mapping)
+    if not data and not unmapped:
         raise LogError(source, None, None,
                        "has a time column but no channel with a sample; the channels are "
                        + ", ".join(CHANNELS[1:]))
@@ -276,9 +277,18 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
                                  speed_times if "speed" in mapping else None)
     if "speed" in removed:
         removed["speed"] += dropped
-    if not data:
+    if not data and not unmapped:
         raise LogError(source, None, None, "has no channel left to read the run from: "
                        + "; ".join(notes))
+    if unmapped:
+        if not ({"wheel_speed_rpm", "speed", "distance"} & set(data)):
+            raise LogError(source, None, None,
+                           f"has no wheel_speed_rpm, speed or distance to find the run's start "
+                           f"in; {unmapped} mapped to no channel: name them, --channel "
+                           "engine_speed_rpm=COLUMN --channel wheel_speed_rpm=COLUMN (which is "
+                           "which, only the logger's wiring says)")
+        notes.append(f"{unmapped} mapped to no channel (--channel engine_speed_rpm=COLUMN, "
+                     "--channel wheel_speed_rpm=COLUMN)")
     t_valid = times_raw[time_ok]
     found = find_run(source, times, data, window, float(t_valid[0]), float(t_valid[-1]), run)
     if found.warning is not None:
@@ -410,6 +420,23 @@ def _map_channels(names: list[str], given: dict, source: str) -> tuple[dict, dic
                 taken.add(i)
                 break
     return mapping, ratios
+
+
+#: The units a column of shaft speeds is written in (lower case).
+RPM_UNITS = ("rpm", "1/min", "r/min", "rev/min")
+
+
+def _unmapped_rpm(columns, mapping) -> str:
+    """The columns in rpm that no channel takes (a RaceCapture export's
+    ``RPM2``, ``RPM3``), as ``"the columns in rpm 'RPM2' and 'RPM3' are"``,
+    or "" if there are none."""
+    names = [repr(name) for i, (name, unit) in enumerate(columns)
+             if i not in mapping.values() and (unit or "").strip().lower() in RPM_UNITS]
+    if not names:
+        return ""
+    if len(names) == 1:
+        return f"the column in rpm {names[0]} is"
+    return f"the columns in rpm {', '.join(names[:-1])} and {names[-1]} are"
 
 
 def _check_units_option(units: dict, source: str) -> dict:
