@@ -178,13 +178,15 @@ def test_the_inspection_exports(plain):
 
 # -- a shift curve that droops, a wheel sensor's spike (a team's RaceCapture log) ---------
 
-def _drooping_pull_text(seed: int = 11) -> str:
+def _drooping_pull_text(seed: int = 11, accel_sign: float = 0.0) -> str:
     """50 Hz: at rest to 2 s, a pull to the lift at 8 s, a coast to 12 s.
     The engine rises to 3500 rpm by 2.6 s and then droops 550 rpm by the
     lift (more than the lift's 420 rpm: 30 % of its 1400 rpm rise), as a
     Gaged GX9 with a 28 deg helix does while it upshifts; after the lift it
     falls to idle (0.15 s); the wheel sensor reads 10 % high at one sample
-    near the top. Engine speed in 60 rpm steps over 20 rpm of scatter."""
+    near the top. Engine speed in 60 rpm steps over 20 rpm of scatter.
+    ``accel_sign`` (+1, -1) adds an accelerometer: the wheels' rate (on a
+    0.3 m tyre) times the sign, over 0.05 g of scatter."""
     rng = np.random.default_rng(seed)
     t = np.round(np.arange(0.0, 12.0, 0.02), 3)
     run = np.clip(t - 2.0, 0.0, None)
@@ -197,6 +199,10 @@ def _drooping_pull_text(seed: int = 11) -> str:
     engine = 60.0 * np.round((engine + rng.normal(0.0, 20.0, len(t))) / 60.0)
     rows = ["time [ms],wheel_speed_rpm [rpm],engine_speed_rpm [rpm]"]
     rows += [f"{1000 * a:.0f},{b:.0f},{c:.0f}" for a, b, c in zip(t, wheel, engine)]
+    if accel_sign:
+        g = accel_sign * np.gradient(wheel * 2 * np.pi / 60 * 0.3, t) / 9.80665
+        g += rng.normal(0.0, 0.05, len(t))
+        rows = [rows[0] + ",AccelX [g]"] + [f"{row},{x:.3f}" for row, x in zip(rows[1:], g)]
     return "\n".join(rows) + "\n"
 
 
@@ -249,3 +255,27 @@ def test_columns_in_rpm_that_no_channel_takes_are_named():
                          "engine_speed_rpm=COLUMN, --channel wheel_speed_rpm=COLUMN)",)
     log = read(text, channels={"wheel_speed_rpm": "RPM2", "engine_speed_rpm": "RPM3"})
     assert log.notes == () and abs(log.end_time - 8.0) <= 0.1
+
+
+def test_an_accelerometer_facing_backwards_is_read_the_right_way_round():
+    forwards = read(_drooping_pull_text(accel_sign=1.0))
+    backwards = read(_drooping_pull_text(accel_sign=-1.0))
+    assert forwards.notes == ()
+    (note,) = backwards.notes
+    head = "acceleration: AccelX [g] reads against the speed's rate (correlation "
+    assert note.startswith(head) and note.endswith(
+        " samples): the logger faces backwards; its sign reversed")
+    # the speed's change over 0.5 s against the acceleration's integral over
+    # it: the same rate but for 0.05 g of scatter, so a correlation near -1
+    r = float(note[len(head):].split()[0])
+    assert -1.0 <= r <= -0.95
+    # reversed, the backward one is the forward one but for their scatter:
+    # the same seed draws the same 0.05 g, which the sign turns round, so
+    # a - b is twice it: mean 0 (to 3 standard errors of 600 samples) and a
+    # scatter of 0.1 g (to 3 of its own, 0.028 m/s^2)
+    a, b = forwards.values("acceleration"), backwards.values("acceleration")
+    assert len(a) == len(b) == 600
+    assert abs(np.mean(a - b)) < 0.12
+    assert abs(np.std(a - b) - 0.1 * 9.80665) < 0.085
+    launch = forwards.time("acceleration") < 3.0
+    assert np.mean(b[launch & (forwards.time("acceleration") > 2.1)]) > 3.0  # m/s^2, forwards

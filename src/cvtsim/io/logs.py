@@ -72,7 +72,13 @@ from cvtsim.errors import CvtsimWarning, LogError
 from cvtsim.io.logclean import clean_channel, find_quantum
 from cvtsim.io.logrows import open_text, read_header, read_rows
 from cvtsim.io.logrun import find_run
-from cvtsim.io.logtrust import STATUS_ALIASES, STATUS_CHANNELS, clean_status, trust_speed
+from cvtsim.io.logtrust import (
+    STATUS_ALIASES,
+    STATUS_CHANNELS,
+    clean_status,
+    trust_acceleration,
+    trust_speed,
+)
 from cvtsim.io.logunits import unit_factor
 
 #: Column names (lower case, spaces and punctuation as underscores) that are
@@ -277,6 +283,7 @@ def read_log(path, *, channels: dict | None = None, units: dict | None = None,
                                  speed_times if "speed" in mapping else None)
     if "speed" in removed:
         removed["speed"] += dropped
+    notes += trust_acceleration(times, data, labels)
     if not data and not unmapped:
         raise LogError(source, None, None, "has no channel left to read the run from: "
                        + "; ".join(notes))

@@ -1,5 +1,5 @@
 """Which of a log's channels to trust: a GPS speed only while the GPS has a
-fix.
+fix; an accelerometer read the right way round.
 
 Where the log has the GPS's status (its fix or quality, its satellites:
 :data:`STATUS_ALIASES`), a speed sample is kept only while the status says
@@ -35,6 +35,14 @@ MIN_SATELLITES = 4
 FROZEN_TIME = 1.0
 #: ... when the wheels turn faster than this [m/s, on the nominal tyre].
 WHEELS_TURN = 2.0
+#: The accelerometer is checked against the speed's rate over this span [s] ...
+ACCEL_RATE_SPAN = 0.5
+#: ... where the rate is at least this [m/s^2], over at least this many samples ...
+ACCEL_CHECK_RATE = 1.0
+ACCEL_CHECK_SAMPLES = 25
+#: ... and read reversed where the two correlate below this (a lateral axis
+#: correlates near 0; a backward one near -1).
+ACCEL_REVERSED = -0.5
 
 
 def clean_status(times: np.ndarray, values: np.ndarray, time_ok: np.ndarray):
@@ -117,3 +125,34 @@ def _not_frozen(t, v, tw, rpm):
             values.add(float(v[first]))
     shown = ", ".join(f"{x:.3g}" for x in sorted(values))
     return keep, f"reads {shown} m/s while the wheels turn: a GPS without a fix?"
+
+
+def trust_acceleration(times: dict, data: dict, labels: dict) -> list:
+    """Reverse the acceleration's sign, in place, where it reads against the
+    rate of the speed (the wheel speed on the nominal tyre, else the speed):
+    an accelerometer facing backwards. Returns the note saying so, or []."""
+    moving = next((c for c in ("wheel_speed_rpm", "speed") if c in data), None)
+    if "acceleration" not in data or moving is None or len(data[moving]) < 3:
+        return []
+    t, v = times[moving], threshold_speed(moving, data[moving])
+    half = ACCEL_RATE_SPAN / 2
+    rate = (np.interp(t + half, t, v) - np.interp(t - half, t, v)) / ACCEL_RATE_SPAN
+    check = np.abs(rate) >= ACCEL_CHECK_RATE
+    if int(np.sum(check)) < ACCEL_CHECK_SAMPLES:
+        return []
+    # the speed's change over the span against the acceleration's integral
+    # over the same span: like with like, however sharp the launch
+    ta, xa = times["acceleration"], data["acceleration"]
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (xa[1:] + xa[:-1]) * np.diff(ta))])
+    tc = t[check]
+    a = (np.interp(tc + half, ta, integral) - np.interp(tc - half, ta, integral)) \
+        / ACCEL_RATE_SPAN
+    if np.std(a) == 0 or np.std(rate[check]) == 0:
+        return []
+    r = float(np.corrcoef(a, rate[check])[0, 1])
+    if not r < ACCEL_REVERSED:
+        return []
+    data["acceleration"] = -data["acceleration"]
+    return [f"acceleration: {labels.get('acceleration', 'acceleration')} reads against the "
+            f"speed's rate (correlation {r:.2f} over {int(np.sum(check))} samples): the "
+            "logger faces backwards; its sign reversed"]
