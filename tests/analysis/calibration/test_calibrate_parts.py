@@ -88,3 +88,41 @@ def test_the_overlay_of_a_parts_car_gives_its_shift_curve_not_its_shift_speed():
     # the same car agrees with it to its noise (40 rpm scatter, 60 rpm steps)
     assert abs(o.simulated_shifting_engine_speed - CAR.shift_speed) > 50
     assert abs(o.measured_shifting_engine_speed - o.simulated_shifting_engine_speed) <= 15
+
+
+def test_a_parts_bound_is_cut_to_a_valid_vehicle():
+    # baja2025's GX9 with a 28 deg helix: 0.8 times it (22.4 deg) ends the
+    # shift curve above the governed speed, so the fit's default lower bound
+    # is the shallowest helix that stays below it (found to 2^-12 of the
+    # 5.6 deg half-range), and every trial vehicle within is valid
+    from cvtsim.errors import ParameterError  # noqa: PLC0415
+
+    car = CAR.replace(gearbox_ratio=8.32, helix_angle=math.radians(28.0))
+    lo, hi = default_bounds(car, "helix_angle")
+    assert hi == pytest.approx(math.radians(28.0) * 1.25, rel=1e-12)
+    assert math.radians(22.4) < lo < math.radians(28.0)
+    Model.of(car.replace(helix_angle=lo))
+    with pytest.raises(ParameterError, match="governed_speed"):
+        Model.of(car.replace(helix_angle=lo - 2 * math.radians(5.6) / 2 ** 12))
+    # a car whose bounds are all valid keeps them as they were
+    assert default_bounds(CAR, "helix_angle") == pytest.approx(
+        (CAR.input_value("helix_angle") * 0.8, CAR.input_value("helix_angle") * 1.25), rel=1e-12)
+
+
+def test_a_fit_on_its_bound_says_how_to_widen_it():
+    # a real 28 deg helix fits a log as about 43 deg (the model moves the
+    # shift speed with the helix too far): from 28 deg the fit ends on its
+    # upper bound, and the one line says how to let it go further
+    from types import SimpleNamespace  # noqa: PLC0415
+
+    from cvtsim.analysis.calibration.fitting import FitResult  # noqa: PLC0415
+
+    on_bound = SimpleNamespace(reduced_chi_square=5.8, free=("helix_angle",), values=(0.6109,),
+                               bounds=((0.4469, 0.6109),))
+    lost = FitResult.lost.fget(on_bound)
+    assert lost.startswith("the fit is lost: helix_angle ended on its bound; likely a wrong run")
+    assert lost.endswith(", or it lies beyond its default bounds (--bound "
+                         "helix_angle=LOWER:UPPER)")
+    inside = SimpleNamespace(reduced_chi_square=5.8, free=("helix_angle",), values=(0.55,),
+                             bounds=((0.4469, 0.6109),))
+    assert FitResult.lost.fget(inside) is None

@@ -115,7 +115,39 @@ def default_bounds(vehicle: Vehicle, name: str, free=()) -> tuple[float, float]:
         hi = min(hi, vehicle.cvt_low_ratio * (1 - 1e-6))
     if name == "cvt_low_ratio":
         lo = max(lo, vehicle.cvt_high_ratio * (1 + 1e-6))
+    if name in PART_FREE and vehicle.cvt_model == "parts":
+        lo, hi = (_valid_part_end(vehicle, name, x0, end) for end in (lo, hi))
     return float(lo), float(hi)
+
+
+#: Bisection steps that bring a part's bound in to a valid vehicle (to
+#: 2^-12 of the range's half: a thousandth of a degree of helix).
+_PART_BOUND_STEPS = 12
+
+
+def _valid_part_end(vehicle: Vehicle, name: str, x0: float, end: float) -> float:
+    """``end``, or the farthest value toward it from ``x0`` at which the
+    parts still make a valid vehicle (a helix 0.8 times a shallow one's
+    angle ends the shift curve above the governed speed: the GX9 at 28 deg
+    has 27 deg left, not 22.4). ``x0`` itself invalid: ``end`` (the fit
+    refuses the start vehicle itself, in one line)."""
+    from cvtsim.errors import ParameterError  # noqa: PLC0415
+    from cvtsim.model.model import Model  # noqa: PLC0415
+
+    def valid(x: float) -> bool:
+        try:
+            Model.of(vehicle.replace(**{name: x}))
+        except ParameterError:
+            return False
+        return True
+
+    if valid(end) or not valid(x0):
+        return end
+    good, bad = x0, end
+    for _ in range(_PART_BOUND_STEPS):
+        mid = 0.5 * (good + bad)
+        good, bad = (mid, bad) if valid(mid) else (good, mid)
+    return good
 
 
 #: The engine speeds whose default bounds the logs narrow (see :func:`log_bounds`).

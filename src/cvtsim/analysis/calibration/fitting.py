@@ -103,9 +103,12 @@ class FitResult(Exportable):
             why.append(f"{', '.join(at)} ended on {'its' if len(at) == 1 else 'their'} bound")
         if not why:
             return None
+        beyond = (f", or {'it lies' if len(at) == 1 else 'they lie'} beyond "
+                  f"{'its' if len(at) == 1 else 'their'} default bounds (--bound "
+                  f"{at[0]}=LOWER:UPPER)") if at else ""
         return ("the fit is lost: " + " and ".join(why) + "; likely a wrong run (check the "
                 "pull with cvtsim log LOG, then --run or --window), a wrong channel map "
-                "(--channel) or a channel in another unit (--unit)")
+                "(--channel) or a channel in another unit (--unit)" + beyond)
 
     def fitted(self) -> dict:
         return {n: {"value": v, "standard_error": e}
