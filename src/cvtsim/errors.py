@@ -135,3 +135,10 @@ class LogError(ParameterError):
 class FitError(ParameterError):
     """A fit that cannot be set up or run (an unknown input, bounds outside
     what the vehicle allows); one line naming the input and value."""
+
+
+class NoProgressError(ParameterError):
+    """An integration that cannot go on: one design's events come again and
+    again in a vanishing time (a chatter its modes do not resolve). ``field``
+    is ``"event"``, ``value`` the event, ``allowed`` the design, the time
+    and what happened; one line."""

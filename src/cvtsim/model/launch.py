@@ -49,6 +49,10 @@ STATE = 9
 #: the car starting, the tyres slipping, gripping again, the car stopping,
 #: the clutch locking.
 ENGAGE, START, ONSET, REGRIP, STALL, LOCK = range(6)
+#: The same, as an error names them.
+EVENT_NAMES = ("the launch's clutch engaging", "the launch's car starting",
+               "the launch's tyres slipping", "the launch's tyres gripping again",
+               "the launch's car stopping", "the launch's clutch locking")
 
 
 def fold_launch(model) -> None:

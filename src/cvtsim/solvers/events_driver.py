@@ -38,6 +38,14 @@ states and rates of shape ``(k, components)``):
   positions among the ``k``, their rows of the batch, their times and states);
 * ``keep(keep)``: keep only the rows of the mask ``keep`` in the problem's own
   per-row arrays.
+
+A problem may name its events (``event_names``, by position in the list), for
+the one error the driver raises: a row whose steps end at an event more than
+:data:`STILL_EVENTS` times in a row, each within :data:`STILL_TIME` of where
+it began, is making no progress (an event re-found at the time it was found,
+or a chatter of events at ever shorter intervals), and ends the integration
+with a :class:`~cvtsim.errors.NoProgressError` naming the row and the event
+rather than a loop that never ends.
 """
 
 from __future__ import annotations
@@ -47,12 +55,23 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
+from cvtsim.errors import NoProgressError
 from cvtsim.model.limits import illinois
 from cvtsim.solvers import dop853 as dop
 from cvtsim.solvers.dop853 import dense
 
 A = dop.A[:dop.N_STAGES, :dop.N_STAGES]
 B = dop.B
+
+#: A step that ends at an event within this time of its start [s] (relative
+#: to the time itself past 1 s) makes no progress: about 4500 of a double's
+#: units at 1 s, far below any step the error control takes.
+STILL_TIME = 1e-12
+#: How many steps in a row a row may end at an event without progress before
+#: the driver gives up on it (:class:`~cvtsim.errors.NoProgressError`): a few
+#: events may come at one time (an engagement that starts the car that slips
+#: at once), never this many.
+STILL_EVENTS = 50
 
 
 class Event(NamedTuple):
@@ -122,6 +141,18 @@ def locate(step, events, x_end, which):
         which[r[first]] = code
 
 
+def no_progress(problem, row, code, t):
+    """The error of a row of the batch (``row``) whose event ``code`` keeps
+    ending its steps at the time ``t`` [s] without progress."""
+    names = getattr(problem, "event_names", ())
+    name = names[code] if 0 <= code < len(names) else f"event {code}"
+    return NoProgressError(
+        "event", name,
+        f"found {STILL_EVENTS + 1} times in a row within {STILL_TIME:g} s of the step's start "
+        f"at t = {t:.9g} s for design row {row}: the integration makes no progress there "
+        "(its modes chatter at the event)")
+
+
 def integrate(problem, t, y, f, t_end, first_step, rtol, atol, rows=None, max_steps=None):
     """Integrate ``problem`` (see the module) for rows with times ``t``,
     states ``y`` and rates ``f`` (``(rows, components)``) until each is done
@@ -140,6 +171,8 @@ def integrate(problem, t, y, f, t_end, first_step, rtol, atol, rows=None, max_st
     # The stages, components first (stage, component, row) so that each
     # component is contiguous, in one buffer reused by every step.
     buffer = np.empty(n_all * c * m)
+    # Each row's steps in a row ended at an event without progress.
+    still = np.zeros(m, dtype=int)
     steps = 0
     while rows.size and (max_steps is None or steps < max_steps):
         steps += 1
@@ -192,7 +225,13 @@ def integrate(problem, t, y, f, t_end, first_step, rtol, atol, rows=None, max_st
             if r.size:
                 y_next[r] = step.at(x_end[r], r)
             f_next = problem.advance(step, x_end, which, y_next)
-            t[a] = t[a] + x_end * step.ha
+            moved = x_end * step.ha
+            idle = (which >= 0) & (moved <= STILL_TIME * np.maximum(1.0, np.abs(t[a])))
+            still[a] = np.where(idle, still[a] + 1, 0)
+            t[a] = t[a] + moved
+            if still[a].max() > STILL_EVENTS:
+                j = int(np.argmax(still[a]))
+                raise no_progress(problem, int(rows[a[j]]), int(which[j]), float(t[a[j]]))
         else:
             # A quiet step (most of them): no event within it; the step's end
             # is the new state.
@@ -200,6 +239,7 @@ def integrate(problem, t, y, f, t_end, first_step, rtol, atol, rows=None, max_st
             y_next = step.y1a
             f_next = problem.advance(step, None, None, y_next)
             t[taken] = t[taken] + step.ha
+            still[taken] = 0
         y[taken] = y_next
         f[taken] = f_next
         h[taken] = step.ha * grow
@@ -209,10 +249,10 @@ def integrate(problem, t, y, f, t_end, first_step, rtol, atol, rows=None, max_st
             problem.finish(done, rows[done], t[done], y[done])
             keep = ~gone
             rows, t, y, f = rows[keep], t[keep], y[keep], f[keep]
-            h, rejected = h[keep], rejected[keep]
+            h, rejected, still = h[keep], rejected[keep], still[keep]
             problem.keep(keep)
     if rows.size:  # out of steps: where they got to
         problem.finish(np.arange(rows.size), rows, t, y)
 
 
-__all__ = ["Event", "Step", "integrate", "locate"]
+__all__ = ["STILL_EVENTS", "STILL_TIME", "Event", "Step", "integrate", "locate", "no_progress"]

@@ -207,6 +207,13 @@ class _Pulling:
     the batch, and the state of those still being pulled (compacted as they
     finish) beside the driver's times, states and rates."""
 
+    #: Its events (:data:`STALL` ...), as an error names them.
+    event_names = ("the pull's stall", "the pull's slip onset", "the pull's grip",
+                   "the pull's grip with no sliding speed", "the pull's held speed let go below",
+                   "the pull's held speed let go above", "the pull's phase boundary above",
+                   "the pull's phase boundary below", "the pull's distance",
+                   "the pull's front wheels lifting")
+
     def __init__(self, designs, mode, q, marg, bounds, n, t_end, goal, record):
         self.designs, self.mode, self.q, self.marg, self.bounds = designs, mode, q, marg, bounds
         self.front = np.zeros(len(q))  # eq 1's front axle load, one a row (set by pull)

@@ -80,6 +80,8 @@ class _Launch:
     batch, when this one integrates the rows ``rows`` of it), and each
     running row's tyres (``mode``) and clutch (``engaged``)."""
 
+    event_names = eqs.EVENT_NAMES
+
     def __init__(self, model, distance, acc, record, parent=None, rows=None, max_time=None):
         n = len(model)
         self.model, self.distance, self.acc, self.record = model, distance, acc, record
@@ -206,6 +208,11 @@ class _Launch:
         if ev.size:
             r, code = a[ev], which[ev]
             self.engaged[r[code == eqs.ENGAGE]] = True
+            # (The event says that its function reached zero: the row takes
+            # its new mode from the event, not from the sign of the function
+            # at the located root, which may lie a rounding below zero and
+            # would have the event re-found at once, step after step.)
+            self.mode[r[code == eqs.START]] = GRIP
             regrip = code == eqs.REGRIP
             if regrip.any():
                 y_next[ev[regrip], SURFACE] = y_next[ev[regrip], SPEED]

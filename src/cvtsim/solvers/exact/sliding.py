@@ -136,6 +136,13 @@ class _Slide:
     the results by row of the batch, and the state of the rows still sliding
     (compacted as rows finish) beside the driver's times, states and rates."""
 
+    #: Its events, as an error names them (by their place in :meth:`events`).
+    event_names = ("the slide's grip", "the slide's surface speed up a phase",
+                   "the slide's surface speed down a phase", "the slide's release by the governor",
+                   "the slide's held wheels let go below", "the slide's held wheels let go above",
+                   "the slide's grip with no sliding speed", "the slide's wheels spinning up",
+                   "the slide's car coming to rest", "the slide's front wheels lifting")
+
     def __init__(self, full, t0, s0, v0, distance, max_time, acc, record, ends_at_distance,
                  w0=None):
         m = len(full)
