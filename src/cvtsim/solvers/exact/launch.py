@@ -213,11 +213,18 @@ class _Launch:
             # at the located root, which may lie a rounding below zero and
             # would have the event re-found at once, step after step.)
             self.mode[r[code == eqs.START]] = GRIP
-            regrip = code == eqs.REGRIP
-            if regrip.any():
-                y_next[ev[regrip], SURFACE] = y_next[ev[regrip], SPEED]
-                self._slid(r[regrip], t_at[ev[regrip]], y_next[ev[regrip]])
-                self.mode[r[regrip]] = GRIP
+            regrip = np.nonzero(code == eqs.REGRIP)[0]
+            if regrip.size:
+                i, ri = ev[regrip], r[regrip]
+                y_next[i, SURFACE] = y_next[i, SPEED]
+                # Where gripping would need more than the static limit (eq 15
+                # past it) the slide goes on, the wheels at the car's speed,
+                # rather than ending and starting again at once.
+                margin = eqs.event_values(self.model.take(ri), np.full(ri.size, GRIP),
+                                          self.engaged[ri], y_next[i].T)[eqs.ONSET]
+                grips = margin <= 0.0
+                self._slid(ri[grips], t_at[i[grips]], y_next[i[grips]])
+                self.mode[ri[grips]] = GRIP
             stall = code == eqs.STALL
             y_next[ev[stall], SPEED] = y_next[ev[stall], SURFACE] = 0.0
             onset = code == eqs.ONSET
