@@ -25,6 +25,7 @@ CAR = load_vehicle("baja2025").vehicle.replace(cvt_model="parts", gearbox_ratio=
 TRUE_HELIX = math.radians(36.0)
 
 
+@pytest.mark.slow  # a fit: seconds
 def test_numeric_part_inputs_may_be_free_with_valid_bounds():
     assert check_free(["helix_angle", "belt_friction"]) == ("helix_angle", "belt_friction")
     for name in ("flyweight_count", "ramp_angle"):
@@ -90,6 +91,7 @@ def test_the_overlay_of_a_parts_car_gives_its_shift_curve_not_its_shift_speed():
     assert abs(o.measured_shifting_engine_speed - o.simulated_shifting_engine_speed) <= 15
 
 
+@pytest.mark.slow  # a fit: seconds
 def test_a_parts_bound_is_cut_to_a_valid_vehicle():
     # baja2025's GX9 with a 28 deg helix: 0.8 times it (22.4 deg) ends the
     # shift curve above the governed speed, so the fit's default lower bound

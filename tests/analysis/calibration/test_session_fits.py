@@ -61,6 +61,7 @@ def test_compare_log_and_fit_take_the_first_pull(session, car, file_car):
     assert result.reduced_chi_square < 3 and result.lost is None and result.warnings == ()
 
 
+@pytest.mark.slow  # a fit: seconds
 def test_the_logs_idle_and_bounds_are_used(car, file_car):
     text, _ = session_log(car, seed=12)
     log = read(text)
