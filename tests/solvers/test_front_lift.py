@@ -95,3 +95,31 @@ def test_the_front_wheels_lift_in_a_slide(reference):
     assert steps.status == "front_lift" and "the tyres sliding" in steps.message
     assert steps.series["speed"][-1] == pytest.approx(v_lift, abs=5e-3)
     assert list(simulate_batch(car, [6.0, 16.0]).status) == ["front_lift", "completed"]
+
+
+def test_tyres_that_slip_from_rest_slide_before_the_front_lifts():
+    """Regression (a hypothesis find): a car whose gripping acceleration at
+    rest would both pass the traction limit and lift the front. The tyres
+    slip first (the acceleration that would lift the front is never
+    reached): the exact solver slid to the distance as the stepping solver
+    does, where it had ended the run as a front lift at rest."""
+    from cvtsim.params.vehicle import Vehicle
+
+    car = Vehicle(
+        mass=120.0, wheelbase=1.25, cg_height=0.5, cg_to_front_axle=0.375,
+        drag_coefficient=0.0, frontal_area=1.0, air_density=1.204, aero_center_height=0.0,
+        tyre_radius=0.25, static_friction=1.0, kinetic_friction=1.0,
+        rolling_resistance_coefficient=0.0, traction_check="force",
+        torque_polynomial=(-1.52714369578436e-06, 0.0078125, 2.0), idle_speed=1200.0,
+        governed_speed=1450.0, cvt_low_ratio=3.0, cvt_high_ratio=1.0, engagement_speed=1250.0,
+        shift_speed=1450.0, idle_clutch_torque=13.0, gearbox_ratio=15.0, final_drive_ratio=1.0,
+        gearbox_efficiency=1.0, cv_joint_efficiency=1.0, primary_inertia=0.0,
+        transmission_inertia=0.0, driveshaft_inertia=0.0, wheel_inertia=1.0,
+        inertia_model="paper")
+    settings = RunSettings(time_step=2e-3, max_time=120.0)
+    exact = simulate(car, None, settings, solver="exact")
+    stepping = simulate(car, None, settings, solver="stepping")
+    assert exact.status == stepping.status == "completed"
+    assert exact.wheel_slip and stepping.wheel_slip
+    # First order in its 2 ms step: the stepping solver within 1e-5 relative here.
+    assert stepping.traversal_time == pytest.approx(exact.traversal_time, rel=1e-5)

@@ -364,8 +364,9 @@ def lift_scan(model, pairs, row, phase, x, a, top, kind, onset, top_phase, lift,
     ``pairs`` of rows ``row`` of ``model``) at which eq 1's front axle load
     (:func:`cvtsim.model.phases.front_load`) is at most zero, polished to
     its root (:func:`cvtsim.model.lift.grip_front_load`), put into ``lift``
-    (in place) where it comes below the top speed and not after the slip
-    onset. Returns the front loads sampled up to the onset, each held
+    (in place) where it comes below the top speed and before the slip onset
+    (at the onset itself the tyres slip first: where they slip from the
+    start, eq 15's acceleration that would lift the front is never reached). Returns the front loads sampled up to the onset, each held
     beyond it at its last value there (past the onset the tyres slide, and
     eq 15 no longer moves the car)."""
     front = phases.front_load(pairs.take(slice(None), column=True), x, a)
@@ -386,7 +387,7 @@ def lift_scan(model, pairs, row, phase, x, a, top, kind, onset, top_phase, lift,
                                            x[js, ks - 1], x[js, ks], acc=acc)
         i = row[j]
         first = ((at < np.where(phase[j] == top_phase[i], top[i], np.inf))
-                 & ~(at > onset[i]) & (kind[i] != NONE))
+                 & ~(at >= onset[i]) & (kind[i] != NONE))
         lift[i[first]] = at[first]
     if before.all():
         return front
