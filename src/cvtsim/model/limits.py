@@ -366,7 +366,8 @@ def lift_scan(model, pairs, row, phase, x, a, top, kind, onset, top_phase, lift,
     its root (:func:`cvtsim.model.lift.grip_front_load`), put into ``lift``
     (in place) where it comes below the top speed and before the slip onset
     (at the onset itself the tyres slip first: where they slip from the
-    start, eq 15's acceleration that would lift the front is never reached). Returns the front loads sampled up to the onset, each held
+    start, eq 15's acceleration that would lift the front is never
+    reached). Returns the front loads sampled up to the onset, each held
     beyond it at its last value there (past the onset the tyres slide, and
     eq 15 no longer moves the car)."""
     front = phases.front_load(pairs.take(slice(None), column=True), x, a)
