@@ -27,7 +27,7 @@ import numpy as np
 from cvtsim.constants import RPM_PER_RAD_S
 from cvtsim.errors import ParameterError
 from cvtsim.model import cvt_parts, phases
-from cvtsim.physics import dynamics, engine, traction
+from cvtsim.physics import dynamics, engine, resistance, traction
 from cvtsim.physics.parts.clutch import (
     ClutchConstants,
     clutch_constants,
@@ -141,7 +141,9 @@ def launch_forces(model, z, engaged):
 def pull_at(model, s):
     """The resistances at rest but drag: rolling, grade and hitch, the
     hitch's pull growing with distance as a sled's (``R_hx + k s``) [N]."""
-    return model.rolling_force + model.other_force + model.hitch_force_growth * np.maximum(s, 0.0)
+    # other_force holds R_hx (with the grade): the growing part comes on top.
+    return (model.rolling_force + model.other_force
+            + resistance.hitch_force(0.0, model.hitch_force_growth, s))
 
 
 def launch_rates(model, mode, engaged, z, out=None):

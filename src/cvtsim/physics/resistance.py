@@ -1,5 +1,6 @@
 """Resistances to motion: aerodynamic drag (paper eq 11), rolling resistance
-(eq 12) and, for a run up or down a grade, the grade force of eq 1's free body.
+(eq 12), for a run up or down a grade the grade force of eq 1's free body,
+and a sled's pull that grows with distance.
 
 All functions take scalars or numpy arrays; SI units.
 """
@@ -33,3 +34,13 @@ def grade_resistance(weight, grade=0.0):
     """W sin(theta), the component of weight along the road [N]; zero on the
     paper's level ground."""
     return weight * np.sin(grade)
+
+
+def hitch_force(initial, growth, distance):
+    """R_hx + k s, a sled's pull at the hitch that grows with the distance
+    pulled (none before the start) [N]; ``growth`` 0 is a constant hitch force.
+
+    >>> float(hitch_force(300.0, 40.0, 10.0)), float(hitch_force(300.0, 40.0, -1.0))
+    (700.0, 300.0)
+    """
+    return initial + growth * np.maximum(distance, 0.0)

@@ -12,6 +12,7 @@ from cvtsim.model import phases
 from cvtsim.model.limits import slip_margin
 from cvtsim.model.model import Model
 from cvtsim.params.vehicle import Vehicle
+from cvtsim.physics import resistance
 from cvtsim.physics.cvt import OVERDRIVE
 
 #: The tyres of a design in the batch sled pull: gripping, sliding (the surface
@@ -46,7 +47,7 @@ class Pull:
     def pull(self, s, rows=None):
         f0, k = ((self.pull0, self.growth) if rows is None
                  else (self.pull0[rows], self.growth[rows]))
-        return f0 + k * np.maximum(s, 0.0)
+        return resistance.hitch_force(f0, k, s)
 
     def model(self, s, rows=None) -> Model:
         base = self.base if rows is None else self.base.take(rows)
