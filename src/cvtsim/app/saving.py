@@ -23,11 +23,9 @@ from cvtsim.errors import ParameterError
 from cvtsim.io.partsfile import written_out
 from cvtsim.io.tomlfile import parse_toml
 from cvtsim.io.vehiclefile import LoadedVehicle, field_unit, parse_vehicle
-from cvtsim.io.vehiclelines import SECTION, locate
+from cvtsim.io.vehiclelines import SECTION, set_key
 from cvtsim.params.fields import field_info
 from cvtsim.params.metadata import PARTS
-
-_LINE = r'^(?P<lead>\s*{key}\s*=\s*)(?P<value>"[^"]*"|\'[^\']*\'|\[[^\]]*\]|[^#\s]+)\s*(?P<note>#.*)?$'
 
 
 def changed_inputs(base: LoadedVehicle, edited: LoadedVehicle) -> dict:
@@ -67,21 +65,12 @@ def toml_value(value) -> str:
 
 def _write(lines: list[str], name: str, value) -> list[str]:
     """``lines`` with the input ``name`` set to ``value`` in its section."""
-    section = field_info(name).section
     unit = field_unit(name)
-    shown = toml_value(value)
-    found, last = locate(lines, section, name)
     note = ("" if unit == "-" else f"{unit}, ") + "set in cvtsim app"
-    if found is not None:
-        m = re.match(_LINE.format(key=re.escape(name)), lines[found])
-        if m is None:
-            raise ParameterError(name, lines[found].strip(), "cannot be rewritten in place "
-                                 "(a value over several lines); edit the file by hand")
-        lines[found] = f"{m.group('lead')}{shown}  # {note} (was {m.group('value')})"
-    elif last is not None:
-        lines.insert(last + 1, f"{name} = {shown}  # {note}")
-    else:
-        lines += ["", f"[{section}]", f"{name} = {shown}  # {note}"]
+    unwritable = set_key(lines, field_info(name).section, name, toml_value(value), f"# {note}")
+    if unwritable is not None:
+        raise ParameterError(name, unwritable.strip(), "cannot be rewritten in place "
+                             "(a value over several lines); edit the file by hand")
     return lines
 
 

@@ -1,7 +1,7 @@
 """Where an input stands among a vehicle file's lines, for the writers that
 rewrite a file in place and keep its comments (the calibrated vehicle of
 ``cvtsim fit``, the app's saved car): a section's header, and in a section
-the line of a key and the section's last line."""
+the line of a key and the section's last line; and one key set among them."""
 
 from __future__ import annotations
 
@@ -9,6 +9,11 @@ import re
 
 #: A section's header, ``[cvt.parts]`` (group 1 its name), with a comment or not.
 SECTION = re.compile(r"^\s*\[\s*([A-Za-z0-9_.\- ]+?)\s*\]\s*(#.*)?$")
+
+#: A key's line on one line: what leads to its value, the value (a string,
+#: a list, a number or a word) and a comment or none.
+KEY_LINE = (r'^(?P<lead>\s*{key}\s*=\s*)(?P<value>"[^"]*"|\'[^\']*\'|\[[^\]]*\]|[^#\s]+)'
+            r'\s*(?P<note>#.*)?$')
 
 
 def locate(lines: list[str], section: str, key: str) -> tuple[int | None, int | None]:
@@ -35,3 +40,29 @@ def locate(lines: list[str], section: str, key: str) -> tuple[int | None, int | 
             if pattern.match(line):
                 found = k
     return found, last
+
+
+def set_key(lines: list[str], section: str, key: str, value: str, comment: str) -> str | None:
+    """Set ``key = value  comment`` in ``section`` of ``lines`` (in place):
+    its own line rewritten (the old value kept in the comment, ``(was
+    ...)``), else a line after the section's last, else a new section at
+    the end. Returns None, or the key's line where it cannot be rewritten
+    in place (a value over several lines), left as it was.
+
+    >>> lines = ["[chassis]", "mass = 1  # kg"]
+    >>> set_key(lines, "chassis", "mass", "2", "# fitted"), lines[1]
+    (None, 'mass = 2  # fitted (was 1)')
+    >>> set_key(lines, "road", "grade", "0.1", "# set"), lines[-2:]
+    (None, ['[road]', 'grade = 0.1  # set'])
+    """
+    found, last = locate(lines, section, key)
+    if found is not None:
+        m = re.match(KEY_LINE.format(key=re.escape(key)), lines[found])
+        if m is None:
+            return lines[found]
+        lines[found] = f"{m.group('lead')}{value}  {comment} (was {m.group('value')})"
+    elif last is not None:
+        lines.insert(last + 1, f"{key} = {value}  {comment}")
+    else:
+        lines += ["", f"[{section}]", f"{key} = {value}  {comment}"]
+    return None

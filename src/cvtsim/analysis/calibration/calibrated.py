@@ -15,7 +15,7 @@ from cvtsim.errors import FitError
 from cvtsim.io.files import write_new_file
 from cvtsim.io.partsfile import written_out
 from cvtsim.io.vehiclefile import FIELD_SECTION, field_location, field_unit, parse_vehicle
-from cvtsim.io.vehiclelines import SECTION, locate
+from cvtsim.io.vehiclelines import SECTION, set_key
 
 
 def calibrated_vehicle_text(result: FitResult, source_text: str, source_name: str) -> str:
@@ -35,17 +35,9 @@ def calibrated_vehicle_text(result: FitResult, source_text: str, source_name: st
         section = FIELD_SECTION.get(name) or field_location(name).rsplit(".", 1)[0]
         number = f"{value:.9g}"
         comment = f"# fitted, standard error {se:.3g} {field_unit(name)}"
-        found, last_in_section = locate(lines, section, name)
-        if found is not None:
-            m = re.match(rf'^(\s*{name}\s*=\s*)("[^"]*"|\'[^\']*\'|[^#\s]+)\s*(#.*)?$', lines[found])
-            if m is None:
-                raise FitError(name, lines[found].strip(), f"cannot rewrite this line of {source_name}")
-            was = m.group(2)
-            lines[found] = f"{m.group(1)}{number}  {comment} (was {was})"
-        elif last_in_section is not None:
-            lines.insert(last_in_section + 1, f"{name} = {number}  {comment}")
-        else:
-            lines += ["", f"[{section}]", f"{name} = {number}  {comment}"]
+        unwritable = set_key(lines, section, name, number, comment)
+        if unwritable is not None:
+            raise FitError(name, unwritable.strip(), f"cannot rewrite this line of {source_name}")
     for k, line in enumerate(lines):
         if SECTION.match(line):
             break
